@@ -1,0 +1,54 @@
+"""FriWalk kinematics: unicycle with speed, acceleration and turn-rate limits (SPEC 3 step 8).
+
+The walker's rear axle moves as a unicycle (x, y, yaw); the front wheels are steered, and the
+steering angle of the bicycle model with wheelbase L is delta = atan(L omega / v).
+"""
+from dataclasses import dataclass
+import math
+
+from .opinion import wrap
+from .types import BodyState
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Physical limits of the simulated walker (SI units)."""
+
+    v_max: float = 0.7          # forward speed limit [m/s]
+    v_min: float = 0.0          # least forward speed [m/s] (the walker does not reverse)
+    accel_max: float = 1.0      # |dv/dt| limit [m/s^2]
+    omega_max: float = 1.2      # |turn rate| limit [rad/s]
+    steering_max: float = 1.2   # |front steering angle| limit [rad]
+    wheelbase: float = 0.6      # L [m]
+
+
+def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=None):
+    """Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).
+
+    The speed is rate-limited by accel_max from v_prev (the current speed; default the state's
+    speed) and clipped to [v_min, v_max]; omega is clipped to omega_max. Exact integration on an
+    arc for constant (v, omega). Returns the new BodyState (velocity filled in, stamp + dt).
+    """
+    v0 = state.speed if v_prev is None else v_prev
+    dv = max(-limits.accel_max * dt, min(limits.accel_max * dt, v_cmd - v0))
+    v = max(limits.v_min, min(limits.v_max, v0 + dv))
+    w = max(-limits.omega_max, min(limits.omega_max, omega_cmd))
+    yaw0 = state.yaw
+    if abs(w) < 1e-9:
+        x = state.x + v * dt * math.cos(yaw0)
+        y = state.y + v * dt * math.sin(yaw0)
+    else:
+        x = state.x + v / w * (math.sin(yaw0 + w * dt) - math.sin(yaw0))
+        y = state.y - v / w * (math.cos(yaw0 + w * dt) - math.cos(yaw0))
+    yaw = wrap(yaw0 + w * dt)
+    return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw), state.stamp + dt)
+
+
+def steering_angle(v, omega, wheelbase, steering_max, previous=0.0):
+    """Front steering angle of the bicycle model, delta = atan(L omega / v) [rad], saturated.
+
+    At v = 0 the angle is undefined: hold the previous one.
+    """
+    if abs(v) < 1e-6:
+        return previous
+    return max(-steering_max, min(steering_max, math.atan(wheelbase * omega / v)))

@@ -1,0 +1,96 @@
+"""Evaluation metrics of a run (SPEC 6: the paper's Table I and social-navigation benchmarks).
+
+Inputs are numpy arrays of one run at a fixed step: robot positions (T, 2) [m], human positions
+(T, N, 2) [m] with NaN where a human is absent, times (T,) [s].
+"""
+import math
+
+import numpy as np
+
+INTIMATE_ZONE = 0.45   # m, Hall's intimate distance
+PERSONAL_ZONE = 1.2    # m, Hall's personal distance
+
+
+def path_length(xy):
+    """Travelled length L = sum |p_k+1 - p_k| [m]."""
+    if len(xy) < 2:
+        return 0.0
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+
+
+def path_increase_pct(xy, start, goal):
+    """100 (L - D) / D [%], D = |goal - start| the straight distance.
+
+    L is the travelled length plus the straight remainder from the last position to the goal,
+    so stopping within the goal tolerance does not count as a shorter path, and a run that
+    stopped short pays for the rest.
+    """
+    straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+    rest = math.hypot(goal[0] - xy[-1][0], goal[1] - xy[-1][1]) if len(xy) else straight
+    return 100.0 * (path_length(xy) + rest - straight) / straight
+
+
+def distances(robot_xy, humans_xy):
+    """Centre distances |p_r - p_i| (T, N) [m]; NaN where the human is absent."""
+    if humans_xy.size == 0:
+        return np.full((len(robot_xy), 0), np.nan)
+    return np.hypot(humans_xy[..., 0] - robot_xy[:, None, 0],
+                    humans_xy[..., 1] - robot_xy[:, None, 1])
+
+
+def mean_abs_curvature(xy, yaw):
+    """Mean |d(theta)/ds| over the moving samples [1/m]."""
+    ds = np.hypot(*np.diff(xy, axis=0).T)
+    dth = np.abs(np.angle(np.exp(1j * np.diff(yaw))))
+    moving = ds > 1e-4
+    if not np.any(moving):
+        return 0.0
+    return float(np.mean(dth[moving] / ds[moving]))
+
+
+def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
+                 collision_radius=0.4):
+    """All SPEC 6 metrics of one run as a dict of plain floats/bools.
+
+    reached: goal tolerance hit before the time limit; t_goal: time it was hit [s] (or NaN).
+    min_distance is NaN (reported as null) when no human was ever present.
+    """
+    d = distances(robot_xy, humans_xy)
+    closest = np.nanmin(d, axis=1) if d.shape[1] else np.full(len(t), np.nan)
+    finite = np.isfinite(closest)
+    min_distance = float(np.min(closest[finite])) if np.any(finite) else float('nan')
+    collision = bool(np.any(closest[finite] < collision_radius))
+    dt = np.diff(t, append=t[-1] + (t[1] - t[0] if len(t) > 1 else 0.0))
+    total = float(np.sum(dt)) or 1.0
+    return {
+        'path_length': path_length(robot_xy),
+        'path_increase_pct': path_increase_pct(robot_xy, start, goal),
+        'min_distance': min_distance,
+        'collision': collision,
+        'reached_goal': bool(reached),
+        'success': bool(reached and not collision),
+        'time_to_goal': float(t_goal) if reached else float('nan'),
+        'mean_abs_curvature': mean_abs_curvature(robot_xy, robot_yaw),
+        'intimate_time_share': float(np.sum(dt[finite & (closest < INTIMATE_ZONE)]) / total),
+        'personal_time_share': float(np.sum(dt[finite & (closest < PERSONAL_ZONE)]) / total),
+    }
+
+
+def summarize(runs):
+    """Aggregate per-run metric dicts: counts and means (NaN-aware) as in results.json."""
+    def mean(key):
+        vals = [r[key] for r in runs if r.get(key) is not None and math.isfinite(r[key])]
+        return float(np.mean(vals)) if vals else None
+    return {
+        'runs': len(runs),
+        'successes': sum(1 for r in runs if r['success']),
+        'collisions': sum(1 for r in runs if r['collision']),
+        'path_increase_pct_mean': mean('path_increase_pct'),
+        'min_distance_mean': mean('min_distance'),
+        'min_distance_min': min((r['min_distance'] for r in runs
+                                 if math.isfinite(r['min_distance'])), default=None),
+        'time_to_goal_mean': mean('time_to_goal'),
+        'mean_abs_curvature_mean': mean('mean_abs_curvature'),
+        'intimate_time_share_mean': mean('intimate_time_share'),
+        'personal_time_share_mean': mean('personal_time_share'),
+    }

@@ -1,0 +1,143 @@
+"""Attention and opinion dynamics of the robot about one attended human (SPEC 1).
+
+Cathcart, Santos, Park, Leonard (IROS 2023), after Bizyaeva et al. (TAC 2022):
+
+    tau_u du/dt = -u + g(kappa, chi)
+    dz/dt       = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r)
+
+z > 0: the robot passes by moving to its left (the human on its right). Angles in rad,
+distances in m, time in s. Plain floats and the math module: one call is a few hundred ns.
+"""
+import math
+
+
+def wrap(angle):
+    """Map an angle [rad] to (-pi, pi]."""
+    a = math.fmod(angle + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):
+    """Human's heading relative to the line from the human to the robot [rad].
+
+    eta = wrap(theta_i - atan2(p_r - p_i)): 0 when the human walks straight at the robot,
+    > 0 when the heading is turned counter-clockwise from that line (the human drifts toward
+    the robot's right).
+    """
+    return wrap(human_yaw - math.atan2(robot_y - human_y, robot_x - human_x))
+
+
+def perceived_opinion(eta, p):
+    """The human's perceived opinion z_hat = tan(eta) (or sin(eta)), clipped to +-z_hat_max."""
+    if p.cue == 'sin':
+        z_hat = math.sin(eta)
+    else:
+        c = math.cos(eta)
+        z_hat = math.copysign(p.z_hat_max, math.sin(eta)) if abs(c) < 1e-12 else math.tan(eta)
+    return max(-p.z_hat_max, min(p.z_hat_max, z_hat))
+
+
+def approach(eta):
+    """kappa = max(cos eta, 0): 1 walking straight at the robot, 0 walking away or across."""
+    return max(math.cos(eta), 0.0)
+
+
+def hill(x, half, n):
+    """x^n / (x^n + half^n) for x, half >= 0 (0 when both are 0)."""
+    if x <= 0.0:
+        return 0.0
+    r = half / x
+    return 1.0 / (1.0 + r ** n)
+
+
+def attention_target(kappa, chi, p):
+    """Distance-driven attention g = u_min + (u_max - u_min) (R_r kappa)^n / ((R_r kappa)^n + chi^n).
+
+    Half-way at chi = R_r kappa [m]; u_min for a human walking away (kappa = 0).
+    """
+    return p.u_min + (p.u_max - p.u_min) * hill(p.R_r * kappa, chi, p.n)
+
+
+def attention_target_ttc(closing_speed, chi, p):
+    """TTC-driven attention g = u_min + (u_max - u_min) (R_r/TTC)^n / ((R_r/TTC)^n + 1).
+
+    TTC = chi / closing_speed [s] along the line of sight; u_min when not closing.
+    R_r is then read as a time scale [s] (half-way at TTC = R_r).
+    """
+    if closing_speed <= 0.0:
+        return p.u_min
+    ttc = chi / closing_speed
+    return p.u_min + (p.u_max - p.u_min) * hill(p.R_r, ttc, p.n)
+
+
+def attention_step(u, g, dt, p):
+    """One exact step of tau_u du/dt = -u + g with g held over dt [s] (stable for any dt)."""
+    a = math.exp(-dt / p.tau_u)
+    return g + (u - g) * a
+
+
+def opinion_rate(z, u, z_hat, p, social=0.0):
+    """dz/dt = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r + social) [1/s].
+
+    `social` adds gamma_c z_k in the two-agent mode (SPEC 5).
+    """
+    return -p.d_r * z + u * math.tanh(p.alpha_r * z + p.gamma_r * z_hat + p.b_r + social)
+
+
+def opinion_step(z, u, z_hat, dt, p, social=0.0):
+    """One exponential-Euler step of the opinion over dt [s].
+
+    The linear decay -d_r z is integrated exactly and the bounded drive u tanh(.) held over the
+    step, so |z| never exceeds max(|z|, u/d_r): finite for any finite input and any dt.
+    """
+    a = math.exp(-p.d_r * dt)
+    drive = u * math.tanh(p.alpha_r * z + p.gamma_r * z_hat + p.b_r + social)
+    return z * a + (1.0 - a) / p.d_r * drive
+
+
+def closing_speed(robot, human):
+    """Speed [m/s] at which robot and human approach along their line of sight (> 0: closing)."""
+    dx, dy = robot.x - human.x, robot.y - human.y
+    chi = math.hypot(dx, dy)
+    if chi < 1e-9:
+        return 0.0
+    return -(dx * (robot.vx - human.vx) + dy * (robot.vy - human.vy)) / chi
+
+
+class OpinionState:
+    """Attention u and opinion z about the attended human, with reset to neutral.
+
+    `update` is the per-step rule of SPEC 1 and step 2 of Algorithm 1: attention first, then
+    opinion with the new attention.
+    """
+
+    __slots__ = ('p', 'z', 'u')
+
+    def __init__(self, p):
+        self.p = p
+        self.reset()
+
+    def reset(self):
+        """Neutral opinion and resting attention: z = z_initial, u = u_min."""
+        self.z = self.p.z_initial
+        self.u = self.p.u_min
+
+    def copy(self):
+        other = OpinionState(self.p)
+        other.z, other.u = self.z, self.u
+        return other
+
+    def update(self, robot, human, dt, social=0.0):
+        """Advance u and z by dt [s] about `human` (BodyState); returns (z, u)."""
+        p = self.p
+        eta = relative_heading(robot.x, robot.y, human.x, human.y, human.yaw)
+        chi = math.hypot(human.x - robot.x, human.y - robot.y)
+        if p.attention_mode == 'ttc':
+            g = attention_target_ttc(closing_speed(robot, human), chi, p)
+        else:
+            g = attention_target(approach(eta), chi, p)
+        self.u = attention_step(self.u, g, dt, p)
+        self.z = opinion_step(self.z, self.u, perceived_opinion(eta, p), dt, p, social)
+        return self.z, self.u

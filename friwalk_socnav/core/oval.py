@@ -1,0 +1,161 @@
+"""Oval limit cycle and vortex field around one human (SPEC 2, after Boldrer et al. 2020).
+
+Oval frame: e = (p_r - p_i)/|p_r - p_i|, centre c = p_i + x_t e, axis x1 along e, x2 = e turned
++90 deg; a point maps to x = R^T (p - c), so the human sits at (x1, x2) = (-x_t, 0).
+
+    rho(x) = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1)      > 0 inside, 0 on the limit cycle
+
+All lengths in m. Scalar math on plain floats: a field evaluation is a few microseconds.
+"""
+from dataclasses import dataclass
+import math
+
+
+@dataclass(frozen=True)
+class OvalShape:
+    """Geometry and feedback gains of one oval [m, 1/m, -]."""
+
+    b1: float
+    b2: float
+    nu: float
+    x_t: float
+    alpha1: float
+    alpha2: float
+    scaling: str = 'boldrer'
+
+    @classmethod
+    def from_params(cls, p, b1=None):
+        """Shape from OvalParams; `b1` overrides the size (x_t scales with it)."""
+        if b1 is None:
+            b1 = p.b1
+        s = b1 / p.b1
+        return cls(b1=b1, b2=p.epsilon * b1, nu=p.nu, x_t=p.x_t * s, alpha1=p.alpha1,
+                   alpha2=p.alpha2, scaling=p.scaling)
+
+    @property
+    def x_c(self):
+        """Human's position on the major axis, x_c = -x_t [m]."""
+        return -self.x_t
+
+    @property
+    def reach(self):
+        """Farthest distance [m] from the human to the limit cycle (along the axis, to the tip).
+
+        The robot is always on the axis of its re-oriented oval, so rho > 0 exactly when the
+        human-robot distance is below x_t + b1.
+        """
+        return self.x_t + self.b1
+
+
+def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
+    """Coordinates (x1, x2) [m] of point p in the oval frame of this human-robot pair.
+
+    Also returns the frame's unit axis (cos, sin) = e. Degenerate (robot on the human):
+    the axis defaults to +x.
+    """
+    ex, ey = robot_x - human_x, robot_y - human_y
+    dist = math.hypot(ex, ey)
+    if dist < 1e-9:
+        ex, ey = 1.0, 0.0
+    else:
+        ex, ey = ex / dist, ey / dist
+    dx, dy = px - human_x - x_t * ex, py - human_y - x_t * ey
+    return ex * dx + ey * dy, -ey * dx + ex * dy, ex, ey
+
+
+def rho(x1, x2, shape):
+    """Oval level rho = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1): > 0 inside, 0 on the cycle."""
+    return 1.0 - (x1 / shape.b1) ** 2 - (x2 / shape.b2) ** 2 * math.exp(shape.nu * x1)
+
+
+def nested_oval(x1, x2, shape):
+    """Size r [m] and centre offset d [m] of the nested oval through (x1, x2).
+
+    r = b1 [eps x1 x_c - eps x_c^2 + sqrt(b1^2 eps^2 (x1-x_c)^2 + x2^2 e^{nu x1} (b1^2-x_c^2))]
+        / (eps (b1^2 - x_c^2)),    d = x_c (1 - r/b1)
+    r = b1, d = 0 on the limit cycle; r -> 0, d -> x_c at the human.
+    """
+    b1, xc = shape.b1, shape.x_c
+    eps = shape.b2 / b1
+    k = b1 * b1 - xc * xc
+    root = math.sqrt(b1 * b1 * eps * eps * (x1 - xc) ** 2 + x2 * x2 * math.exp(shape.nu * x1) * k)
+    r = b1 * (eps * x1 * xc - eps * xc * xc + root) / (eps * k)
+    return r, xc * (1.0 - r / b1)
+
+
+def feedforward(xb1, x2, shape):
+    """Tangent to the oval level sets at (x_bar1, x2), unit rotation sense (gamma = +1).
+
+    f_ff = (-(b1/b2) x2 e^{nu xb1/2},  (b2/b1) xb1 e^{-nu xb1/2} + (nu b1/(2 b2)) x2^2 e^{nu xb1/2})
+    (SPEC: the paper's nu/(2 b1 b2) is a typo; f_ff . grad rho = 0 needs nu b1/(2 b2)).
+    """
+    b1, b2, nu = shape.b1, shape.b2, shape.nu
+    ep = math.exp(0.5 * nu * xb1)
+    return (-(b1 / b2) * x2 * ep,
+            (b2 / b1) * xb1 / ep + (nu * b1 / (2.0 * b2)) * x2 * x2 * ep)
+
+
+def feedback(x1, x2, level, shape):
+    """Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2)."""
+    return level * shape.alpha1 * (x1 - shape.x_c), level * shape.alpha2 * x2
+
+
+def field_in_frame(x1, x2, gamma, k_rep, shape):
+    """Vortex field (f1, f2) in the oval frame at (x1, x2) and the level rho there.
+
+    F = k_rep (gamma f_ff + f_fb) inside (rho > 0), 0 outside. With 'boldrer' scaling the
+    magnitude is k_rep (1 - D), D = 1 - rho(x_bar1, x2): zero on the limit cycle (no heading jump
+    on entry), k_rep at the human.
+    """
+    level = rho(x1, x2, shape)
+    if level <= 0.0:
+        return 0.0, 0.0, level
+    r, d = nested_oval(x1, x2, shape)
+    xb1 = x1 - d
+    ff1, ff2 = feedforward(xb1, x2, shape)
+    fb1, fb2 = feedback(x1, x2, level, shape)
+    f1, f2 = gamma * ff1 + fb1, gamma * ff2 + fb2
+    if shape.scaling == 'boldrer':
+        norm = math.hypot(f1, f2)
+        if norm < 1e-12:
+            return 0.0, 0.0, level
+        scale = k_rep * min(max(rho(xb1, x2, shape), 0.0), 1.0) / norm
+    else:
+        scale = k_rep
+    return scale * f1, scale * f2, level
+
+
+def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
+    """Vortex field (Fx, Fy) in the world frame at point p, and rho there.
+
+    The oval is oriented along the human->robot axis; the field is rotated back to the world
+    with R (which the authors' code forgot). gamma = -1 makes the robot circle the human
+    clockwise seen from above, i.e. move to its own left when approaching (z >= 0).
+    """
+    x1, x2, ex, ey = to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, shape.x_t)
+    f1, f2, level = field_in_frame(x1, x2, gamma, k_rep, shape)
+    return ex * f1 - ey * f2, ey * f1 + ex * f2, level
+
+
+def robot_level(robot_x, robot_y, human_x, human_y, shape):
+    """rho of the robot in this human's oval (robot on the axis: x1 = chi - x_t, x2 = 0)."""
+    chi = math.hypot(robot_x - human_x, robot_y - human_y)
+    return 1.0 - ((chi - shape.x_t) / shape.b1) ** 2
+
+
+def boundary(human_x, human_y, axis_yaw, shape, samples=120):
+    """Points (xs, ys) [m] of the limit cycle in the world, for plots and markers.
+
+    Solves rho = 0 for x2 at each x1 in [-b1, b1]; axis_yaw is the direction of e [rad].
+    """
+    c, s = math.cos(axis_yaw), math.sin(axis_yaw)
+    cx, cy = human_x + shape.x_t * c, human_y + shape.x_t * s
+    top, bottom = [], []
+    for k in range(samples + 1):
+        x1 = -shape.b1 + 2.0 * shape.b1 * k / samples
+        x2 = shape.b2 * math.sqrt(max(1.0 - (x1 / shape.b1) ** 2, 0.0)
+                                  * math.exp(-shape.nu * x1))
+        top.append((x1, x2))
+        bottom.append((x1, -x2))
+    pts = top + bottom[::-1]
+    return ([cx + c * a - s * b for a, b in pts], [cy + s * a + c * b for a, b in pts])

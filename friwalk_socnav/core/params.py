@@ -1,0 +1,246 @@
+"""Typed, validated parameters of the method, one dataclass per concern.
+
+Every field carries its description, unit and allowed range in the dataclass metadata, so the
+ROS node declares the same parameters (with descriptors) and the CLI reads the same YAML without
+a second list. Defaults are the paper's published values where the paper gives them
+(SPEC sections 1-3); the others are this package's choices, documented in the README.
+"""
+from dataclasses import dataclass, field, fields, replace, asdict
+import math
+
+
+class ParameterError(ValueError):
+    """A parameter has an impossible value; the message names the parameter."""
+
+    def __init__(self, name, value, reason):
+        super().__init__(f"parameter '{name}' = {value!r}: {reason}")
+        self.name = name
+        self.value = value
+        self.reason = reason
+
+
+def _p(default, description, unit='', low=None, high=None, low_open=False, high_open=False,
+       choices=None):
+    """Declare one parameter field with its metadata (range is inclusive unless *_open)."""
+    return field(default=default, metadata=dict(
+        description=description, unit=unit, low=low, high=high,
+        low_open=low_open, high_open=high_open, choices=choices))
+
+
+class _Validated:
+    """Mixin: range checks from field metadata, then the dataclass's own `_check`."""
+
+    def __post_init__(self):
+        for f in fields(self):
+            _check_field(f, getattr(self, f.name))
+        self._check()
+
+    def _check(self):
+        """Cross-field constraints; overridden where needed."""
+
+    def replace(self, **changes):
+        """Return a validated copy with some fields changed."""
+        return replace(self, **changes)
+
+
+def _check_field(f, value):
+    m = f.metadata
+    name = f.name
+    if m.get('choices') is not None:
+        if value not in m['choices']:
+            raise ParameterError(name, value, f"must be one of {list(m['choices'])}")
+        return
+    if isinstance(f.default, bool):
+        if not isinstance(value, bool):
+            raise ParameterError(name, value, 'must be true or false')
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, value, 'must be a number')
+    if not math.isfinite(value):
+        raise ParameterError(name, value, 'must be finite')
+    low, high = m.get('low'), m.get('high')
+    if low is not None and (value < low or (m['low_open'] and value == low)):
+        raise ParameterError(name, value, f"must be {'>' if m['low_open'] else '>='} {low}")
+    if high is not None and (value > high or (m['high_open'] and value == high)):
+        raise ParameterError(name, value, f"must be {'<' if m['high_open'] else '<='} {high}")
+
+
+@dataclass(frozen=True)
+class OpinionParams(_Validated):
+    """Opinion and attention dynamics (SPEC 1, Cathcart et al. 2023)."""
+
+    d_r: float = _p(1.5, 'opinion damping d_r', '1/s', 0.0, low_open=True)
+    alpha_r: float = _p(100.0, 'opinion self-reinforcement alpha_r', '-', 0.0, low_open=True)
+    gamma_r: float = _p(100.0, "weight gamma_r of the human's perceived opinion z_hat", '-')
+    b_r: float = _p(0.0, 'opinion bias b_r (> 0 favours passing by moving left)', '-')
+    u_min: float = _p(0.0, 'minimum (resting) attention u_min', '-', 0.0)
+    u_max: float = _p(1.5, 'maximum attention u_max', '-', 0.0)
+    R_r: float = _p(3.0, 'critical distance R_r: attention half-way at chi = R_r kappa', 'm',
+                    0.0, low_open=True)
+    n: float = _p(7.0, 'Hill exponent n of the attention function', '-', 1.0)
+    tau_u: float = _p(1.0, 'attention time constant tau_u', 's', 0.0, low_open=True)
+    z_hat_max: float = _p(3.0, 'clip of the perceived human opinion |z_hat|', '-', 0.0,
+                          low_open=True)
+    cue: str = _p('tan', "perceived opinion z_hat = tan(eta) (paper) or sin(eta)", '',
+                  choices=('tan', 'sin'))
+    attention_mode: str = _p('distance', 'attention driven by distance (paper) or by time to '
+                             'collision along the line of sight', '', choices=('distance', 'ttc'))
+    z_initial: float = _p(0.0, 'opinion after a reset (a tiny value breaks exact symmetry '
+                          'in simulation)', '-', -1.0, 1.0)
+    gamma_c: float = _p(50.0, "two-agent mode: weight gamma_c > 0 of the other agent's opinion",
+                        '-', 0.0)
+
+    def _check(self):
+        if self.u_max < self.u_min:
+            raise ParameterError('u_max', self.u_max, f'must be >= u_min ({self.u_min})')
+
+    @property
+    def u_critical(self):
+        """Attention above which the neutral opinion is unstable: u* = d_r / alpha_r."""
+        return self.d_r / self.alpha_r
+
+
+@dataclass(frozen=True)
+class OvalParams(_Validated):
+    """Oval limit cycle and vortex field around each human (SPEC 2, Boldrer et al. 2020)."""
+
+    b1: float = _p(2.5, 'major semi-axis b1 of the oval, along the human-robot axis', 'm',
+                   0.0, low_open=True)
+    epsilon: float = _p(0.5, 'axis ratio epsilon = b2 / b1', '-', 0.0, low_open=True)
+    nu: float = _p(0.5, 'oval deformation nu (0: ellipse; > 0: wide end at the human)', '1/m',
+                   0.0)
+    alpha1: float = _p(0.5, 'feedback gain alpha1 along the major axis', '-', 0.0)
+    alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
+    x_t: float = _p(1.875, "shift x_t of the oval's centre from the human toward the robot "
+                    '(default 0.75 b1)', 'm', 0.0)
+    scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
+                      "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
+                      choices=('boldrer', 'unscaled'))
+    size_from_attention: bool = _p(False, 'two-agent mode: b1 = b1_min + (b1_max - b1_min) '
+                                   'u / u_max (x_t and b2 scale with it)')
+    b1_min: float = _p(1.5, 'two-agent mode: b1 at zero attention', 'm', 0.0, low_open=True)
+    b1_max: float = _p(2.5, 'two-agent mode: b1 at full attention', 'm', 0.0, low_open=True)
+
+    def _check(self):
+        if self.x_t >= self.b1:
+            raise ParameterError('x_t', self.x_t, f'must be < b1 ({self.b1})')
+        if self.b1_max < self.b1_min:
+            raise ParameterError('b1_max', self.b1_max, f'must be >= b1_min ({self.b1_min})')
+
+    @property
+    def b2(self):
+        """Minor semi-axis b2 = epsilon b1 [m]."""
+        return self.epsilon * self.b1
+
+
+@dataclass(frozen=True)
+class ControllerParams(_Validated):
+    """Gains and limits of the combined controller (SPEC 3) and of the FriWalk."""
+
+    method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
+                     "only) or 'ovals' (oval limit cycles only)", '',
+                     choices=('proposed', 'opinion', 'ovals'))
+    k_att: float = _p(1.0, 'attraction gain k_att (constant pull of the cone potential)', '-',
+                      0.0, low_open=True)
+    k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
+    k_0: float = _p(0.0, 'repulsion floor k_0 (0 is the paper)', '-', 0.0)
+    k_rep_ovals: float = _p(4.0, "ovals-only baseline: constant repulsion gain k_rep", '-', 0.0)
+    k_theta: float = _p(2.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
+                        0.0, low_open=True)
+    fov_half_angle: float = _p(math.pi / 3, 'half-angle of the field of view in which a human '
+                               'can be attended', 'rad', 0.0, math.pi, low_open=True)
+    k_r: float = _p(1.5, 'opinion-only baseline: heading gain k_r', '1/s', 0.0, low_open=True)
+    beta_r: float = _p(math.pi / 4, 'opinion-only baseline: deviation angle beta_r', 'rad',
+                       0.0, math.pi / 2)
+    attention_range: float = _p(8.0, 'opinion-only baseline: farthest human it attends', 'm',
+                                0.0, low_open=True)
+    v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
+    v_min: float = _p(0.1, 'least forward speed while not at the goal', 'm/s', 0.0)
+    omega_max: float = _p(1.0, 'turn-rate limit', 'rad/s', 0.0, low_open=True)
+    heading_slowdown: float = _p(1.0, 'speed factor max(cos(heading error), 0)^p: exponent p '
+                                 '(0 disables)', '-', 0.0)
+    goal_tolerance: float = _p(0.15, 'distance to the goal at which the robot stops', 'm',
+                               0.0, low_open=True)
+    slowdown_radius: float = _p(0.8, 'distance to the goal below which speed ramps down', 'm',
+                                0.0)
+    human_slowdown_distance: float = _p(0.0, 'slow down for a human closer than this in the '
+                                        'field of view (0 disables)', 'm', 0.0)
+    human_stop_distance: float = _p(0.5, 'speed reaches v_min at this human distance', 'm', 0.0)
+    wheelbase: float = _p(0.6, 'FriWalk wheelbase L (front steered wheels to rear axle)', 'm',
+                          0.0, low_open=True)
+    steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,
+                             math.pi / 2, low_open=True, high_open=True)
+
+    def _check(self):
+        if self.v_min > self.v_max:
+            raise ParameterError('v_min', self.v_min, f'must be <= v_max ({self.v_max})')
+
+
+@dataclass(frozen=True)
+class Params:
+    """All parameters of the planner: one validated object, grouped by concern."""
+
+    opinion: OpinionParams = field(default_factory=OpinionParams)
+    oval: OvalParams = field(default_factory=OvalParams)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+
+    GROUPS = ('opinion', 'oval', 'controller')
+
+    def flat(self):
+        """{name: value} of every parameter (names are unique across groups)."""
+        out = {}
+        for g in self.GROUPS:
+            out.update(asdict(getattr(self, g)))
+        return out
+
+    def with_values(self, values):
+        """Validated copy with the given flat {name: value}; unknown names raise."""
+        groups = {g: {} for g in self.GROUPS}
+        index = parameter_index()
+        for name, value in values.items():
+            if name not in index:
+                raise ParameterError(name, value, 'unknown parameter')
+            group, f = index[name]
+            groups[group][name] = _coerce(f, name, value)
+        return Params(**{g: replace(getattr(self, g), **groups[g]) for g in self.GROUPS})
+
+
+def _coerce(f, name, value):
+    """Accept ints for float fields (YAML writes 100 for 100.0), nothing else implicit."""
+    if isinstance(f.default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def parameter_index():
+    """{name: (group, dataclass field)} for every parameter."""
+    index = {}
+    for g, cls in (('opinion', OpinionParams), ('oval', OvalParams),
+                   ('controller', ControllerParams)):
+        for f in fields(cls):
+            index[f.name] = (g, f)
+    return index
+
+
+def load_params_yaml(path, node_name='planner'):
+    """Read parameters from a ROS 2 parameter file (`<node>: ros__parameters: {...}`).
+
+    Only the core's parameters are taken; node-only parameters (topics, rates) are ignored.
+    Raises ParameterError / ValueError naming the file and the problem.
+    """
+    import yaml
+    try:
+        with open(path, encoding='utf-8') as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise ValueError(f'cannot read parameter file {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f'parameter file {path} is not valid YAML: {exc}') from None
+    try:
+        values = doc[node_name]['ros__parameters']
+    except (KeyError, TypeError):
+        raise ValueError(f"parameter file {path} has no '{node_name}: ros__parameters:' "
+                         'section') from None
+    index = parameter_index()
+    core = {k: v for k, v in (values or {}).items() if k in index}
+    return Params().with_values(core)

@@ -1,0 +1,155 @@
+"""Deterministic fixed-step closed loop: controller + FriWalk kinematics + human models.
+
+`simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
+run plus its SPEC 6 metrics); `simulate_batch` runs many. Same inputs, same output: nothing
+here draws random numbers (scenarios are drawn beforehand in scenarios.py).
+"""
+from dataclasses import dataclass, field, replace
+import math
+
+import numpy as np
+
+from .controller import make_controller
+from .humans import make_human
+from .kinematics import KinematicLimits, unicycle_step
+from .metrics import evaluate_run
+from .params import Params
+from .types import BodyState
+
+
+@dataclass
+class Scenario:
+    """A robot, its goal and the humans around it.
+
+    robot_start: (x, y, yaw) [m, m, rad]; goal: (x, y) [m]; humans: list of human-model dicts
+    (see humans.make_human); duration: time limit [s]; second_agent: for the two-agent mode
+    (SPEC 5), {'start': (x, y, yaw), 'goal': (x, y)} of another walker running the same
+    controller with an oval around the robot (and the robot one around it).
+    """
+
+    name: str
+    robot_start: tuple
+    goal: tuple
+    humans: list = field(default_factory=list)
+    duration: float = 30.0
+    second_agent: dict = None
+    description: str = ''
+
+
+@dataclass
+class Run:
+    """One simulated run. Arrays are per step k (T rows); humans (T, N, .) with NaN if absent."""
+
+    scenario: Scenario
+    method: str
+    t: np.ndarray
+    robot: np.ndarray          # (T, 4): x, y, yaw, v
+    humans: np.ndarray         # (T, N, 3): x, y, yaw
+    command: np.ndarray        # (T, 3): v, omega, steering
+    z: np.ndarray
+    u: np.ndarray
+    gamma: np.ndarray
+    attended: np.ndarray
+    inside: np.ndarray         # robot inside some human's limit cycle
+    metrics: dict
+
+
+def _opinion_of(controller):
+    """The opinion z a controller shares in the two-agent mode (None for the ovals baseline)."""
+    state = getattr(controller, 'opinion', None)
+    return None if state is None else state.z
+
+
+def _two_agent_params(params):
+    return replace(params, oval=replace(params.oval, size_from_attention=True))
+
+
+def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision_radius=0.4):
+    """Run `scenario` with `params` (method in params.controller.method) at step dt [s]."""
+    params = params if params is not None else Params()
+    two = scenario.second_agent is not None
+    if two:
+        params = _two_agent_params(params)
+    ctrl = make_controller(params)
+    models = [make_human(h) for h in scenario.humans]
+    hstates = [m.start() for m in models]
+    robot = BodyState(*scenario.robot_start)
+    v_robot = 0.0
+    if two:
+        other_ctrl = make_controller(params)
+        other = BodyState(*scenario.second_agent['start'])
+        other_goal = tuple(scenario.second_agent['goal'])
+        v_other = 0.0
+    steps = int(round(scenario.duration / dt)) + 1
+    n = len(models) + (1 if two else 0)
+    t_arr = np.arange(steps) * dt
+    rob = np.full((steps, 4), np.nan)
+    hum = np.full((steps, n, 3), np.nan)
+    cmd = np.zeros((steps, 3))
+    z, u = np.zeros(steps), np.zeros(steps)
+    gam, att = np.zeros(steps, dtype=int), np.full(steps, -1, dtype=int)
+    inside = np.zeros(steps, dtype=bool)
+    reached, t_goal, last = False, math.nan, steps
+    for k in range(steps):
+        t = k * dt
+        rob[k] = robot.x, robot.y, robot.yaw, v_robot
+        present = [getattr(m, 'present', lambda _t: True)(t) for m in models]
+        visible = [s for s, p in zip(hstates, present) if p]
+        ids = [i for i, p in enumerate(present) if p]
+        for i, (s, p) in enumerate(zip(hstates, present)):
+            if p:
+                hum[k, i + (1 if two else 0)] = s.x, s.y, s.yaw
+        opinions = None
+        if two:
+            hum[k, 0] = other.x, other.y, other.yaw
+            visible = [other] + visible
+            ids = ['agent'] + ids
+            opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
+        command, internals = ctrl.step(robot, visible, scenario.goal, dt, ids=ids,
+                                       opinions=opinions)
+        cmd[k] = command.v, command.omega, command.steering
+        z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
+        att[k] = ids[internals.attended] if internals.attended >= 0 and not two else \
+            internals.attended
+        inside[k] = any(level > 0.0 for level in internals.rho)
+        if internals.at_goal:
+            reached, t_goal, last = True, t, k + 1
+            break
+        if two:
+            c2, _ = other_ctrl.step(other, [robot], other_goal, dt, ids=['robot'],
+                                    opinions=[_opinion_of(ctrl)])
+            other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
+            v_other = other.speed
+        hstates = [m.step(s, robot, t, dt) for m, s in zip(models, hstates)]
+        robot = unicycle_step(robot, command.v, command.omega, dt, limits, v_robot)
+        v_robot = robot.speed
+    sl = slice(0, last)
+    metrics = evaluate_run(t_arr[sl], rob[sl, :2], rob[sl, 2], hum[sl, :, :2],
+                           scenario.robot_start[:2], scenario.goal, reached, t_goal,
+                           collision_radius)
+    return Run(scenario, params.controller.method, t_arr[sl], rob[sl], hum[sl], cmd[sl], z[sl],
+               u[sl], gam[sl], att[sl], inside[sl], metrics)
+
+
+def with_method(params, method):
+    """Params with controller.method set."""
+    return replace(params, controller=replace(params.controller, method=method))
+
+
+def simulate_batch(scenarios, params=None, methods=('opinion', 'ovals', 'proposed'), dt=0.02,
+                   progress=None):
+    """Every method on every scenario: {method: [metrics dict per scenario]}.
+
+    progress: optional callable(done, total) for long runs.
+    """
+    params = params if params is not None else Params()
+    out = {m: [] for m in methods}
+    total, done = len(scenarios) * len(methods), 0
+    for m in methods:
+        pm = with_method(params, m)
+        for sc in scenarios:
+            out[m].append(simulate(sc, pm, dt).metrics)
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    return out

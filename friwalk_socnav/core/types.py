@@ -1,0 +1,63 @@
+"""Plain data types passed between the core and the shells (nodes, replay, simulation).
+
+Units are SI (m, s, rad). Positions and headings are in the world (mocap) frame,
+ENU with z up and yaw counter-clockwise from +x (REP-103).
+"""
+from dataclasses import dataclass, field
+import math
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """Planar pose and velocity of a tracked body (robot or human).
+
+    x, y: position in the world frame [m]; yaw: heading [rad], counter-clockwise from +x;
+    vx, vy: world-frame velocity [m/s]; stamp: time of the measurement [s].
+    """
+
+    x: float
+    y: float
+    yaw: float
+    vx: float = 0.0
+    vy: float = 0.0
+    stamp: float = 0.0
+
+    @property
+    def speed(self) -> float:
+        """Magnitude of the planar velocity [m/s]."""
+        return math.hypot(self.vx, self.vy)
+
+
+@dataclass(frozen=True)
+class Command:
+    """Motion command for the FriWalk.
+
+    v: forward speed [m/s]; omega: turn rate [rad/s], positive counter-clockwise;
+    steering: front steering angle [rad], positive to the left (bicycle model).
+    """
+
+    v: float = 0.0
+    omega: float = 0.0
+    steering: float = 0.0
+
+
+@dataclass(frozen=True)
+class Internals:
+    """What the controller decided in one step, for debugging, plotting and bags.
+
+    z: opinion (> 0: robot passes moving to its left, human on its right);
+    u: attention [-]; gamma: rotation sense of the attended vortex (+1/-1, 0 when none);
+    attended: index of the attended human in the input list, -1 when none;
+    rho: oval level rho_i of the robot for each human (> 0 inside the limit cycle);
+    k_rep: repulsion gain used [-]; heading_desired: atan2 of the total field [rad];
+    at_goal: robot within the goal tolerance.
+    """
+
+    z: float = 0.0
+    u: float = 0.0
+    gamma: int = 0
+    attended: int = -1
+    rho: tuple = field(default_factory=tuple)
+    k_rep: float = 0.0
+    heading_desired: float = 0.0
+    at_goal: bool = False
