@@ -64,13 +64,24 @@ def _two_agent_params(params):
     return replace(params, oval=replace(params.oval, size_from_attention=True))
 
 
-def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision_radius=0.4):
-    """Run `scenario` with `params` (method in params.controller.method) at step dt [s]."""
+def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision_radius=0.4,
+             controller=None):
+    """Run `scenario` with `params` (method in params.controller.method) at step dt [s].
+
+    controller: optional object with the controller interface (`.step(robot, humans, goal, dt,
+    ids, opinions) -> (Command, Internals)`, `.reset()`, attribute `method`) that drives the
+    robot instead of make_controller(params), e.g. a peer planner; it is reset first. The humans
+    and the metrics are exactly those of the built-in methods.
+    """
     params = params if params is not None else Params()
     two = scenario.second_agent is not None
     if two:
         params = _two_agent_params(params)
-    ctrl = make_controller(params)
+    if controller is None:
+        ctrl = make_controller(params)
+    else:
+        ctrl = controller
+        ctrl.reset()
     models = [make_human(h) for h in scenario.humans]
     hstates = [m.start() for m in models]
     robot = BodyState(*scenario.robot_start)
@@ -127,7 +138,8 @@ def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision
     metrics = evaluate_run(t_arr[sl], rob[sl, :2], rob[sl, 2], hum[sl, :, :2],
                            scenario.robot_start[:2], scenario.goal, reached, t_goal,
                            collision_radius)
-    return Run(scenario, params.controller.method, t_arr[sl], rob[sl], hum[sl], cmd[sl], z[sl],
+    method = params.controller.method if controller is None else controller.method
+    return Run(scenario, method, t_arr[sl], rob[sl], hum[sl], cmd[sl], z[sl],
                u[sl], gam[sl], att[sl], inside[sl], metrics)
 
 
