@@ -1,0 +1,79 @@
+"""package.xml is valid for catkin_pkg (hence colcon and rosdep) and agrees with setup.py."""
+
+from pathlib import Path
+import re
+import subprocess
+import sys
+
+from catkin_pkg.package import parse_package
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+EXEC_DEPENDS = {
+    'rclpy', 'geometry_msgs', 'std_msgs', 'visualization_msgs', 'diagnostic_msgs',
+    'rosgraph_msgs', 'python3-numpy', 'python3-yaml',
+}
+TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest'}
+
+
+@pytest.fixture(scope='module')
+def package():
+    pkg = parse_package(str(REPO / 'package.xml'))  # raises InvalidPackage if malformed
+    pkg.validate()
+    return pkg
+
+
+@pytest.fixture(scope='module')
+def setup_py_metadata():
+    fields = ['name', 'version', 'license', 'maintainer', 'maintainer-email']
+    proc = subprocess.run(
+        [sys.executable, 'setup.py'] + [f'--{f}' for f in fields],
+        cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()[-len(fields):]
+    return dict(zip(fields, lines))
+
+
+def _normalized(name):
+    return re.sub(r'[-_.]+', '-', name).lower()
+
+
+def test_format_and_build_type(package):
+    assert package.package_format == 3
+    assert package.get_build_type() == 'ament_python'
+
+
+def test_maintainer_and_license(package):
+    assert package.maintainers, 'no maintainer'
+    for maintainer in package.maintainers:
+        assert re.fullmatch(r'[^@\s]+@[^@\s]+\.[a-z]+', maintainer.email or ''), maintainer
+    assert package.licenses == ['MIT']
+
+
+def test_exec_depends(package):
+    names = {d.name for d in package.exec_depends}
+    assert EXEC_DEPENDS <= names, f'missing: {sorted(EXEC_DEPENDS - names)}'
+
+
+def test_test_depends(package):
+    names = {d.name for d in package.test_depends}
+    assert TEST_DEPENDS <= names, f'missing: {sorted(TEST_DEPENDS - names)}'
+
+
+def test_no_duplicate_depends(package):
+    for kind in ('build_depends', 'exec_depends', 'test_depends', 'build_export_depends'):
+        names = [d.name for d in getattr(package, kind)]
+        assert len(names) == len(set(names)), f'duplicate {kind}: {names}'
+
+
+def test_matches_setup_py(package, setup_py_metadata):
+    assert _normalized(setup_py_metadata['name']) == _normalized(package.name)
+    assert setup_py_metadata['version'] == package.version
+    assert setup_py_metadata['license'] == package.licenses[0]
+    assert setup_py_metadata['maintainer'] == package.maintainers[0].name
+    assert setup_py_metadata['maintainer-email'] == package.maintainers[0].email
+
+
+def test_resource_marker(package):
+    assert (REPO / 'resource' / package.name).is_file()
