@@ -49,8 +49,8 @@ setup(
     description='Socially-aware opinion-based navigation with oval limit cycles for FriWalk.',
     license='MIT',
     # --- optional extras -------------------------------------------------------------------
-    # extras_require: the optional 'navground' extra goes here (added later, see README).
-    extras_require={},
+    # The navground plugin (friwalk_socnav/navground_plugin) needs navground; nothing else does.
+    extras_require={'navground': ['navground==0.7.0']},
     entry_points={
         'console_scripts': [
             'planner = friwalk_socnav.ros.planner_node:main',
@@ -60,7 +60,8 @@ setup(
             'replay = friwalk_socnav.cli.replay:main',
         ],
         # --- navground plugin entry points ----------------------------------------------------
-        # The 'navground_behaviors' group goes here (added later), e.g.
-        # 'navground_behaviors': ['<Name> = friwalk_socnav.<module>:<Class>'],
+        # navground.core.load_plugins() imports this module, which registers the behaviours
+        # friwalk_proposed, friwalk_opinion and friwalk_ovals.
+        'navground_behaviors': ['friwalk = friwalk_socnav.navground_plugin'],
     },
 )
