@@ -1,0 +1,429 @@
+"""`evaluate`: the paper's experiments from the command line.
+
+    evaluate compare --scenarios N --seed S --out DIR     Table I protocol, all three methods
+    evaluate scenario NAME --method M --out DIR           one of the paper's scenarios (Fig. 3)
+    evaluate scenario --list                              the scenario names
+    evaluate crowd FILE --runs N --seed S --out DIR       crossing a real ETH/UCY crowd
+    evaluate peers ...                                    navground peers (cli/peers.py)
+
+Common options: --params FILE (planner YAML, `planner: ros__parameters:`), --dt [s],
+--jobs (worker processes, default: the number of CPUs). Outputs are deterministic: the same
+arguments give byte-identical JSON (sorted keys, floats rounded to ROUND_DIGITS decimals,
+no timestamps). Errors print one line naming the problem and exit with status 2.
+"""
+import argparse
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import sys
+import warnings
+
+from friwalk_socnav.cli.progress import Progress
+
+METHODS = ('opinion', 'ovals', 'proposed')
+ROUND_DIGITS = 6
+# The paper's Table I (10 random scenarios): path increase [%], mean minimum distance [m].
+PAPER_TABLE = {
+    'opinion': {'path_increase_pct_mean': 2.9294, 'min_distance_mean': 0.4408},
+    'ovals': {'path_increase_pct_mean': 5.2035, 'min_distance_mean': 0.8283},
+    'proposed': {'path_increase_pct_mean': 4.2949, 'min_distance_mean': 0.6117},
+}
+METHOD_NAMES = {'opinion': 'opinion dynamics', 'ovals': 'potential fields (ovals)',
+                'proposed': 'proposed'}
+
+
+class UsageError(Exception):
+    """Bad input found after argument parsing; main() prints it and exits with 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line (no usage dump) and exit with status 2."""
+
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
+# Output helpers (also used by the peers subcommand) -----------------------------------------
+
+def clean(obj, digits=ROUND_DIGITS):
+    """
+    Return a JSON-ready copy of `obj`.
+
+    Floats rounded to `digits` decimals, -0.0 -> 0.0, NaN/inf -> None, tuples -> lists,
+    numpy scalars -> Python numbers, dict keys -> str.
+    """
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, dict):
+        return {str(k): clean(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [clean(v, digits) for v in obj]
+    if hasattr(obj, 'item') and not isinstance(obj, (int, float)):
+        obj = obj.item()
+        if isinstance(obj, bool):
+            return obj
+    if isinstance(obj, int):
+        return obj
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            return None
+        value = round(obj, digits)
+        return 0.0 if value == 0.0 else value
+    raise TypeError(f'cannot write {type(obj).__name__} to JSON')
+
+
+def write_json(path, obj):
+    """Write `obj` (already clean) with sorted keys and a final newline."""
+    text = json.dumps(obj, sort_keys=True, indent=2, allow_nan=False) + '\n'
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(text)
+    return path
+
+
+def package_version():
+    """Installed version of friwalk_socnav ('unknown' when run from a source tree)."""
+    from importlib import metadata
+    try:
+        return metadata.version('friwalk_socnav')
+    except metadata.PackageNotFoundError:
+        return 'unknown'
+
+
+def prepare_out(path):
+    """Create the output directory; UsageError naming it when impossible."""
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f'cannot create output directory {path}: {exc.strerror}') from None
+    if not os.path.isdir(path):
+        raise UsageError(f'output path {path} is not a directory')
+    return path
+
+
+def load_params(path):
+    """Params from the planner YAML (`--params`), or the defaults."""
+    from friwalk_socnav.core.params import Params, load_params_yaml
+    if path is None:
+        return Params()
+    if not os.path.isfile(path):
+        raise UsageError(f'parameter file {path} does not exist')
+    try:
+        return load_params_yaml(path)
+    except ValueError as exc:   # ParameterError is a ValueError
+        msg = str(exc)
+        raise UsageError(msg if path in msg else f'{path}: {msg}') from None
+
+
+# Batch simulation, optionally on worker processes -------------------------------------------
+
+def _quiet_warnings():
+    """Silence numpy's warning on NaN rows (nobody present at a step) in the core metrics."""
+    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
+                            category=RuntimeWarning)
+
+
+def _simulate_metrics(task):
+    """Worker: metrics of one (scenario, params, dt) run. Top level, so spawn can pickle it."""
+    from friwalk_socnav.core.simulation import simulate
+    scenario, params, dt = task
+    return simulate(scenario, params, dt).metrics
+
+
+def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evaluate'):
+    """Simulate every method on every scenario: {method: [metrics per scenario]}.
+
+    Scenario order is kept whatever `jobs` is.
+
+    jobs > 1 uses a 'spawn' multiprocessing pool (safe on every platform); results come back
+    in task order (imap), so the output does not depend on scheduling.
+    """
+    from friwalk_socnav.core.simulation import with_method
+    tasks = [(sc, with_method(params, m), dt) for sc in scenarios for m in methods]
+    jobs = max(1, min(int(jobs), len(tasks)))
+    progress = Progress(len(tasks), label, unit=f'runs on {jobs} process'
+                        f"{'es' if jobs > 1 else ''}")
+    results = []
+    if jobs == 1:
+        for task in tasks:
+            results.append(_simulate_metrics(task))
+            progress.update(len(results))
+    else:
+        ctx = multiprocessing.get_context('spawn')
+        chunk = max(1, len(tasks) // (jobs * 8))
+        with ctx.Pool(jobs, initializer=_quiet_warnings) as pool:
+            for metrics in pool.imap(_simulate_metrics, tasks, chunksize=chunk):
+                results.append(metrics)
+                progress.update(len(results))
+    rate = len(scenarios) / progress.elapsed() if progress.elapsed() > 0 else float('inf')
+    progress.finish(f' ({rate:.1f} scenarios/s, {len(methods)} methods each)')
+    out = {m: [] for m in methods}
+    for k, metrics in enumerate(results):
+        out[methods[k % len(methods)]].append(metrics)
+    return out
+
+
+def results_document(scenarios, per_method, params, extra):
+    """Build the results.json content shared by compare and crowd (and peers)."""
+    from friwalk_socnav.core.metrics import summarize
+    doc = {
+        'package_version': package_version(),
+        'parameters': params.flat(),
+        'methods': {m: summarize(runs) for m, runs in per_method.items()},
+        'scenarios': [
+            {'name': sc.name, 'description': sc.description,
+             'methods': {m: per_method[m][k] for m in per_method}}
+            for k, sc in enumerate(scenarios)],
+    }
+    doc.update(extra)
+    return clean(doc)
+
+
+def _fmt(value, digits=4):
+    return '-' if value is None else f'{value:.{digits}f}'
+
+
+def table_markdown(doc, title, paper=None):
+    """Markdown table of the methods' summaries (with the paper's numbers if given)."""
+    lines = [f'# {title}', '']
+    head = '| method | runs | successes | collisions | path increase % | mean min distance m |'
+    rule = '|---|---|---|---|---|---|'
+    if paper:
+        head += ' paper: path increase % | paper: mean min distance m |'
+        rule += '---|---|'
+    lines += [head, rule]
+    for m, s in doc['methods'].items():
+        row = (f"| {METHOD_NAMES.get(m, m)} | {s['runs']} | {s['successes']} | "
+               f"{s['collisions']} | {_fmt(s['path_increase_pct_mean'])} | "
+               f"{_fmt(s['min_distance_mean'])} |")
+        if paper:
+            p = paper.get(m, {})
+            row += (f" {_fmt(p.get('path_increase_pct_mean'))} | "
+                    f"{_fmt(p.get('min_distance_mean'))} |")
+        lines.append(row)
+    return '\n'.join(lines) + '\n'
+
+
+def _comparison_plot(scenario, params, dt, path):
+    from friwalk_socnav import plots
+    from friwalk_socnav.core.simulation import simulate, with_method
+    runs = {m: simulate(scenario, with_method(params, m), dt) for m in METHODS}
+    plots.plot_comparison(runs, path, title=f'{scenario.name}: {scenario.description}')
+
+
+# Subcommands --------------------------------------------------------------------------------
+
+def cmd_compare(args):
+    """Table I protocol: every method on the same random scenarios."""
+    from friwalk_socnav.core.scenarios import PROTOCOL, random_scenarios
+    params = load_params(args.params)
+    out = prepare_out(args.out)
+    scenarios = random_scenarios(args.scenarios, args.seed)
+    per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
+                           label='evaluate compare')
+    doc = results_document(scenarios, per_method, params, {
+        'command': 'compare', 'seed': args.seed, 'n': args.scenarios, 'dt': args.dt,
+        'protocol': PROTOCOL, 'paper': PAPER_TABLE})
+    write_json(os.path.join(out, 'results.json'), doc)
+    title = (f'Table I protocol: {args.scenarios} random scenarios, seed {args.seed} '
+             f'(paper: 10 scenarios)')
+    with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
+        fh.write(table_markdown(doc, title, PAPER_TABLE))
+    _comparison_plot(scenarios[0], params, args.dt, os.path.join(out, 'comparison.png'))
+    sys.stdout.write(table_markdown(doc, title, PAPER_TABLE))
+    return 0
+
+
+def _scenario_listing(scenarios):
+    return ''.join(f'{name}: {sc.description}\n' for name, sc in scenarios.items())
+
+
+def cmd_scenario(args):
+    """One paper scenario with one method: metrics.json and a Fig. 3 style plot."""
+    from friwalk_socnav import plots
+    from friwalk_socnav.core.scenarios import paper_scenarios
+    from friwalk_socnav.core.simulation import simulate, with_method
+    scenarios = paper_scenarios()
+    if args.list:
+        sys.stdout.write(_scenario_listing(scenarios))
+        return 0
+    if args.name is None or args.name not in scenarios:
+        what = 'a scenario NAME is required' if args.name is None else \
+            f"unknown scenario '{args.name}'"
+        raise UsageError(f"{what}; available: {', '.join(scenarios)}")
+    params = with_method(load_params(args.params), args.method)
+    out = prepare_out(args.out)
+    scenario = scenarios[args.name]
+    run = simulate(scenario, params, args.dt)
+    doc = clean({
+        'command': 'scenario', 'scenario': scenario.name, 'description': scenario.description,
+        'method': args.method, 'dt': args.dt, 'package_version': package_version(),
+        'parameters': params.flat(), 'metrics': run.metrics, 'steps': int(len(run.t)),
+        'simulated_time': float(run.t[-1]) if len(run.t) else 0.0,
+        'inside_time_share': float(run.inside.mean()) if len(run.inside) else 0.0,
+    })
+    write_json(os.path.join(out, 'metrics.json'), doc)
+    plots.plot_run(run, os.path.join(out, 'scenario.png'), params)
+    m = run.metrics
+    sys.stdout.write(f"{scenario.name} ({args.method}): success {m['success']}, "
+                     f"path increase {_fmt(m['path_increase_pct'], 2)} %, min distance "
+                     f"{_fmt(m['min_distance'], 3)} m -> {out}\n")
+    return 0
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, 'rb') as fh:
+        for block in iter(lambda: fh.read(1 << 16), b''):
+            h.update(block)
+    return h.hexdigest()
+
+
+def cmd_crowd(args):
+    """Cross a replayed real crowd: every method on the same windows."""
+    from friwalk_socnav import datasets
+    params = load_params(args.params)
+    if not os.path.isfile(args.file):
+        raise UsageError(f'pedestrian file {args.file} does not exist')
+    peds = datasets.load_pedestrians(args.file)
+    source = os.path.basename(args.file)
+    scenarios = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)
+    out = prepare_out(args.out)
+    per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
+                           label='evaluate crowd')
+    doc = results_document(scenarios, per_method, params, {
+        'command': 'crowd', 'seed': args.seed, 'n': args.runs, 'dt': args.dt,
+        'protocol': datasets.CROWD_PROTOCOL,
+        'file': {'name': source, 'sha256': _sha256(args.file), 'pedestrians': len(peds)}})
+    write_json(os.path.join(out, 'results.json'), doc)
+    title = f'Crowd crossing: {source}, {args.runs} windows, seed {args.seed}'
+    with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
+        fh.write(table_markdown(doc, title))
+    _comparison_plot(scenarios[0], params, args.dt, os.path.join(out, 'comparison.png'))
+    sys.stdout.write(table_markdown(doc, title))
+    return 0
+
+
+# Argument parsing ---------------------------------------------------------------------------
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{value} must be >= 1')
+    return value
+
+
+def _seed(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'{value} must be >= 0')
+    return value
+
+
+def _step(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not (math.isfinite(value) and 0.0 < value <= 0.5):
+        raise argparse.ArgumentTypeError(f'{value} must be in (0, 0.5] s')
+    return value
+
+
+def _peers_module():
+    """
+    Import the peers subcommand module.
+
+    Returns (module, None) when friwalk_socnav.cli.peers provides add_arguments(parser) and
+    run(args), else (None, reason).
+    """
+    try:
+        from friwalk_socnav.cli import peers
+    except ImportError as exc:
+        return None, f'friwalk_socnav.cli.peers cannot be imported ({exc})'
+    if not (hasattr(peers, 'add_arguments') and hasattr(peers, 'run')):
+        return None, 'friwalk_socnav.cli.peers has no add_arguments()/run()'
+    return peers, None
+
+
+def build_parser():
+    """Build the argparse parser of `evaluate` (compare, scenario, crowd, peers)."""
+    common = _Parser(add_help=False)
+    common.add_argument('--params', metavar='FILE',
+                        help='planner parameter YAML (planner: ros__parameters:)')
+    common.add_argument('--dt', type=_step, default=0.02, help='simulation step [s] (0.02)')
+    common.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
+                        help='worker processes (default: number of CPUs)')
+    parser = _Parser(prog='evaluate', description=__doc__.split('\n\n')[0])
+    sub = parser.add_subparsers(dest='command', metavar='{compare,scenario,crowd,peers}',
+                                parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser('compare', parents=[common], help="the paper's Table I protocol")
+    p.add_argument('--scenarios', type=_positive_int, default=10, metavar='N',
+                   help='number of random scenarios (10)')
+    p.add_argument('--seed', type=_seed, default=0, metavar='S', help='random seed (0)')
+    p.add_argument('--out', default=os.path.join('out', 'compare'), metavar='DIR')
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser('scenario', parents=[common], help="one of the paper's scenarios")
+    p.add_argument('name', nargs='?', metavar='NAME')
+    p.add_argument('--method', choices=METHODS, default='proposed',
+                   help='controller (proposed); overrides the params file')
+    p.add_argument('--list', action='store_true', help='print the scenario names')
+    p.add_argument('--out', default=os.path.join('out', 'scenario'), metavar='DIR')
+    p.set_defaults(func=cmd_scenario)
+
+    p = sub.add_parser('crowd', parents=[common], help='cross a recorded ETH/UCY crowd')
+    p.add_argument('file', metavar='FILE', help='pedestrian file (frame_id ped_id x y)')
+    p.add_argument('--runs', type=_positive_int, default=10, metavar='N',
+                   help='number of windows (10)')
+    p.add_argument('--seed', type=_seed, default=0, metavar='S', help='random seed (0)')
+    p.add_argument('--out', default=os.path.join('out', 'crowd'), metavar='DIR')
+    p.set_defaults(func=cmd_crowd)
+
+    peers, reason = _peers_module()
+    p = sub.add_parser('peers', parents=[common], help='comparison with navground peers')
+    if peers is not None:
+        peers.add_arguments(p)
+        p.set_defaults(func=peers.run)
+    else:
+        p.add_argument('rest', nargs=argparse.REMAINDER)
+        p.set_defaults(func=lambda _args: _unavailable(reason))
+    return parser
+
+
+def _unavailable(reason):
+    raise UsageError(f'peers is not available: {reason}')
+
+
+def main(argv=None):
+    """Entry point; returns the exit status (0 ok, 2 bad input)."""
+    _quiet_warnings()
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from friwalk_socnav.datasets import DatasetError
+    try:
+        return int(args.func(args) or 0)
+    except (UsageError, DatasetError) as exc:
+        sys.stderr.write(f'evaluate {args.command}: error: {exc}\n')
+    except OSError as exc:
+        name = f' {exc.filename}' if exc.filename else ''
+        sys.stderr.write(f'evaluate {args.command}: error:{name} {exc.strerror or exc}\n')
+    except ValueError as exc:   # e.g. a human model the core rejects
+        sys.stderr.write(f'evaluate {args.command}: error: {exc}\n')
+    except KeyboardInterrupt:
+        sys.stderr.write(f'evaluate {args.command}: interrupted\n')
+        return 130
+    return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

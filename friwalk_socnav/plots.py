@@ -1,0 +1,228 @@
+"""Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
+
+- `plot_trajectories(...)`: the Fig. 3 layout from plain arrays (robot red, humans blue,
+  targets as stars, the robot's line dashed while it is inside a limit cycle, one oval drawn
+  at a representative moment; opinion z and attention u over time on the right). The ROS and
+  bag shells call this one directly with what they recorded.
+- `plot_run(run, path)`: the same for a core `simulation.Run`.
+- `plot_comparison(runs_by_method, path)`: the Fig. 4 layout, one panel per method on the
+  same scenario.
+
+All positions are world-frame metres, times seconds. Plotting stays out of the core.
+"""
+import math
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+import numpy as np  # noqa: E402
+
+from .core.oval import boundary, OvalShape  # noqa: E402
+from .core.params import Params  # noqa: E402
+
+ROBOT = 'tab:red'
+HUMAN = 'tab:blue'
+METHOD_TITLES = {'opinion': 'opinion dynamics', 'ovals': 'oval limit cycles',
+                 'proposed': 'proposed (opinion + ovals)'}
+
+
+def _segments(mask):
+    """(start, stop, value) of the runs of equal values in a boolean mask."""
+    mask = np.asarray(mask, dtype=bool)
+    if mask.size == 0:
+        return []
+    edges = np.flatnonzero(np.diff(mask.astype(int))) + 1
+    starts = np.concatenate(([0], edges))
+    stops = np.concatenate((edges, [mask.size]))
+    return [(int(a), int(b), bool(mask[a])) for a, b in zip(starts, stops)]
+
+
+def _draw_robot_path(ax, robot_xy, inside, label='robot'):
+    """Robot line: solid outside the limit cycles, dashed inside (segments share endpoints)."""
+    robot_xy = np.asarray(robot_xy, dtype=float)
+    if inside is None:
+        inside = np.zeros(len(robot_xy), dtype=bool)
+    first = True
+    for a, b, is_in in _segments(inside):
+        seg = robot_xy[a:min(b + 1, len(robot_xy))]
+        ax.plot(seg[:, 0], seg[:, 1], color=ROBOT, lw=1.8, ls='--' if is_in else '-',
+                label=label if first else None)
+        first = False
+    if len(robot_xy):
+        ax.plot(*robot_xy[0], 'o', color=ROBOT, ms=5)
+
+
+def _draw_humans(ax, humans_xy, human_goals=None, label='human'):
+    humans_xy = np.asarray(humans_xy, dtype=float).reshape(
+        (len(humans_xy), -1, 2)) if len(humans_xy) else np.zeros((0, 0, 2))
+    first = True
+    for i in range(humans_xy.shape[1]):
+        xy = humans_xy[:, i, :]
+        ok = np.isfinite(xy).all(axis=1)
+        if not ok.any():
+            continue
+        ax.plot(xy[:, 0], xy[:, 1], color=HUMAN, lw=1.2, label=label if first else None)
+        k = int(np.flatnonzero(ok)[0])
+        ax.plot(*xy[k], 'o', color=HUMAN, ms=4)
+        first = False
+    for g in human_goals or ():
+        if g is not None:
+            ax.plot(g[0], g[1], '*', color=HUMAN, ms=11)
+
+
+def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None, moment=None,
+             adjustable='datalim'):
+    """Draw the trajectory panel shared by both figures."""
+    _draw_humans(ax, humans_xy, human_goals)
+    _draw_robot_path(ax, robot_xy, inside)
+    if goal is not None:
+        ax.plot(goal[0], goal[1], '*', color=ROBOT, ms=14, label='target')
+    if oval is not None:
+        ax.plot(oval[0], oval[1], color='0.35', lw=1.0, ls=':', label='limit cycle')
+    if moment is not None and 0 <= moment < len(robot_xy):
+        ax.plot(*np.asarray(robot_xy)[moment], 's', color=ROBOT, ms=6, mfc='none')
+        hum = np.asarray(humans_xy, dtype=float)
+        if hum.size:
+            for xy in hum[moment].reshape(-1, 2):
+                if np.isfinite(xy).all():
+                    ax.plot(*xy, 's', color=HUMAN, ms=6, mfc='none')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_aspect('equal', adjustable=adjustable)
+    ax.grid(True, alpha=0.3)
+
+
+def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title='', oval=None,
+                      moment=None, human_goals=None):
+    """Write a Fig. 3 style figure to `path` (png, pdf, svg: by extension).
+
+    t: (T,) [s]; robot_xy: (T, 2) [m]; humans_xy: (T, N, 2) [m], NaN where absent;
+    inside: (T,) bool, the robot inside some limit cycle (its line is dashed there) or None;
+    z, u: (T,) opinion and attention (or None to leave the panels empty); goal: robot's target
+    (x, y) [m] or None; oval: (xs, ys) [m] of one limit cycle to draw (e.g. core
+    oval.boundary(...)) or None; moment: index into the arrays where the oval was taken (robot
+    and humans get a square marker there); human_goals: targets (x, y) of the humans, or None.
+    """
+    fig = plt.figure(figsize=(10.5, 4.8))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0), hspace=0.35, wspace=0.25)
+    ax = fig.add_subplot(grid[:, 0])
+    _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals, oval, moment)
+    ax.legend(loc='best', fontsize=8)
+    ax.set_title(title or 'trajectories')
+    t = np.asarray(t, dtype=float)
+    for row, (values, name) in enumerate(((z, 'opinion z'), (u, 'attention u'))):
+        sub = fig.add_subplot(grid[row, 1])
+        if values is not None and len(values):
+            sub.plot(t[:len(values)], values, color=ROBOT, lw=1.4)
+            if moment is not None and 0 <= moment < len(values):
+                sub.axvline(t[moment], color='0.5', lw=0.8, ls=':')
+        sub.set_ylabel(name)
+        sub.grid(True, alpha=0.3)
+        if row == 1:
+            sub.set_xlabel('t [s]')
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+    return path
+
+
+def representative_moment(robot_xy, humans_xy, inside):
+    """Index k and nearest human i for the oval drawing, or (None, None) with no human.
+
+    The moment of closest approach among the steps where the robot is inside a limit cycle
+    (all steps if it never is).
+    """
+    hum = np.asarray(humans_xy, dtype=float)
+    rob = np.asarray(robot_xy, dtype=float)
+    if hum.size == 0 or rob.size == 0:
+        return None, None
+    d = np.hypot(hum[..., 0] - rob[:, None, 0], hum[..., 1] - rob[:, None, 1])
+    d = np.where(np.isfinite(d), d, np.inf)
+    steps = np.flatnonzero(np.asarray(inside, dtype=bool)) if inside is not None else []
+    if len(steps) == 0:
+        steps = np.arange(len(rob))
+    closest = d[steps].min(axis=1)
+    if not np.isfinite(closest).any():
+        return None, None
+    k = int(steps[int(np.argmin(closest))])
+    return k, int(np.argmin(d[k]))
+
+
+def oval_at(robot_xy, human_xy, oval_params, u=None, u_max=None):
+    """Limit-cycle points (xs, ys) [m] of the oval around `human_xy` facing `robot_xy`.
+
+    The oval's axis is the human->robot direction. With oval_params.size_from_attention (the
+    two-agent mode) the size follows the attention u (SPEC 5).
+    """
+    b1 = None
+    if getattr(oval_params, 'size_from_attention', False) and u is not None and u_max:
+        frac = min(max(u / u_max, 0.0), 1.0)
+        b1 = oval_params.b1_min + (oval_params.b1_max - oval_params.b1_min) * frac
+    shape = OvalShape.from_params(oval_params, b1=b1)
+    yaw = math.atan2(robot_xy[1] - human_xy[1], robot_xy[0] - human_xy[0])
+    return boundary(human_xy[0], human_xy[1], yaw, shape)
+
+
+def _human_goals(scenario):
+    goals = []
+    if scenario is None:
+        return goals
+    if scenario.second_agent is not None:
+        goals.append(tuple(scenario.second_agent['goal']))
+    for h in scenario.humans:
+        goals.append(tuple(h['goal']) if 'goal' in h else None)
+    return goals
+
+
+def _run_params(run, params):
+    params = params if params is not None else Params()
+    if run.scenario is not None and run.scenario.second_agent is not None:
+        from dataclasses import replace
+        params = replace(params, oval=replace(params.oval, size_from_attention=True))
+    return params
+
+
+def plot_run(run, path, params=None, title=None):
+    """Write a Fig. 3 style figure of a core simulation.Run (params: default Params())."""
+    params = _run_params(run, params)
+    robot_xy, humans_xy = run.robot[:, :2], run.humans[..., :2]
+    k, i = representative_moment(robot_xy, humans_xy, run.inside)
+    oval = None
+    if k is not None:
+        oval = oval_at(robot_xy[k], humans_xy[k, i], params.oval, run.u[k],
+                       params.opinion.u_max)
+    name = run.scenario.name if run.scenario is not None else 'run'
+    return plot_trajectories(run.t, robot_xy, humans_xy, run.inside, run.z, run.u,
+                             run.scenario.goal if run.scenario is not None else None, path,
+                             title or f'{name} ({METHOD_TITLES.get(run.method, run.method)})',
+                             oval=oval, moment=k, human_goals=_human_goals(run.scenario))
+
+
+def plot_comparison(runs_by_method, path, title=None):
+    """Fig. 4 style: one trajectory panel per method ({method: Run}) on the same scenario."""
+    methods = list(runs_by_method)
+    fig, axes = plt.subplots(1, max(len(methods), 1), figsize=(4.6 * max(len(methods), 1), 4.4),
+                             squeeze=False)
+    limits = []
+    for ax, m in zip(axes[0], methods):
+        run = runs_by_method[m]
+        _draw_xy(ax, run.robot[:, :2], run.humans[..., :2], run.inside, run.scenario.goal,
+                 _human_goals(run.scenario), adjustable='box')
+        limits.append((ax.get_xlim(), ax.get_ylim()))
+    if limits:
+        xlim = (min(a[0][0] for a in limits), max(a[0][1] for a in limits))
+        ylim = (min(a[1][0] for a in limits), max(a[1][1] for a in limits))
+        for ax in axes[0][:len(methods)]:
+            ax.set_xlim(*xlim)
+            ax.set_ylim(*ylim)
+    for ax, m in zip(axes[0], methods):
+        run = runs_by_method[m]
+        met = run.metrics
+        ax.set_title(f'{METHOD_TITLES.get(m, m)}\n'
+                     f"path {met['path_increase_pct']:+.2f} %, min dist "
+                     f"{met['min_distance']:.2f} m", fontsize=9)
+    axes[0][0].legend(loc='best', fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10, y=1.04)
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+    return path
