@@ -21,9 +21,10 @@ VPY := $(VENV)/bin/python
 # /opt/ros/jazzy), .venv is made from that same interpreter with --system-site-packages and the
 # ROS wheels are not installed. Otherwise (CI, a fresh machine) rclpy and the message packages
 # come as pinned pip wheels (requirements-ros-wheels.txt) into a Python 3.11 venv.
+SYSTEM_ROS_PREFIX ?= /opt/ros/jazzy
 ifeq ($(ROS_DISTRO),jazzy)
 SYSTEM_ROS_PY := $(shell for p in /usr/bin/python3 python3; do \
-  if $$p -c 'import sys, rclpy; sys.exit(not rclpy.__file__.startswith("/opt/ros/jazzy/"))' \
+  if $$p -c 'import sys, rclpy; sys.exit(not rclpy.__file__.startswith("$(SYSTEM_ROS_PREFIX)/"))' \
   >/dev/null 2>&1; then command -v $$p; break; fi; done)
 endif
 ifneq ($(SYSTEM_ROS_PY),)
