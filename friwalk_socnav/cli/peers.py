@@ -1,0 +1,201 @@
+"""`evaluate peers`: our three methods beside navground's ORCA, HL, HRVO and SocialForce.
+
+    evaluate peers --scenarios N --seed S --out DIR [--crowd FILE --runs M]
+
+The scenarios are those of `evaluate compare` (core.scenarios.random_scenarios(N, S)) and,
+with --crowd, the windows of `evaluate crowd FILE --runs M --seed S` (datasets.crowd_scenarios).
+Every method drives the robot in the same closed loop (core.simulation.simulate): the humans
+move exactly as in `compare` / `crowd`, the FriWalk's kinematic limits, the goal test and the
+metrics are the same; a navground behaviour only replaces the controller
+(navground_plugin.driver.NavgroundController: Ahead kinematics at the FriWalk's v_max and
+omega_max, the robot and each human a disc of 0.3 m).
+
+Writes DIR/results.json (the `compare` shape: a key per method, `orca`, `hl`, `hrvo`,
+`social_force` beside `opinion`, `ovals`, `proposed`), DIR/table.md and DIR/comparison.png (the
+first scenario, one panel per method); with --crowd the same three files in DIR/crowd/.
+navground is an optional extra (`pip install friwalk_socnav[navground]`): without it this
+subcommand exits with status 2 and says so.
+"""
+import multiprocessing
+import os
+import sys
+
+from friwalk_socnav.cli.evaluate import (
+    _positive_int, _seed, _sha256, load_params, METHOD_NAMES, METHODS, prepare_out,
+    results_document, UsageError, write_json)
+from friwalk_socnav.cli.progress import Progress
+
+# result key -> navground behaviour type (the same table as navground_plugin.driver, kept here
+# so that --help and the error message work without navground)
+PEERS = ('orca', 'hl', 'hrvo', 'social_force')
+PEER_NAMES = {'orca': 'ORCA (navground)', 'hl': 'HL, human-like (navground)',
+              'hrvo': 'HRVO (navground)', 'social_force': 'SocialForce (navground)'}
+ALL_METHODS = tuple(METHODS) + PEERS
+
+
+def add_arguments(parser):
+    """The options of `evaluate peers` (the common --params, --dt, --jobs come from evaluate)."""
+    parser.add_argument('--scenarios', type=_positive_int, default=10, metavar='N',
+                        help='number of random scenarios of the Table I protocol (10)')
+    parser.add_argument('--seed', type=_seed, default=0, metavar='S',
+                        help='random seed, for the scenarios and the crowd windows (0)')
+    parser.add_argument('--crowd', metavar='FILE',
+                        help='also the crowd windows of `evaluate crowd FILE` (ETH/UCY file)')
+    parser.add_argument('--runs', type=_positive_int, default=10, metavar='M',
+                        help='number of crowd windows with --crowd (10)')
+    parser.add_argument('--out', default=os.path.join('out', 'peers'), metavar='DIR')
+
+
+def _require_navground():
+    try:
+        import navground.core  # noqa: F401
+    except ImportError as exc:
+        raise UsageError(f'navground is not installed ({exc}); install the optional extra: '
+                         "pip install 'friwalk_socnav[navground]'") from None
+
+
+def make_driver(method, params):
+    """The controller object for `method` (ours or a navground peer), or None for ours.
+
+    None means: let simulate() build the core controller from params (with_method).
+    """
+    if method in PEERS:
+        from friwalk_socnav.navground_plugin.driver import NavgroundController
+        return NavgroundController(method, params)
+    if method not in METHODS:
+        raise UsageError(f"unknown method '{method}'; known: {', '.join(ALL_METHODS)}")
+    return None
+
+
+def simulate_method(scenario, params, method, dt):
+    """One run (core.simulation.Run) of `scenario` with `method` in the shared closed loop."""
+    from friwalk_socnav.core.simulation import simulate, with_method
+    driver = make_driver(method, params)
+    if driver is None:
+        return simulate(scenario, with_method(params, method), dt)
+    return simulate(scenario, params, dt, controller=driver)
+
+
+def _metrics_task(task):
+    """Worker: metrics of one (scenario, params, method, dt). Top level, so spawn can pickle it."""
+    import warnings
+    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
+                            category=RuntimeWarning)
+    scenario, params, method, dt = task
+    return simulate_method(scenario, params, method, dt).metrics
+
+
+def run_all(scenarios, params, methods=ALL_METHODS, dt=0.02, jobs=1, label='evaluate peers'):
+    """{method: [metrics per scenario]} in scenario order, for every method, whatever `jobs`.
+
+    Every method gets the very same list of scenarios (the same Scenario objects).
+    """
+    tasks = [(sc, params, m, dt) for sc in scenarios for m in methods]
+    jobs = max(1, min(int(jobs), len(tasks)))
+    progress = Progress(len(tasks), label, unit=f'runs on {jobs} process'
+                        f"{'es' if jobs > 1 else ''}")
+    results = []
+    if jobs == 1:
+        for task in tasks:
+            results.append(_metrics_task(task))
+            progress.update(len(results))
+    else:
+        ctx = multiprocessing.get_context('spawn')
+        chunk = max(1, len(tasks) // (jobs * 8))
+        with ctx.Pool(jobs) as pool:
+            for metrics in pool.imap(_metrics_task, tasks, chunksize=chunk):
+                results.append(metrics)
+                progress.update(len(results))
+    progress.finish(f' ({len(scenarios)} scenarios, {len(methods)} methods each)')
+    out = {m: [] for m in methods}
+    for k, metrics in enumerate(results):
+        out[methods[k % len(methods)]].append(metrics)
+    return out
+
+
+def _fmt(value, digits=3):
+    return '-' if value is None else f'{value:.{digits}f}'
+
+
+def peers_table(doc, title):
+    """Markdown table of every method's summary, ours first, then the navground peers."""
+    lines = [f'### {title}', '',
+             '| method | runs | successes | collisions | path increase % | '
+             'mean min distance m | min distance m | mean time to goal s | '
+             'personal-zone time % |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for m, s in doc['methods'].items():
+        share = s.get('personal_time_share_mean')
+        lines.append(
+            f"| {PEER_NAMES.get(m, METHOD_NAMES.get(m, m))} | {s['runs']} | {s['successes']} | "
+            f"{s['collisions']} | {_fmt(s['path_increase_pct_mean'], 2)} | "
+            f"{_fmt(s['min_distance_mean'])} | {_fmt(s['min_distance_min'])} | "
+            f"{_fmt(s['time_to_goal_mean'], 1)} | "
+            f"{_fmt(None if share is None else 100.0 * share, 1)} |")
+    return '\n'.join(lines) + '\n'
+
+
+def comparison_plot(scenario, params, dt, path, methods=ALL_METHODS):
+    """One panel per method on `scenario` (plots.plot_comparison)."""
+    from friwalk_socnav import plots
+    runs = {m: simulate_method(scenario, params, m, dt) for m in methods}
+    plots.plot_comparison(runs, path, title=f'{scenario.name}: {scenario.description}')
+    return path
+
+
+def _evaluate_set(scenarios, params, args, out, extra, title, label):
+    per_method = run_all(scenarios, params, ALL_METHODS, args.dt, args.jobs, label=label)
+    doc = results_document(scenarios, per_method, params, dict(
+        extra, command='peers', seed=args.seed, dt=args.dt, methods_order=list(ALL_METHODS),
+        peers={m: PEER_NAMES[m] for m in PEERS}, navground_version=_navground_version()))
+    write_json(os.path.join(out, 'results.json'), doc)
+    table = peers_table(doc, title)
+    with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
+        fh.write(table)
+    comparison_plot(scenarios[0], params, args.dt, os.path.join(out, 'comparison.png'))
+    return table
+
+
+def _navground_version():
+    from importlib import metadata
+    try:
+        return metadata.version('navground')
+    except metadata.PackageNotFoundError:
+        return 'unknown'
+
+
+def run(args):
+    """`evaluate peers`: returns the exit status; UsageError for bad input (exit 2)."""
+    from friwalk_socnav.core.scenarios import PROTOCOL, random_scenarios
+    _require_navground()
+    params = load_params(args.params)
+    if args.crowd is not None and not os.path.isfile(args.crowd):
+        raise UsageError(f'pedestrian file {args.crowd} does not exist')
+    out = prepare_out(args.out)
+    scenarios = random_scenarios(args.scenarios, args.seed)
+    table = _evaluate_set(
+        scenarios, params, args, out, {'n': args.scenarios, 'protocol': PROTOCOL},
+        f'Peers, Table I protocol: {args.scenarios} random scenarios, seed {args.seed}',
+        'evaluate peers (compare set)')
+    tables = [table]
+    if args.crowd is not None:
+        from friwalk_socnav import datasets
+        peds = datasets.load_pedestrians(args.crowd)
+        source = os.path.basename(args.crowd)
+        windows = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)
+        tables.append(_evaluate_set(
+            windows, params, args, prepare_out(os.path.join(out, 'crowd')),
+            {'n': args.runs, 'protocol': datasets.CROWD_PROTOCOL,
+             'file': {'name': source, 'sha256': _sha256(args.crowd),
+                      'pedestrians': len(peds)}},
+            f'Peers, crowd crossing: {source}, {args.runs} windows, seed {args.seed}',
+            'evaluate peers (crowd windows)'))
+        with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
+            fh.write('\n'.join(tables))
+    sys.stdout.write('\n'.join(tables))
+    return 0
+
+
+def run_peers(args):
+    """Alias of run(args) (the name used in the design notes)."""
+    return run(args)
