@@ -1,0 +1,83 @@
+"""Small shell helpers shared by the nodes: throttled warnings, parameter reads, main loop."""
+import signal
+import sys
+import threading
+import time
+
+from rclpy.exceptions import ParameterUninitializedException
+
+
+class Throttle:
+    """Log each kind of warning at most once per `period` [s] (wall time), counting the rest."""
+
+    def __init__(self, logger, period=2.0):
+        """Warnings go to `logger`, at most one per key and period [s]."""
+        self.logger, self.period = logger, period
+        self._last, self._suppressed = {}, {}
+        self.counts = {}
+
+    def warn(self, key, text):
+        """Warn about `key`: now if the last one is older than the period, else count it."""
+        now = time.monotonic()
+        self.counts[key] = self.counts.get(key, 0) + 1
+        last = self._last.get(key)
+        if last is not None and now - last < self.period:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return False
+        n = self._suppressed.pop(key, 0)
+        self._last[key] = now
+        self.logger.warning(text + (f' ({n} more like this since the last warning)' if n else ''))
+        return True
+
+
+def string_list(node, name):
+    """A declared STRING_ARRAY parameter's value, [] when it was never set."""
+    try:
+        value = node.get_parameter(name).value
+    except ParameterUninitializedException:
+        return []
+    return list(value or [])
+
+
+def run(make_node, args=None, on_stop=None, flush=0.3):
+    """Init rclpy, build the node, spin until SIGINT/SIGTERM or node.done, then clean up.
+
+    rclpy's own signal handlers are off so that the node can still publish after the signal
+    (the planner's last zero command). make_node() raising ValueError (a configuration error)
+    prints the message and exits with code 2. Returns the process exit code.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+
+    def handler(signum, _frame):
+        stop.set()
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    node, code = None, 0
+    try:
+        try:
+            node = make_node()
+        except ValueError as exc:
+            print(f'error: {exc}', file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and not getattr(node, 'done', False) and rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+        code = getattr(node, 'exit_code', 0)
+        if on_stop is not None:
+            on_stop(node)
+        elif hasattr(node, 'shutdown'):
+            node.shutdown()
+        end = time.monotonic() + flush
+        while time.monotonic() < end and rclpy.ok():
+            executor.spin_once(timeout_sec=0.02)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in old.items():
+            signal.signal(s, h)
+    return code
