@@ -21,7 +21,7 @@ import os
 import sys
 
 from friwalk_socnav.cli.evaluate import (
-    _positive_int, _seed, _sha256, load_params, METHOD_NAMES, METHODS, prepare_out,
+    _positive_int, _seed, _sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE, prepare_out,
     results_document, UsageError, write_json)
 from friwalk_socnav.cli.progress import Progress
 
@@ -34,7 +34,7 @@ ALL_METHODS = tuple(METHODS) + PEERS
 
 
 def add_arguments(parser):
-    """The options of `evaluate peers` (the common --params, --dt, --jobs come from evaluate)."""
+    """Add the options of `evaluate peers` (evaluate adds the common --params, --dt, --jobs)."""
     parser.add_argument('--scenarios', type=_positive_int, default=10, metavar='N',
                         help='number of random scenarios of the Table I protocol (10)')
     parser.add_argument('--seed', type=_seed, default=0, metavar='S',
@@ -55,7 +55,7 @@ def _require_navground():
 
 
 def make_driver(method, params):
-    """The controller object for `method` (ours or a navground peer), or None for ours.
+    """Return the controller object for `method` (a navground peer), or None for ours.
 
     None means: let simulate() build the core controller from params (with_method).
     """
@@ -86,7 +86,7 @@ def _metrics_task(task):
 
 
 def run_all(scenarios, params, methods=ALL_METHODS, dt=0.02, jobs=1, label='evaluate peers'):
-    """{method: [metrics per scenario]} in scenario order, for every method, whatever `jobs`.
+    """Run every method on every scenario: {method: [metrics per scenario]}, scenario order.
 
     Every method gets the very same list of scenarios (the same Scenario objects).
     """
@@ -131,7 +131,7 @@ def peers_table(doc, title):
             f"{s['collisions']} | {_fmt(s['path_increase_pct_mean'], 2)} | "
             f"{_fmt(s['min_distance_mean'])} | {_fmt(s['min_distance_min'])} | "
             f"{_fmt(s['time_to_goal_mean'], 1)} | "
-            f"{_fmt(None if share is None else 100.0 * share, 1)} |")
+            f'{_fmt(None if share is None else 100.0 * share, 1)} |')
     return '\n'.join(lines) + '\n'
 
 
@@ -174,7 +174,8 @@ def run(args):
     out = prepare_out(args.out)
     scenarios = random_scenarios(args.scenarios, args.seed)
     table = _evaluate_set(
-        scenarios, params, args, out, {'n': args.scenarios, 'protocol': PROTOCOL},
+        scenarios, params, args, out,
+        {'n': args.scenarios, 'protocol': PROTOCOL, 'paper': PAPER_TABLE},
         f'Peers, Table I protocol: {args.scenarios} random scenarios, seed {args.seed}',
         'evaluate peers (compare set)')
     tables = [table]

@@ -23,7 +23,7 @@ import types
 import navground.core as nav
 
 from ..core.controller import make_controller
-from ..core.params import _check_field, parameter_index, Params, ParameterError
+from ..core.params import _check_field, parameter_index, ParameterError, Params
 from ..core.types import BodyState
 
 HEADING_SPEED = 0.05   # m/s: slower neighbours keep their last heading
@@ -43,7 +43,7 @@ def _description(f):
 
 
 def _make_property(name, f):
-    """A registered navground property for the core parameter `name` (dataclass field f)."""
+    """Make the registered navground property of core parameter `name` (dataclass field f)."""
     def getter(self):
         return self._values[name]
 
@@ -85,11 +85,11 @@ class _FriWalkMixin:
         self.last_internals = None
 
     def get_environment_state(self):
-        """The geometric state (neighbours, obstacles) navground fills in before each step."""
+        """Return the geometric state (neighbours, obstacles) navground fills in each step."""
         return self._state
 
     def params(self):
-        """The validated core Params of this behaviour (raises ParameterError if inconsistent)."""
+        """Return the validated core Params of this behaviour (ParameterError if inconsistent)."""
         values = dict(self._values, method=self.method)
         return Params().with_values(values)
 

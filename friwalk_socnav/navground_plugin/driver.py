@@ -61,7 +61,7 @@ class NavgroundController:
         self.reset()
 
     def reset(self):
-        """A fresh behaviour (navground behaviours keep some state, e.g. HL's last speeds)."""
+        """Start a fresh behaviour (navground behaviours keep some state, e.g. HL's speeds)."""
         c = self.params.controller
         b = nav.Behavior.make_type(self.behavior_type)
         b.kinematics = nav.kinematics.AheadKinematics(c.v_max, c.omega_max)
@@ -75,7 +75,7 @@ class NavgroundController:
         self.steering = 0.0
 
     def copy(self):
-        """An independent controller with the same settings (navground state starts afresh)."""
+        """Return an independent controller with the same settings (navground state afresh)."""
         return NavgroundController(self.method, self.params, self.robot_radius,
                                    self.human_radius, self.horizon)
 
