@@ -128,54 +128,66 @@ def _window_track(ped, t0, t1):
     return t, x, y
 
 
-def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
-    """One robot crossing of a recorded crowd, drawn with numpy Generator `rng`.
+def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL):
+    """
+    Build the crowd window starting at t0 [s] with crossing direction phi [rad].
 
-    A start time t0 is drawn uniformly in [first, last - duration] of the recording and a
-    crossing direction phi uniformly in [-pi, pi). The robot's straight path of length
-    path_length [m] (start c - L/2 dir, goal c + L/2 dir, heading phi) goes through the
-    centroid c of the pedestrians present at the window's middle t0 + duration / 2. Humans:
-    every pedestrian annotated in [t0, t0 + duration], replayed with times shifted so the window
-    starts at 0 (a pedestrian annotated at a single instant of the window is dropped).
-    A window is excluded, and redrawn from the same generator, when fewer than
-    min_present_at_middle pedestrians are present at its middle or when a pedestrian present at
-    t = 0 is within min_start_clearance [m] of the robot's start. Raises DatasetError after
-    max_draws excluded windows in a row, or when the recording is shorter than the window.
+    Returns the Scenario, or None when the window is excluded (see crowd_window). The robot's
+    straight path of length path_length [m] (start c - L/2 dir, goal c + L/2 dir, heading phi)
+    goes through the centroid c of the pedestrians present at the window's middle
+    t0 + duration / 2. Humans: every pedestrian annotated in [t0, t0 + duration], replayed with
+    times shifted so the window starts at 0 (one annotated at a single instant is dropped).
     """
     from .core.simulation import Scenario
+    p = protocol
+    half = 0.5 * p['path_length']
+    t1, mid = t0 + p['duration'], t0 + 0.5 * p['duration']
+    at_mid = [q.position(mid) for q in pedestrians if q.present(mid)]
+    if len(at_mid) < p['min_present_at_middle']:
+        return None
+    cx = sum(a for a, _ in at_mid) / len(at_mid)
+    cy = sum(b for _, b in at_mid) / len(at_mid)
+    dx, dy = math.cos(phi), math.sin(phi)
+    sx, sy = cx - half * dx, cy - half * dy
+    if any(math.hypot(a - sx, b - sy) < p['min_start_clearance']
+           for a, b in (q.position(t0) for q in pedestrians if q.present(t0))):
+        return None
+    humans = []
+    for q in pedestrians:
+        track = _window_track(q, t0, t1)
+        if track is not None:
+            t, x, y = track
+            humans.append({'model': 'replay', 'name': f'ped_{q.ped_id}',
+                           't': [v - t0 for v in t], 'x': x, 'y': y})
+    return Scenario(f'crowd_{index:04d}', (sx, sy, phi), (cx + half * dx, cy + half * dy),
+                    humans, p['duration'],
+                    description=f'{source}: t0={t0:.2f} s, direction '
+                                f'{math.degrees(phi):+.1f} deg, {len(humans)} pedestrians, '
+                                f'{len(at_mid)} at the middle')
+
+
+def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
+    """
+    Draw one robot crossing of a recorded crowd with numpy Generator `rng`.
+
+    A start time t0 is drawn uniformly in [first, last - duration] of the recording and a
+    crossing direction phi uniformly in [-pi, pi); the window is built by window_at. A window
+    is excluded, and redrawn from the same generator, when fewer than min_present_at_middle
+    pedestrians are present at its middle or when a pedestrian present at t = 0 is within
+    min_start_clearance [m] of the robot's start. Raises DatasetError after max_draws excluded
+    windows in a row, or when the recording is shorter than the window.
+    """
     p = protocol
     first, last = time_span(pedestrians)
     if last - first < p['duration']:
         raise DatasetError(f'{source or "recording"}: spans {last - first:.1f} s, shorter than '
                            f"the {p['duration']:.0f} s window")
-    half = 0.5 * p['path_length']
     for _ in range(p['max_draws']):
         t0 = float(rng.uniform(first, last - p['duration']))
         phi = float(rng.uniform(-math.pi, math.pi))
-        t1, mid = t0 + p['duration'], t0 + 0.5 * p['duration']
-        at_mid = [q.position(mid) for q in pedestrians if q.present(mid)]
-        if len(at_mid) < p['min_present_at_middle']:
-            continue
-        cx = sum(a for a, _ in at_mid) / len(at_mid)
-        cy = sum(b for _, b in at_mid) / len(at_mid)
-        dx, dy = math.cos(phi), math.sin(phi)
-        sx, sy = cx - half * dx, cy - half * dy
-        blocked = any(math.hypot(a - sx, b - sy) < p['min_start_clearance']
-                      for a, b in (q.position(t0) for q in pedestrians if q.present(t0)))
-        if blocked:
-            continue
-        humans = []
-        for q in pedestrians:
-            track = _window_track(q, t0, t1)
-            if track is not None:
-                t, x, y = track
-                humans.append({'model': 'replay', 'name': f'ped_{q.ped_id}',
-                               't': [v - t0 for v in t], 'x': x, 'y': y})
-        return Scenario(f'crowd_{index:04d}', (sx, sy, phi), (cx + half * dx, cy + half * dy),
-                        humans, p['duration'],
-                        description=f'{source}: t0={t0:.2f} s, direction '
-                                    f'{math.degrees(phi):+.1f} deg, {len(humans)} pedestrians, '
-                                    f'{len(at_mid)} at the middle')
+        scenario = window_at(pedestrians, t0, phi, index, source, protocol)
+        if scenario is not None:
+            return scenario
     raise DatasetError(f"{source or 'recording'}: no valid window in {p['max_draws']} draws "
                        f'(need >= {p["min_present_at_middle"]} pedestrians at the middle and a '
                        f'clear start)')

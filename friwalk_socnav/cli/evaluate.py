@@ -404,6 +404,11 @@ def _unavailable(reason):
     raise UsageError(f'peers is not available: {reason}')
 
 
+def _one_line(text):
+    """Collapse a (possibly multi-line, e.g. YAML parser) message onto one line."""
+    return ' '.join(str(text).split())
+
+
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
     _quiet_warnings()
@@ -413,15 +418,16 @@ def main(argv=None):
     try:
         return int(args.func(args) or 0)
     except (UsageError, DatasetError) as exc:
-        sys.stderr.write(f'evaluate {args.command}: error: {exc}\n')
+        message = exc
     except OSError as exc:
-        name = f' {exc.filename}' if exc.filename else ''
-        sys.stderr.write(f'evaluate {args.command}: error:{name} {exc.strerror or exc}\n')
+        name = f'{exc.filename}: ' if exc.filename else ''
+        message = f'{name}{exc.strerror or exc}'
     except ValueError as exc:   # e.g. a human model the core rejects
-        sys.stderr.write(f'evaluate {args.command}: error: {exc}\n')
+        message = exc
     except KeyboardInterrupt:
         sys.stderr.write(f'evaluate {args.command}: interrupted\n')
         return 130
+    sys.stderr.write(f'evaluate {args.command}: error: {_one_line(message)}\n')
     return 2
 
 
