@@ -342,3 +342,24 @@ def test_evaluate_peers_bad_input_exits_2_naming_it(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         evaluate.main(['peers', '--scenarios', '0'])
     assert exc.value.code == 2
+
+
+# Per-step compute time beside ORCA and HL (benchmark's peers_step_us) -------------------------
+
+def test_peer_step_times_cover_1_10_100_neighbours_on_the_same_states():
+    _navground()
+    from friwalk_socnav.navground_plugin.timing import (format_peer_times, peer_step_times,
+                                                        random_states)
+    a, b = random_states(10, 3, 5), random_states(10, 3, 5)
+    assert a == b and len(a) == 3 and all(len(h) == 10 for _, h, _ in a)
+    doc = peer_step_times(counts=(1, 10, 100), states=3, repeats=3, seed=1)
+    assert list(doc['neighbours']) == ['1', '10', '100']
+    for row in doc['neighbours'].values():
+        for key in ('proposed', 'orca', 'hl'):
+            assert row[key] > 0.0
+        assert row['ratio_proposed_over_orca'] == pytest.approx(row['proposed'] / row['orca'])
+        assert row['ratio_proposed_over_hl'] == pytest.approx(row['proposed'] / row['hl'])
+    # one vortex per human in the oval: our step costs grow with the crowd
+    assert doc['neighbours']['100']['proposed'] > doc['neighbours']['1']['proposed']
+    table = format_peer_times(doc)
+    assert table.count('\n') == 5 and '| 100 |' in table

@@ -1,0 +1,114 @@
+"""Per-step compute time of our controller beside navground's ORCA and HL, on the same states.
+
+`peer_step_times()` draws, for each neighbour count, `states` random situations (seeded: a
+robot heading for its goal 6 m ahead, the neighbours uniformly in a 4 m disc in front of it
+with walking velocities) and times, interleaved in the same run so that the machine's load
+hits every method alike:
+- ours: `Controller.step(robot, humans, goal, dt)` of the core (the proposed method by
+  default), core BodyStates in, Command out;
+- navground: `Behavior.compute_cmd(dt)` of ORCA and HL with the same robot, target and
+  neighbours already set as navground objects (that conversion is not timed; navground's own
+  C++ does the rest), Ahead kinematics at the FriWalk's limits, as in `evaluate peers`.
+The result is the median over states of the mean time of `repeats` calls [microseconds], and
+the ratios ours / peer (> 1: ours is slower).
+"""
+import math
+import time
+
+import navground.core as nav
+import numpy as np
+
+from .driver import HUMAN_RADIUS, ROBOT_RADIUS
+from ..core.controller import make_controller
+from ..core.params import Params
+from ..core.simulation import with_method
+from ..core.types import BodyState
+
+PEERS_TIMED = {'orca': 'ORCA', 'hl': 'HL'}
+
+
+def random_states(n, count, seed):
+    """`count` (robot, humans, goal) situations with `n` humans each (world frame, SI)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        robot = BodyState(0.0, 0.0, float(rng.uniform(-0.2, 0.2)), 0.5, 0.0)
+        humans = []
+        for _ in range(n):
+            r, a = 4.0 * math.sqrt(rng.uniform()), rng.uniform(-math.pi, math.pi)
+            x, y = 2.5 + r * math.cos(a), r * math.sin(a)
+            heading, speed = rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.2)
+            humans.append(BodyState(x, y, heading, speed * math.cos(heading),
+                                    speed * math.sin(heading)))
+        out.append((robot, humans, (6.0, 0.0)))
+    return out
+
+
+def _navground_behavior(kind, params, robot, humans, goal):
+    c = params.controller
+    b = nav.Behavior.make_type(kind)
+    b.kinematics = nav.kinematics.AheadKinematics(c.v_max, c.omega_max)
+    b.radius = ROBOT_RADIUS
+    b.optimal_speed = c.v_max
+    b.horizon = 5.0
+    b.target = nav.Target.Point(goal, c.goal_tolerance)
+    b.pose = nav.Pose2((robot.x, robot.y), robot.yaw)
+    b.twist = nav.Twist2((robot.vx, robot.vy), 0.0, frame=nav.Frame.absolute)
+    b.environment_state.neighbors = [
+        nav.Neighbor((h.x, h.y), HUMAN_RADIUS, (h.vx, h.vy), k + 1)
+        for k, h in enumerate(humans)]
+    return b
+
+
+def _mean_us(fn, repeats):
+    t0 = time.perf_counter_ns()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter_ns() - t0) / repeats / 1000.0
+
+
+def peer_step_times(counts=(1, 10, 100), states=20, repeats=20, seed=0, params=None,
+                    method='proposed', dt=0.02):
+    """{'neighbours': {n: {method: us, peer: us, ..., 'ratio_<method>_over_<peer>': x}}, ...}.
+
+    Times in microseconds per control step (median over the states of the mean of `repeats`
+    calls); methods interleaved state by state in the same run.
+    """
+    params = with_method(params if params is not None else Params(), method)
+    result = {}
+    for n in counts:
+        samples = {m: [] for m in (method, *PEERS_TIMED)}
+        for robot, humans, goal in random_states(n, states, seed + n):
+            ctrl = make_controller(params)
+            ctrl.step(robot, humans, goal, dt)     # warm up (caches, first-call costs)
+            samples[method].append(_mean_us(
+                lambda: ctrl.step(robot, humans, goal, dt), repeats))
+            for key, kind in PEERS_TIMED.items():
+                b = _navground_behavior(kind, params, robot, humans, goal)
+                b.compute_cmd(dt)
+                samples[key].append(_mean_us(lambda: b.compute_cmd(dt), repeats))
+        row = {m: float(np.median(v)) for m, v in samples.items()}
+        for key in PEERS_TIMED:
+            row[f'ratio_{method}_over_{key}'] = row[method] / row[key] if row[key] > 0 else None
+        result[str(n)] = row
+    return {'neighbours': result, 'method': method, 'states': states, 'repeats': repeats,
+            'seed': seed, 'unit': 'us per step', 'navground_version': _version()}
+
+
+def _version():
+    from importlib import metadata
+    try:
+        return metadata.version('navground')
+    except metadata.PackageNotFoundError:
+        return 'unknown'
+
+
+def format_peer_times(doc):
+    """Markdown table of peer_step_times() output, with the ratios."""
+    m = doc['method']
+    lines = [f'| neighbours | {m} us | ORCA us | HL us | {m} / ORCA | {m} / HL |',
+             '|---|---|---|---|---|---|']
+    for n, row in doc['neighbours'].items():
+        lines.append(f"| {n} | {row[m]:.1f} | {row['orca']:.1f} | {row['hl']:.1f} | "
+                     f"{row[f'ratio_{m}_over_orca']:.1f}x | {row[f'ratio_{m}_over_hl']:.1f}x |")
+    return '\n'.join(lines) + '\n'
