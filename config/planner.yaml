@@ -1,2 +1,73 @@
+# Parameters of the `planner` node (ros2 run friwalk_socnav planner --ros-args
+#   --params-file config/planner.yaml). Core values: the paper's where it gives them
+# (SPEC 1-3), the package defaults otherwise; units in brackets.
 planner:
-  ros__parameters: {}
+  ros__parameters:
+    # --- mocap input (vrpn_mocap: /vrpn_mocap/<body>/pose, frame world, best effort)
+    robot_body: friwalk
+    robot_topic: ''             # '' = <mocap_prefix>/<robot_body>/pose
+    mocap_prefix: /vrpn_mocap
+    # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
+    # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)
+    frame_id: world
+    mocap_qos: sensor_data       # or reliable
+    # --- control
+    rate_hz: 50.0                # [Hz]
+    trigger: timer               # timer | pose
+    # goal_x: 2.0                # [m]; unset: the goal comes from goal_pose
+    # goal_y: 0.0                # [m]
+    stamped: true                # cmd_vel as TwistStamped (false: Twist)
+    base_frame: base_link
+    stale_timeout: 0.2           # [s]
+    human_timeout: 1.0           # [s]
+    max_dt: 0.2                  # [s]
+    warn_period: 2.0             # [s]
+    marker_rate_hz: 10.0         # [Hz]
+    # --- opinion and attention (SPEC 1)
+    d_r: 1.5  # opinion damping d_r [1/s]
+    alpha_r: 100.0  # opinion self-reinforcement alpha_r
+    gamma_r: 100.0  # weight gamma_r of the human's perceived opinion z_hat
+    b_r: 0.0  # opinion bias b_r (> 0 favours passing by moving left)
+    u_min: 0.0  # minimum (resting) attention u_min
+    u_max: 1.5  # maximum attention u_max
+    R_r: 3.0  # critical distance R_r: attention half-way at chi = R_r kappa [m]
+    n: 7.0  # Hill exponent n of the attention function
+    tau_u: 1.0  # attention time constant tau_u [s]
+    z_hat_max: 3.0  # clip of the perceived human opinion |z_hat|
+    cue: tan  # perceived opinion z_hat = tan(eta) (paper) or sin(eta)
+    attention_mode: distance  # attention driven by distance (paper) or by time to collision alo...
+    z_initial: 0.0  # opinion after a reset (a tiny value breaks exact symmetry in simulation)
+    gamma_c: 50.0  # two-agent mode: weight gamma_c > 0 of the other agent's opinion
+    # --- oval limit cycle and vortex field (SPEC 2)
+    b1: 2.5  # major semi-axis b1 of the oval, along the human-robot axis [m]
+    epsilon: 0.5  # axis ratio epsilon = b2 / b1
+    nu: 0.5  # oval deformation nu (0: ellipse; > 0: wide end at the human) [1/m]
+    alpha1: 0.5  # feedback gain alpha1 along the major axis
+    alpha2: 5.0  # feedback gain alpha2 along the minor axis
+    x_t: 1.25  # shift x_t of the oval's centre from the human toward the robot (0.5 b1, chosen ...
+    scaling: boldrer  # field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 on the limit ...
+    size_from_attention: false  # two-agent mode: b1 = b1_min + (b1_max - b1_min) u / u_max (x_t...
+    b1_min: 1.5  # two-agent mode: b1 at zero attention [m]
+    b1_max: 2.5  # two-agent mode: b1 at full attention [m]
+    # --- controller (SPEC 3, 4)
+    method: proposed  # 'proposed' (opinion + ovals), 'opinion' (opinion dynamics only) or 'oval...
+    k_att: 1.0  # attraction gain k_att (constant pull of the cone potential)
+    k_u: 3.0  # repulsion per unit attention: k_rep = k_0 + k_u u
+    k_0: 0.5  # repulsion floor k_0 inside an oval (0 is the paper)
+    k_rep_ovals: 5.0  # ovals-only baseline: constant repulsion gain k_rep (default: the propose...
+    k_theta: 3.0  # heading gain: omega = sat(k_theta wrap(theta_d - theta)) [1/s]
+    hold_in_oval: true  # keep attending a human who leaves the field of view while the robot is...
+    fov_half_angle: 1.0471975511965976  # half-angle of the field of view in which a human can b...
+    k_r: 1.5  # opinion-only baseline: heading gain k_r [1/s]
+    beta_r: 0.7853981633974483  # opinion-only baseline: deviation angle beta_r [rad]
+    attention_range: 8.0  # opinion-only baseline: farthest human it attends [m]
+    v_max: 0.5  # cruise speed (FriWalk walking speed) [m/s]
+    v_min: 0.0  # least forward speed while not at the goal (0: the walker may stop and turn whe...
+    omega_max: 1.0  # turn-rate limit [rad/s]
+    heading_slowdown: 2.0  # speed factor max(cos(heading error), 0)^p: exponent p (0 disables)
+    goal_tolerance: 0.15  # distance to the goal at which the robot stops [m]
+    slowdown_radius: 0.8  # distance to the goal below which speed ramps down [m]
+    human_slowdown_distance: 0.0  # slow down for a human closer than this in the field of view ...
+    human_stop_distance: 0.5  # speed reaches v_min at this human distance [m]
+    wheelbase: 0.6  # FriWalk wheelbase L (front steered wheels to rear axle) [m]
+    steering_max: 1.0  # front steering angle limit delta_max [rad]

@@ -49,6 +49,24 @@ def _coerce(default, value):
     return value
 
 
+def declare_checked(node, name, default, descriptor):
+    """Declare a parameter; an override of the wrong type or range is logged and refused.
+
+    An integer override of a float parameter is taken as that float. Returns the value in
+    force (the override, or `default` when the override was refused).
+    """
+    overrides = getattr(node, '_parameter_overrides', {})
+    value = default
+    if name in overrides:
+        value = _coerce(default, overrides[name].value)
+    try:
+        return node.declare_parameter(name, value, descriptor, ignore_override=True).value
+    except (InvalidParameterValueException, InvalidParameterTypeException, TypeError) as exc:
+        node.get_logger().error(
+            f"parameter '{name}' = {value!r} refused ({_short(exc)}); keeping {default!r}")
+        return node.declare_parameter(name, default, descriptor, ignore_override=True).value
+
+
 class CoreParameters:
     """The core's parameters declared on `node`, kept valid; `.params` is the current Params.
 
@@ -61,24 +79,9 @@ class CoreParameters:
         self.on_change = on_change
         self.index = parameter_index()
         defaults = Params().flat()
-        overrides = getattr(node, '_parameter_overrides', {})
         values = {}
         for name, (_group, f) in self.index.items():
-            default = defaults[name]
-            desc = describe(f)
-            value = default
-            if name in overrides:
-                value = _coerce(default, overrides[name].value)
-            try:
-                node.declare_parameter(name, value, desc, ignore_override=True)
-            except (InvalidParameterValueException, InvalidParameterTypeException,
-                    TypeError) as exc:
-                node.get_logger().error(
-                    f"parameter '{name}' = {value!r} refused ({_short(exc)}); "
-                    f'keeping {default!r}')
-                node.declare_parameter(name, default, desc, ignore_override=True)
-                value = default
-            values[name] = value
+            values[name] = declare_checked(node, name, defaults[name], describe(f))
         # cross-field constraints (x_t < b1, v_min <= v_max, ...): drop offenders one by one
         for _ in range(len(values) + 1):
             try:

@@ -27,7 +27,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from . import topics
 from .common import string_list, Throttle
 from .conversions import check_pose, fill_twist, pose_to_state, stamp_to_sec, VelocityEstimator
-from .parameters import CoreParameters
+from .parameters import CoreParameters, declare_checked
 from ..core.controller import make_controller
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
@@ -173,7 +173,7 @@ class PlannerNode(Node):
     # --- parameters -------------------------------------------------------------------------
     def _declare(self, name, default, description, read_only=False, **descriptor):
         d = ParameterDescriptor(description=description, read_only=read_only, **descriptor)
-        self.declare_parameter(name, default, d)
+        declare_checked(self, name, default, d)
 
     def _p(self, name):
         return self.get_parameter(name).value

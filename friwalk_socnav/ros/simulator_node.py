@@ -27,6 +27,7 @@ from std_msgs.msg import Float64, String
 from . import topics
 from .common import string_list, Throttle
 from .conversions import fill_pose, sec_to_stamp, twist_to_v_omega
+from .parameters import declare_checked
 from .. import scenario_files
 from ..core.controller import make_controller
 from ..core.humans import make_human
@@ -206,7 +207,7 @@ class SimulatorNode(Node):
             f'goal ({sc.goal[0]:g}, {sc.goal[1]:g}), {self.duration:g} s')
 
     def _declare(self, name, default, description, **descriptor):
-        self.declare_parameter(name, default, ParameterDescriptor(
+        declare_checked(self, name, default, ParameterDescriptor(
             description=description, read_only=True, **descriptor))
 
     def _p(self, name):

@@ -1,0 +1,224 @@
+"""The planner and the simulator in one process, on one executor, over real topics."""
+import math
+import time
+
+import pytest
+
+from test_nodes_support import finite_twist, is_zero, LogRecorder, pose, probe_node, RosContext
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from std_msgs.msg import Float64, String  # noqa: E402
+
+from friwalk_socnav import scenario_files  # noqa: E402
+from friwalk_socnav.core.params import parameter_index, Params  # noqa: E402
+from friwalk_socnav.ros import topics  # noqa: E402
+from friwalk_socnav.ros.planner_node import PlannerNode  # noqa: E402
+from friwalk_socnav.ros.simulator_node import SimulatorNode  # noqa: E402
+
+RTF = 5.0
+
+
+def _params(**kw):
+    return [Parameter(k, value=v) for k, v in kw.items()]
+
+
+def _run_scenario(name, timeout=30.0):
+    """Simulator + planner (sim time) on one executor until the simulator is done."""
+    sf = scenario_files.load(name)
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario=name, real_time_factor=RTF)))
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            use_sim_time=True, human_bodies=sf.human_bodies + (
+                [sf.agent_body] if sf.agent_body else []))))
+        got = []
+        probe = ros.add(probe_node(ros.context))
+        probe.create_subscription(String, '/simulator/metrics', lambda m: got.append(m.data),
+                                  topics.latched_qos())
+        assert ros.spin_until(lambda: sim.result is not None and got, timeout), \
+            f'{name}: simulator not done after {timeout} s wall (sim t = {sim.t:.1f} s)'
+        return sim.result, got[0], planner
+
+
+@pytest.mark.parametrize('name', ['head_on', 'crossing', 'several_humans'])
+def test_scenario_reaches_goal_over_topics(name):
+    import json
+    result, text, planner = _run_scenario(name)
+    m = result['metrics']
+    assert result['done'] == 'goal reached', result['done']
+    assert m['reached_goal'] and not m['collision'], m
+    assert math.isfinite(m['min_distance'])
+    assert m['min_distance'] > 0.4
+    published = json.loads(text)
+    assert published['metrics']['min_distance'] == pytest.approx(m['min_distance'])
+    assert published['scenario'] == name
+    assert planner.at_goal
+    assert planner.goal == pytest.approx(scenario_files.load(name).scenario.goal)
+
+
+def _planner_only(ros, **kw):
+    """A planner on wall time with a goal, and a probe publishing the robot pose."""
+    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+        goal_x=2.0, goal_y=0.0, **kw)))
+    probe = ros.add(probe_node(ros.context))
+    pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                 topics.sensor_qos())
+    cmds = []
+    probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append, topics.reliable_qos())
+    return planner, probe, pub, cmds
+
+
+def _now(node):
+    return node.get_clock().now().nanoseconds * 1e-9
+
+
+def test_command_zero_within_two_periods_after_pose_stops():
+    rate, stale = 50.0, 0.02
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros, rate_hz=rate, stale_timeout=stale)
+        end = time.monotonic() + 1.0
+        last = None
+        while time.monotonic() < end:
+            last = _now(probe)
+            pub.publish(pose(-1.0, 0.0, 0.0, last))
+            ros.spin_for(0.005)
+        moving = [c for c in cmds if not is_zero(c.twist)]
+        assert moving, 'the planner never drove with a fresh pose'
+        ros.spin_for(0.3)
+        after = [c for c in cmds
+                 if c.header.stamp.sec + c.header.stamp.nanosec * 1e-9 > last]
+        first_zero = next(c for c in after if is_zero(c.twist))
+        t_zero = first_zero.header.stamp.sec + first_zero.header.stamp.nanosec * 1e-9
+        assert t_zero - last <= stale + 2.0 / rate
+        assert all(is_zero(c.twist) for c in after[after.index(first_zero):])
+
+
+@pytest.mark.parametrize('bad, reason', [
+    (lambda t: pose(math.nan, 0.0, 0.0, t), 'NaN'),
+    (lambda t: pose(-1.0, 0.0, 0.0, t, frame='map'), "frame 'map'"),
+    ('quaternion', 'not unit'),
+    ('backwards', 'not after'),
+])
+def test_bad_pose_ignored_with_warning(bad, reason):
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros)
+        rec = LogRecorder(planner.throttle.logger)
+        planner.throttle.logger = rec
+        t0 = _now(probe)
+        pub.publish(pose(-1.0, 0.0, 0.0, t0))
+        assert ros.spin_until(lambda: planner.robot.state is not None, 5.0)
+        good = planner.robot.state
+        t1 = _now(probe)
+        if bad == 'quaternion':
+            msg = pose(5.0, 5.0, 0.0, t1)
+            msg.pose.orientation.w = 0.9
+        elif bad == 'backwards':
+            msg = pose(5.0, 5.0, 0.0, t0 - 0.05)
+        else:
+            msg = bad(t1)
+        pub.publish(msg)
+        assert ros.spin_until(lambda: planner.robot.rejected == 1, 5.0)
+        assert planner.robot.state == good
+        assert any(reason in t and "'friwalk'" in t for t in rec.texts()), rec.texts()
+        ros.spin_for(0.1)
+        assert cmds and all(finite_twist(c.twist) for c in cmds)
+
+
+def test_stale_stream_gives_zero_command_and_warning():
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros, stale_timeout=0.2)
+        rec = LogRecorder(planner.throttle.logger)
+        planner.throttle.logger = rec
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            pub.publish(pose(-1.0, 0.0, 0.0, _now(probe) - 1.0))   # 1 s old on arrival
+            ros.spin_for(0.01)
+        assert planner.robot.state is not None and planner.robot.rejected == 0
+        assert cmds and all(is_zero(c.twist) for c in cmds)
+        assert any('stale' in t for t in rec.texts())
+        # throttled: far fewer warnings than zero commands
+        assert len(rec.texts()) < len(cmds) / 5
+
+
+def test_human_dropped_after_timeout():
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros, human_bodies=['h1'], human_timeout=0.3)
+        hpub = probe.create_publisher(PoseStamped, topics.mocap_topic('h1'),
+                                      topics.sensor_qos())
+        rho = []
+        probe.create_subscription(Float64, '/planner/opinion', lambda m: None, 10)
+        from std_msgs.msg import Float64MultiArray
+        probe.create_subscription(Float64MultiArray, '/planner/rho', rho.append, 10)
+        end = time.monotonic() + 0.4
+        while time.monotonic() < end:
+            t = _now(probe)
+            pub.publish(pose(-1.0, 0.0, 0.0, t))
+            hpub.publish(pose(0.5, 0.0, math.pi, t))
+            ros.spin_for(0.01)
+        assert rho and rho[-1].layout.dim[0].label == 'h1' and len(rho[-1].data) == 1
+        end = time.monotonic() + 0.6
+        while time.monotonic() < end:
+            pub.publish(pose(-1.0, 0.0, 0.0, _now(probe)))
+            ros.spin_for(0.01)
+        assert not planner.humans[0].present
+        assert rho[-1].layout.dim[0].label == '' and len(rho[-1].data) == 0
+
+
+def test_every_core_parameter_declared_with_descriptor():
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context))
+        for name, (_group, f) in parameter_index().items():
+            assert planner.has_parameter(name), name
+            d = planner.describe_parameter(name)
+            assert f.metadata['description'] in d.description
+            assert planner.get_parameter(name).value == Params().flat()[name]
+            if f.metadata.get('choices'):
+                assert all(c in d.additional_constraints for c in f.metadata['choices'])
+            elif f.metadata.get('low') is not None and isinstance(f.default, float) \
+                    and not isinstance(f.default, bool):
+                assert d.floating_point_range[0].from_value == f.metadata['low']
+
+
+def test_bad_parameter_refused_and_old_value_kept():
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context))
+        b1 = planner.get_parameter('b1').value
+        x_t_bad = b1 + 1.0          # the core requires x_t < b1
+        before = planner.get_parameter('x_t').value
+        res = planner.set_parameters([Parameter('x_t', value=x_t_bad)])[0]
+        assert not res.successful and 'x_t' in res.reason
+        assert planner.get_parameter('x_t').value == before
+        assert planner.core.params.oval.x_t == before
+        res = planner.set_parameters([Parameter('method', value='teleport')])[0]
+        assert not res.successful and 'method' in res.reason
+        assert planner.get_parameter('method').value == Params().controller.method
+        res = planner.set_parameters([Parameter('method', value='ovals')])[0]
+        assert res.successful
+        assert planner.controller.method == 'ovals'
+
+
+def test_bad_parameter_at_start_keeps_default():
+    with RosContext() as ros:
+        b1 = Params().oval.b1
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            x_t=b1 + 1.0, k_theta=-1.0, n=7)))
+        assert planner.core.params.oval.x_t == Params().oval.x_t
+        assert planner.core.params.controller.k_theta == Params().controller.k_theta
+        assert planner.core.params.opinion.n == 7.0
+
+
+def test_goal_from_goal_pose_and_wrong_frame_refused():
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context))
+        probe = ros.add(probe_node(ros.context))
+        pub = probe.create_publisher(PoseStamped, topics.GOAL, topics.reliable_qos())
+        ros.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
+        pub.publish(pose(1.0, 2.0, 0.0, _now(probe), frame='map'))
+        ros.spin_for(0.2)
+        assert planner.goal is None
+        pub.publish(pose(1.0, 2.0, 0.0, _now(probe)))
+        assert ros.spin_until(lambda: planner.goal is not None, 5.0)
+        assert planner.goal == (1.0, 2.0)
