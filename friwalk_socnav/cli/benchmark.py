@@ -1,0 +1,209 @@
+"""`benchmark`: how fast the controller and the closed-loop simulation run on this machine.
+
+    benchmark [--quick] [--json FILE] [--jobs N] [--compare-scenarios N]
+
+1. Controller time per step [us] (median of time.perf_counter_ns over many steps) for 1, 10,
+   100 and 1000 humans, for every method. Humans are placed uniformly in a 20 m x 20 m square
+   centred on the robot (none closer than 0.5 m), walking in random directions at 0.3-1.2 m/s,
+   so some are inside their oval around the robot and most are not, as in a crowd. Several
+   such configurations are cycled through; the controller keeps its state across steps.
+2. Closed-loop simulation speed: robot steps per second of core.simulation.simulate on the
+   Table I scenarios (one human each), per method.
+3. `evaluate compare` throughput: scenarios per second (all three methods each) measured on a
+   small set (default 50 scenarios), serial and on --jobs processes, and the time for 1000
+   scenarios extrapolated from it (stated as such: 1000 scenarios are not run).
+
+`--json FILE` writes the same numbers: `controller_step_us` {"1", "10", "100", "1000"} for the
+proposed method, `controller_step_us_by_method`, `sim_robot_steps_per_s` (proposed),
+`sim_robot_steps_per_s_by_method`, `compare`. Timings vary from run to run; nothing else here
+is random (fixed seeds).
+"""
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+
+HUMAN_COUNTS = (1, 10, 100, 1000)
+METHODS = ('opinion', 'ovals', 'proposed')
+SQUARE = 20.0          # m, side of the square the humans are placed in
+MIN_CLEARANCE = 0.5    # m, no human placed closer than this to the robot
+FULL_STEPS = {1: 4000, 10: 2000, 100: 600, 1000: 120}
+QUICK_STEPS = {1: 200, 10: 100, 100: 40, 1000: 8}
+CONFIGURATIONS = 8     # human placements cycled through per count
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(2, f'{self.prog}: error: {message}\n')
+
+
+def random_humans(rng, count, square=SQUARE, clearance=MIN_CLEARANCE):
+    """`count` BodyStates uniform in a square [m] around the origin, random walking velocity."""
+    from friwalk_socnav.core.types import BodyState
+    humans = []
+    while len(humans) < count:
+        x, y = rng.uniform(-square / 2, square / 2, size=2)
+        if math.hypot(x, y) < clearance:
+            continue
+        heading = rng.uniform(-math.pi, math.pi)
+        speed = rng.uniform(0.3, 1.2)
+        humans.append(BodyState(float(x), float(y), float(heading),
+                                float(speed * math.cos(heading)),
+                                float(speed * math.sin(heading))))
+    return humans
+
+
+def time_controller(params, method, count, steps, seed=0, dt=0.02):
+    """Time per controller step [us] with `count` humans: dict median, p90, inside_mean."""
+    import numpy as np
+    from friwalk_socnav.core.controller import make_controller
+    from friwalk_socnav.core.simulation import with_method
+    from friwalk_socnav.core.types import BodyState
+    rng = np.random.default_rng(seed + count)
+    configs = [random_humans(rng, count) for _ in range(CONFIGURATIONS)]
+    ids = list(range(count))
+    robot, goal = BodyState(0.0, 0.0, 0.0, 0.5, 0.0), (10.0, 0.0)
+    ctrl = make_controller(with_method(params, method))
+    for k in range(min(steps, 20)):   # warm-up (caches, lazy imports)
+        ctrl.step(robot, configs[k % CONFIGURATIONS], goal, dt, ids=ids)
+    samples, inside = [], []
+    clock = time.perf_counter_ns
+    for k in range(steps):
+        humans = configs[k % CONFIGURATIONS]
+        t0 = clock()
+        _, internals = ctrl.step(robot, humans, goal, dt, ids=ids)
+        samples.append(clock() - t0)
+        inside.append(sum(1 for level in internals.rho if level > 0.0))
+    samples.sort()
+    return {'median': statistics.median(samples) / 1000.0,
+            'p90': samples[min(len(samples) - 1, int(0.9 * len(samples)))] / 1000.0,
+            'inside_mean': statistics.fmean(inside), 'steps': steps}
+
+
+def time_simulation(params, method, scenarios, dt=0.02):
+    """Closed-loop robot steps per second of simulate() over `scenarios`."""
+    from friwalk_socnav.core.simulation import simulate, with_method
+    p = with_method(params, method)
+    steps = 0
+    t0 = time.perf_counter()
+    for sc in scenarios:
+        steps += len(simulate(sc, p, dt).t)
+    return steps / (time.perf_counter() - t0)
+
+
+def time_compare(params, count, jobs, dt=0.02):
+    """Scenarios per second of `evaluate compare` (all three methods) on `count` scenarios."""
+    from friwalk_socnav.cli.evaluate import run_batch
+    from friwalk_socnav.core.scenarios import random_scenarios
+    scenarios = random_scenarios(count, 0)
+    t0 = time.perf_counter()
+    run_batch(scenarios, params, METHODS, dt, jobs, label=f'benchmark compare (jobs={jobs})')
+    return count / (time.perf_counter() - t0)
+
+
+def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
+    """Measure everything; return the JSON-ready dict (and print a summary to `out`)."""
+    import warnings
+    from friwalk_socnav.core.params import Params
+    from friwalk_socnav.core.scenarios import random_scenarios
+    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
+                            category=RuntimeWarning)
+    params = Params()
+    steps = QUICK_STEPS if quick else FULL_STEPS
+    jobs = jobs or os.cpu_count() or 1
+    compare_scenarios = compare_scenarios or (4 if quick else 50)
+    by_method, p90, inside = {}, {}, {}
+    out.write('controller step [us], median (p90), humans uniform in a '
+              f'{SQUARE:.0f} m x {SQUARE:.0f} m square\n')
+    out.write(f"{'humans':>7} " + ' '.join(f'{m:>20}' for m in METHODS) + '  inside ovals\n')
+    for count in HUMAN_COUNTS:
+        cells = []
+        for m in METHODS:
+            r = time_controller(params, m, count, steps[count])
+            by_method.setdefault(m, {})[str(count)] = r['median']
+            p90.setdefault(m, {})[str(count)] = r['p90']
+            if m == 'proposed':
+                inside[str(count)] = r['inside_mean']
+            cells.append(f"{r['median']:9.1f} ({r['p90']:8.1f})")
+        out.write(f'{count:>7} ' + ' '.join(f'{c:>20}' for c in cells) +
+                  f'  {inside[str(count)]:10.1f}\n')
+    sims = random_scenarios(2 if quick else 10, 0)
+    sim_rate = {m: time_simulation(params, m, sims) for m in METHODS}
+    out.write('closed-loop simulation [robot steps/s]: ' +
+              ', '.join(f'{m} {v:,.0f}' for m, v in sim_rate.items()) + '\n')
+    serial = time_compare(params, compare_scenarios, 1)
+    parallel = time_compare(params, compare_scenarios, jobs) if jobs > 1 else serial
+    best = max(serial, parallel)
+    out.write(f'evaluate compare on {compare_scenarios} scenarios: {serial:.1f} scenarios/s '
+              f'serial, {parallel:.1f} scenarios/s with --jobs {jobs}; extrapolated, not run: '
+              f'1000 scenarios in {1000.0 / best:.0f} s\n')
+    prop = by_method['proposed']
+    slope = (prop['1000'] - prop['1']) / 999.0
+    out.write(f'proposed: {slope:.2f} us per extra human (from 1 to 1000 humans)\n')
+    return {
+        'controller_step_us': dict(prop),
+        'controller_step_us_by_method': by_method,
+        'controller_step_p90_us_by_method': p90,
+        'controller_us_per_human': slope,
+        'humans_inside_ovals_mean': inside,
+        'sim_robot_steps_per_s': sim_rate['proposed'],
+        'sim_robot_steps_per_s_by_method': sim_rate,
+        'compare': {'scenarios_measured': compare_scenarios, 'jobs': jobs,
+                    'scenarios_per_s_serial': serial, 'scenarios_per_s': parallel,
+                    'extrapolated_1000_scenarios_s': 1000.0 / best,
+                    'note': 'the 1000-scenario time is extrapolated from the measured rate'},
+        'steps_per_count': {str(k): v for k, v in steps.items()},
+        'quick': quick,
+        'machine': {'cpu_count': os.cpu_count(), 'python': platform.python_version(),
+                    'platform': platform.platform()},
+    }
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{value} must be >= 1')
+    return value
+
+
+def main(argv=None):
+    """Entry point; returns the exit status (0 ok, 2 bad input)."""
+    parser = _Parser(prog='benchmark', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--quick', action='store_true', help='few iterations (for tests)')
+    parser.add_argument('--json', metavar='FILE', help='also write the numbers as JSON')
+    parser.add_argument('--jobs', type=_positive_int, default=None,
+                        help='processes for the compare throughput (default: number of CPUs)')
+    parser.add_argument('--compare-scenarios', type=_positive_int, default=None, metavar='N',
+                        help='scenarios for the compare throughput (50; 4 with --quick)')
+    args = parser.parse_args(argv)
+    if args.json:
+        folder = os.path.dirname(os.path.abspath(args.json))
+        if not os.path.isdir(folder):
+            sys.stderr.write(f'benchmark: error: --json {args.json}: folder {folder} does not '
+                             'exist\n')
+            return 2
+    try:
+        result = run(args.quick, args.jobs, args.compare_scenarios)
+    except KeyboardInterrupt:
+        sys.stderr.write('benchmark: interrupted\n')
+        return 130
+    if args.json:
+        try:
+            with open(args.json, 'w', encoding='utf-8') as fh:
+                json.dump(result, fh, sort_keys=True, indent=2)
+                fh.write('\n')
+        except OSError as exc:
+            sys.stderr.write(f'benchmark: error: cannot write {args.json}: {exc.strerror}\n')
+            return 2
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
