@@ -1,4 +1,5 @@
-"""The two methods the paper combines, as baselines (SPEC 4, the paper's Table I).
+"""
+The two methods the paper combines, as baselines (SPEC 4, the paper's Table I).
 
 - Opinion dynamics only (Cathcart et al. 2023): the same opinion and attention about the
   closest human in view, heading law d(theta)/dt = k_r sin(beta_r tanh(z) + phi_g), constant speed.
@@ -8,7 +9,7 @@
 from dataclasses import replace
 import math
 
-from .controller import ControllerBase, bearing, closest_in_view, goal_attraction
+from .controller import bearing, closest_in_view, ControllerBase, goal_attraction
 from .opinion import OpinionState, wrap
 from .oval import OvalShape, robot_level, vortex_field
 from .types import Internals
@@ -50,7 +51,8 @@ class OpinionOnlyController(ControllerBase):
 
 
 def boldrer_side(robot, human, goal):
-    """Boldrer's choice of rotation sense gamma (+1 or -1) for one encounter.
+    """
+    Boldrer's choice of rotation sense gamma (+1 or -1) for one encounter.
 
     dir = sign(h_perp . h_u + h_perp . h - 2.5 sign(h_perp . v_i) g2 g), h_perp the unit
     human->robot vector turned +90 deg, h_u the unit attraction, h the robot heading,

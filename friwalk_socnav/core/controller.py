@@ -1,4 +1,5 @@
-"""The combined controller of the paper's Algorithm 1 (SPEC 3), and what all methods share.
+"""
+The combined controller of the paper's Algorithm 1 (SPEC 3), and what all methods share.
 
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> cone attraction + one vortex per human whose oval holds the robot ->
@@ -44,7 +45,7 @@ def closest_in_view(robot, humans, fov_half_angle, candidates):
 
 
 def rotation_sense(z):
-    """gamma = -1 for z >= 0 (robot moves to its left), +1 otherwise (the paper's rule)."""
+    """Return gamma = -1 for z >= 0 (robot moves to its left), +1 otherwise (the paper's rule)."""
     return -1 if z >= 0.0 else 1
 
 
@@ -62,11 +63,12 @@ class ControllerBase:
         self.steering = 0.0
 
     def copy(self):
-        """An independent copy, state included."""
+        """Return an independent copy, state included."""
         return copy.deepcopy(self)
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
-        """One control step; returns (Command, Internals).
+        """
+        One control step; returns (Command, Internals).
 
         robot, humans: BodyState in the world frame; goal: (x, y) [m]; dt: time since the last
         step [s] (> 0); ids: stable identity per human (default: the index); opinions: the
@@ -75,13 +77,15 @@ class ControllerBase:
         raise NotImplementedError
 
     def _at_goal(self, robot, goal):
-        return math.hypot(goal[0] - robot.x, goal[1] - robot.y) < self.params.controller.goal_tolerance
+        tolerance = self.params.controller.goal_tolerance
+        return math.hypot(goal[0] - robot.x, goal[1] - robot.y) < tolerance
 
     def _stop(self, internals):
         return Command(0.0, 0.0, self.steering), internals
 
     def _drive(self, robot, goal, omega, heading_error, humans, speed_law=True):
-        """Command from a turn rate [rad/s] and the heading error [rad] it corrects.
+        """
+        Command from a turn rate [rad/s] and the heading error [rad] it corrects.
 
         omega is saturated at omega_max; the speed is v_max, reduced by
         max(cos(heading error), 0)^p, by a human close ahead and within slowdown_radius of the
@@ -125,15 +129,17 @@ class ProposedController(ControllerBase):
         super().reset()
         self.opinion = OpinionState(self.params.opinion)
         self._base_shape = OvalShape.from_params(self.params.oval)
+        self._attended_id = None
 
     def shape(self):
-        """The oval used this step: fixed, or sized by attention in the two-agent mode."""
+        """Return the oval used this step: fixed, or sized by attention in the two-agent mode."""
         p = self.params.oval
         if not p.size_from_attention:
             return self._base_shape
         o = self.params.opinion
         frac = 0.0 if o.u_max <= 0.0 else (self.opinion.u - o.u_min) / (o.u_max - o.u_min or 1.0)
-        return OvalShape.from_params(p, p.b1_min + (p.b1_max - p.b1_min) * min(max(frac, 0.0), 1.0))
+        frac = min(max(frac, 0.0), 1.0)
+        return OvalShape.from_params(p, p.b1_min + (p.b1_max - p.b1_min) * frac)
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         c = self.params.controller
@@ -151,6 +157,11 @@ class ProposedController(ControllerBase):
             if level > 0.0:
                 inside.append(i)
         attended = closest_in_view(robot, humans, c.fov_half_angle, inside)
+        if attended < 0 and c.hold_in_oval and self._attended_id is not None:
+            keys = list(range(len(humans))) if ids is None else list(ids)
+            if self._attended_id in keys and keys.index(self._attended_id) in inside:
+                attended = keys.index(self._attended_id)
+        self._attended_id = None if attended < 0 else (attended if ids is None else ids[attended])
         if attended < 0:
             self.opinion.reset()
         else:
@@ -179,7 +190,7 @@ class ProposedController(ControllerBase):
 
 
 def make_controller(params=None):
-    """The controller for params.controller.method: 'proposed', 'opinion' or 'ovals'."""
+    """Build the controller for params.controller.method: 'proposed', 'opinion' or 'ovals'."""
     from .baselines import OpinionOnlyController, OvalsOnlyController
     params = params if params is not None else Params()
     cls = {'proposed': ProposedController, 'opinion': OpinionOnlyController,

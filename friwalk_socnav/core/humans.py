@@ -1,12 +1,13 @@
-"""Human motion models for simulation: unaware, cooperative, crossing, indecisive, replayed.
+"""
+Human motion models for simulation: unaware, cooperative, crossing, indecisive, replayed.
 
 Each model is a small object with `start()` -> BodyState and
 `step(state, robot, t, dt)` -> BodyState (the state after dt [s] at time t [s]); models that
 ignore the robot simply do not read it. Positions in m, speeds in m/s, angles in rad.
 `make_human(spec)` builds one from a plain dict (the scenario YAML's `humans:` entries).
 """
-from dataclasses import dataclass
 import bisect
+from dataclasses import dataclass
 import math
 
 from .opinion import OpinionState, wrap
@@ -48,7 +49,8 @@ class Unaware:
 
 @dataclass
 class Cooperative(Unaware):
-    """Walks to its goal and gives way: its own opinion dynamics about the robot.
+    """
+    Walks to its goal and gives way: its own opinion dynamics about the robot.
 
     Heading = direction to the goal + beta tanh(z_h) (the opinion-only law of SPEC 4 used as a
     human model), with the robot as the attended agent while it is ahead within `view` [m].
@@ -71,14 +73,15 @@ class Cooperative(Unaware):
         return _walk(state, to_goal + self.beta * math.tanh(self.opinion.z), self.speed, dt)
 
     def _sees(self, state, robot):
-        """The robot is ahead (within +-90 deg of the heading) and within `view`."""
+        """Tell whether the robot is ahead (within +-90 deg of the heading) and within `view`."""
         dx, dy = robot.x - state.x, robot.y - state.y
         ahead = abs(wrap(math.atan2(dy, dx) - state.yaw)) < math.pi / 2
         return ahead and math.hypot(dx, dy) < self.view
 
 
 def crossing(path_point, heading, speed, lead_time, far=10.0):
-    """An unaware human crossing a path: at `path_point` after `lead_time` [s], along `heading`.
+    """
+    Build an unaware human crossing a path: at `path_point` after `lead_time` [s], along `heading`.
 
     Starts speed * lead_time before the point and walks on `far` metres past it.
     """
@@ -90,8 +93,12 @@ def crossing(path_point, heading, speed, lead_time, far=10.0):
 
 @dataclass
 class Indecisive(Unaware):
-    """Hesitates: sways +-`sway` [rad] about its goal direction, switching every `period` [s],
-    until `commit_time` [s]; then walks straight to its goal."""
+    """
+    Hesitate before committing to the goal.
+
+    Sways +-`sway` [rad] about its goal direction, switching every `period` [s], until
+    `commit_time` [s]; then walks straight to its goal.
+    """
 
     sway: float = 0.6
     period: float = 1.5
@@ -106,7 +113,8 @@ class Indecisive(Unaware):
 
 
 class Replay:
-    """A recorded trajectory: timed positions (t [s], x [m], y [m]), linearly interpolated.
+    """
+    A recorded trajectory: timed positions (t [s], x [m], y [m]), linearly interpolated.
 
     Heading and velocity come from the segment being traversed; before the first sample the
     human stands at it, after the last it stands at the last. `present(t)` says whether the
@@ -127,7 +135,7 @@ class Replay:
         return self.t[0] <= t <= self.t[-1]
 
     def at(self, t):
-        """BodyState at time t [s]."""
+        """Return the state at time t [s]."""
         k = min(max(bisect.bisect_right(self.t, t) - 1, 0), len(self.t) - 2)
         t0, t1 = self.t[k], self.t[k + 1]
         a = min(max((t - t0) / (t1 - t0), 0.0), 1.0)
@@ -151,7 +159,8 @@ MODELS = {'unaware': Unaware, 'cooperative': Cooperative, 'indecisive': Indecisi
 
 
 def make_human(spec):
-    """Build a human model from a dict: {model, start: [x, y], goal: [x, y], speed, ...}.
+    """
+    Build a human model from a dict: {model, start: [x, y], goal: [x, y], speed, ...}.
 
     model: 'unaware' | 'cooperative' | 'indecisive' | 'crossing' | 'replay'. Extra keys are
     the model's own (sway, period, commit_time, beta; crossing: point, heading, lead_time;
@@ -174,7 +183,8 @@ def make_human(spec):
         raise ValueError(f"human model '{model}': {exc}") from None
     if 'start' not in spec or 'goal' not in spec:
         raise ValueError(f"human model '{model}' needs 'start' and 'goal'")
-    start, goal = tuple(float(v) for v in spec.pop('start')), tuple(float(v) for v in spec.pop('goal'))
+    start = tuple(float(v) for v in spec.pop('start'))
+    goal = tuple(float(v) for v in spec.pop('goal'))
     try:
         return cls(start, goal, **{k: float(v) for k, v in spec.items()})
     except TypeError as exc:

@@ -1,4 +1,5 @@
-"""FriWalk kinematics: unicycle with speed, acceleration and turn-rate limits (SPEC 3 step 8).
+"""
+FriWalk kinematics: unicycle with speed, acceleration and turn-rate limits (SPEC 3 step 8).
 
 The walker's rear axle moves as a unicycle (x, y, yaw); the front wheels are steered, and the
 steering angle of the bicycle model with wheelbase L is delta = atan(L omega / v).
@@ -23,7 +24,8 @@ class KinematicLimits:
 
 
 def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=None):
-    """Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).
+    """
+    Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).
 
     The speed is rate-limited by accel_max from v_prev (the current speed; default the state's
     speed) and clipped to [v_min, v_max]; omega is clipped to omega_max. Exact integration on an
@@ -45,7 +47,8 @@ def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=
 
 
 def steering_angle(v, omega, wheelbase, steering_max, previous=0.0):
-    """Front steering angle of the bicycle model, delta = atan(L omega / v) [rad], saturated.
+    """
+    Front steering angle of the bicycle model, delta = atan(L omega / v) [rad], saturated.
 
     At v = 0 the angle is undefined: hold the previous one.
     """

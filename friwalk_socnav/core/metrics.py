@@ -1,4 +1,5 @@
-"""Evaluation metrics of a run (SPEC 6: the paper's Table I and social-navigation benchmarks).
+"""
+Evaluation metrics of a run (SPEC 6: the paper's Table I and social-navigation benchmarks).
 
 Inputs are numpy arrays of one run at a fixed step: robot positions (T, 2) [m], human positions
 (T, N, 2) [m] with NaN where a human is absent, times (T,) [s].
@@ -19,7 +20,8 @@ def path_length(xy):
 
 
 def path_increase_pct(xy, start, goal):
-    """100 (L - D) / D [%], D = |goal - start| the straight distance.
+    """
+    100 (L - D) / D [%], D = |goal - start| the straight distance.
 
     L is the travelled length plus the straight remainder from the last position to the goal,
     so stopping within the goal tolerance does not count as a shorter path, and a run that
@@ -50,7 +52,8 @@ def mean_abs_curvature(xy, yaw):
 
 def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
                  collision_radius=0.4):
-    """All SPEC 6 metrics of one run as a dict of plain floats/bools.
+    """
+    All SPEC 6 metrics of one run as a dict of plain floats/bools.
 
     reached: goal tolerance hit before the time limit; t_goal: time it was hit [s] (or NaN).
     min_distance is NaN (reported as null) when no human was ever present.

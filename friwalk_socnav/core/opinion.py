@@ -1,4 +1,5 @@
-"""Attention and opinion dynamics of the robot about one attended human (SPEC 1).
+"""
+Attention and opinion dynamics of the robot about one attended human (SPEC 1).
 
 Cathcart, Santos, Park, Leonard (IROS 2023), after Bizyaeva et al. (TAC 2022):
 
@@ -20,7 +21,8 @@ def wrap(angle):
 
 
 def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):
-    """Human's heading relative to the line from the human to the robot [rad].
+    """
+    Human's heading relative to the line from the human to the robot [rad].
 
     eta = wrap(theta_i - atan2(p_r - p_i)): 0 when the human walks straight at the robot,
     > 0 when the heading is turned counter-clockwise from that line (the human drifts toward
@@ -30,7 +32,7 @@ def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):
 
 
 def perceived_opinion(eta, p):
-    """The human's perceived opinion z_hat = tan(eta) (or sin(eta)), clipped to +-z_hat_max."""
+    """Return the perceived human opinion z_hat = tan(eta) (or sin eta), clipped to +-z_hat_max."""
     if p.cue == 'sin':
         z_hat = math.sin(eta)
     else:
@@ -40,7 +42,7 @@ def perceived_opinion(eta, p):
 
 
 def approach(eta):
-    """kappa = max(cos eta, 0): 1 walking straight at the robot, 0 walking away or across."""
+    """Return kappa = max(cos eta, 0): 1 walking straight at the robot, 0 walking away/across."""
     return max(math.cos(eta), 0.0)
 
 
@@ -53,7 +55,8 @@ def hill(x, half, n):
 
 
 def attention_target(kappa, chi, p):
-    """Distance-driven attention g = u_min + (u_max - u_min) (R_r kappa)^n / ((R_r kappa)^n + chi^n).
+    """
+    Distance-driven attention g = u_min + (u_max - u_min) (R_r kappa)^n / ((R_r kappa)^n + chi^n).
 
     Half-way at chi = R_r kappa [m]; u_min for a human walking away (kappa = 0).
     """
@@ -61,7 +64,8 @@ def attention_target(kappa, chi, p):
 
 
 def attention_target_ttc(closing_speed, chi, p):
-    """TTC-driven attention g = u_min + (u_max - u_min) (R_r/TTC)^n / ((R_r/TTC)^n + 1).
+    """
+    TTC-driven attention g = u_min + (u_max - u_min) (R_r/TTC)^n / ((R_r/TTC)^n + 1).
 
     TTC = chi / closing_speed [s] along the line of sight; u_min when not closing.
     R_r is then read as a time scale [s] (half-way at TTC = R_r).
@@ -79,7 +83,8 @@ def attention_step(u, g, dt, p):
 
 
 def opinion_rate(z, u, z_hat, p, social=0.0):
-    """dz/dt = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r + social) [1/s].
+    """
+    dz/dt = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r + social) [1/s].
 
     `social` adds gamma_c z_k in the two-agent mode (SPEC 5).
     """
@@ -87,7 +92,8 @@ def opinion_rate(z, u, z_hat, p, social=0.0):
 
 
 def opinion_step(z, u, z_hat, dt, p, social=0.0):
-    """One exponential-Euler step of the opinion over dt [s].
+    """
+    One exponential-Euler step of the opinion over dt [s].
 
     The linear decay -d_r z is integrated exactly and the bounded drive u tanh(.) held over the
     step, so |z| never exceeds max(|z|, u/d_r): finite for any finite input and any dt.
@@ -107,7 +113,8 @@ def closing_speed(robot, human):
 
 
 class OpinionState:
-    """Attention u and opinion z about the attended human, with reset to neutral.
+    """
+    Attention u and opinion z about the attended human, with reset to neutral.
 
     `update` is the per-step rule of SPEC 1 and step 2 of Algorithm 1: attention first, then
     opinion with the new attention.

@@ -1,4 +1,5 @@
-"""Oval limit cycle and vortex field around one human (SPEC 2, after Boldrer et al. 2020).
+"""
+Oval limit cycle and vortex field around one human (SPEC 2, after Boldrer et al. 2020).
 
 Oval frame: e = (p_r - p_i)/|p_r - p_i|, centre c = p_i + x_t e, axis x1 along e, x2 = e turned
 +90 deg; a point maps to x = R^T (p - c), so the human sits at (x1, x2) = (-x_t, 0).
@@ -39,7 +40,8 @@ class OvalShape:
 
     @property
     def reach(self):
-        """Farthest distance [m] from the human to the limit cycle (along the axis, to the tip).
+        """
+        Farthest distance [m] from the human to the limit cycle (along the axis, to the tip).
 
         The robot is always on the axis of its re-oriented oval, so rho > 0 exactly when the
         human-robot distance is below x_t + b1.
@@ -48,7 +50,8 @@ class OvalShape:
 
 
 def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
-    """Coordinates (x1, x2) [m] of point p in the oval frame of this human-robot pair.
+    """
+    Coordinates (x1, x2) [m] of point p in the oval frame of this human-robot pair.
 
     Also returns the frame's unit axis (cos, sin) = e. Degenerate (robot on the human):
     the axis defaults to +x.
@@ -69,7 +72,8 @@ def rho(x1, x2, shape):
 
 
 def nested_oval(x1, x2, shape):
-    """Size r [m] and centre offset d [m] of the nested oval through (x1, x2).
+    """
+    Size r [m] and centre offset d [m] of the nested oval through (x1, x2).
 
     r = b1 [eps x1 x_c - eps x_c^2 + sqrt(b1^2 eps^2 (x1-x_c)^2 + x2^2 e^{nu x1} (b1^2-x_c^2))]
         / (eps (b1^2 - x_c^2)),    d = x_c (1 - r/b1)
@@ -84,9 +88,11 @@ def nested_oval(x1, x2, shape):
 
 
 def feedforward(xb1, x2, shape):
-    """Tangent to the oval level sets at (x_bar1, x2), unit rotation sense (gamma = +1).
+    """
+    Tangent to the oval level sets at (x_bar1, x2), unit rotation sense (gamma = +1).
 
-    f_ff = (-(b1/b2) x2 e^{nu xb1/2},  (b2/b1) xb1 e^{-nu xb1/2} + (nu b1/(2 b2)) x2^2 e^{nu xb1/2})
+    f_ff = (-(b1/b2) x2 e^{nu xb1/2},
+            (b2/b1) xb1 e^{-nu xb1/2} + (nu b1/(2 b2)) x2^2 e^{nu xb1/2})
     (SPEC: the paper's nu/(2 b1 b2) is a typo; f_ff . grad rho = 0 needs nu b1/(2 b2)).
     """
     b1, b2, nu = shape.b1, shape.b2, shape.nu
@@ -101,7 +107,8 @@ def feedback(x1, x2, level, shape):
 
 
 def field_in_frame(x1, x2, gamma, k_rep, shape):
-    """Vortex field (f1, f2) in the oval frame at (x1, x2) and the level rho there.
+    """
+    Vortex field (f1, f2) in the oval frame at (x1, x2) and the level rho there.
 
     F = k_rep (gamma f_ff + f_fb) inside (rho > 0), 0 outside. With 'boldrer' scaling the
     magnitude is k_rep (1 - D), D = 1 - rho(x_bar1, x2): zero on the limit cycle (no heading jump
@@ -126,7 +133,8 @@ def field_in_frame(x1, x2, gamma, k_rep, shape):
 
 
 def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
-    """Vortex field (Fx, Fy) in the world frame at point p, and rho there.
+    """
+    Vortex field (Fx, Fy) in the world frame at point p, and rho there.
 
     The oval is oriented along the human->robot axis; the field is rotated back to the world
     with R (which the authors' code forgot). gamma = -1 makes the robot circle the human
@@ -138,13 +146,14 @@ def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape
 
 
 def robot_level(robot_x, robot_y, human_x, human_y, shape):
-    """rho of the robot in this human's oval (robot on the axis: x1 = chi - x_t, x2 = 0)."""
+    """Return rho of the robot in this human's oval (robot on the axis: x1 = chi - x_t, x2 = 0)."""
     chi = math.hypot(robot_x - human_x, robot_y - human_y)
     return 1.0 - ((chi - shape.x_t) / shape.b1) ** 2
 
 
 def boundary(human_x, human_y, axis_yaw, shape, samples=120):
-    """Points (xs, ys) [m] of the limit cycle in the world, for plots and markers.
+    """
+    Points (xs, ys) [m] of the limit cycle in the world, for plots and markers.
 
     Solves rho = 0 for x2 at each x1 in [-b1, b1]; axis_yaw is the direction of e [rad].
     """

@@ -1,11 +1,12 @@
-"""Typed, validated parameters of the method, one dataclass per concern.
+"""
+Typed, validated parameters of the method, one dataclass per concern.
 
 Every field carries its description, unit and allowed range in the dataclass metadata, so the
 ROS node declares the same parameters (with descriptors) and the CLI reads the same YAML without
 a second list. Defaults are the paper's published values where the paper gives them
 (SPEC sections 1-3); the others are this package's choices, documented in the README.
 """
-from dataclasses import dataclass, field, fields, replace, asdict
+from dataclasses import asdict, dataclass, field, fields, replace
 import math
 
 
@@ -22,9 +23,9 @@ class ParameterError(ValueError):
 def _p(default, description, unit='', low=None, high=None, low_open=False, high_open=False,
        choices=None):
     """Declare one parameter field with its metadata (range is inclusive unless *_open)."""
-    return field(default=default, metadata=dict(
-        description=description, unit=unit, low=low, high=high,
-        low_open=low_open, high_open=high_open, choices=choices))
+    return field(default=default, metadata={
+        'description': description, 'unit': unit, 'low': low, 'high': high,
+        'low_open': low_open, 'high_open': high_open, 'choices': choices})
 
 
 class _Validated:
@@ -81,7 +82,7 @@ class OpinionParams(_Validated):
     tau_u: float = _p(1.0, 'attention time constant tau_u', 's', 0.0, low_open=True)
     z_hat_max: float = _p(3.0, 'clip of the perceived human opinion |z_hat|', '-', 0.0,
                           low_open=True)
-    cue: str = _p('tan', "perceived opinion z_hat = tan(eta) (paper) or sin(eta)", '',
+    cue: str = _p('tan', 'perceived opinion z_hat = tan(eta) (paper) or sin(eta)', '',
                   choices=('tan', 'sin'))
     attention_mode: str = _p('distance', 'attention driven by distance (paper) or by time to '
                              'collision along the line of sight', '', choices=('distance', 'ttc'))
@@ -111,8 +112,9 @@ class OvalParams(_Validated):
                    0.0)
     alpha1: float = _p(0.5, 'feedback gain alpha1 along the major axis', '-', 0.0)
     alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
-    x_t: float = _p(1.875, "shift x_t of the oval's centre from the human toward the robot "
-                    '(default 0.75 b1)', 'm', 0.0)
+    x_t: float = _p(1.25, "shift x_t of the oval's centre from the human toward the robot "
+                    '(0.5 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
+                    0.0)
     scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
                       "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
                       choices=('boldrer', 'unscaled'))
@@ -142,11 +144,15 @@ class ControllerParams(_Validated):
                      choices=('proposed', 'opinion', 'ovals'))
     k_att: float = _p(1.0, 'attraction gain k_att (constant pull of the cone potential)', '-',
                       0.0, low_open=True)
-    k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
-    k_0: float = _p(0.0, 'repulsion floor k_0 (0 is the paper)', '-', 0.0)
-    k_rep_ovals: float = _p(4.0, "ovals-only baseline: constant repulsion gain k_rep", '-', 0.0)
-    k_theta: float = _p(2.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
+    k_u: float = _p(3.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
+    k_0: float = _p(0.5, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
+    k_rep_ovals: float = _p(5.0, 'ovals-only baseline: constant repulsion gain k_rep (default: '
+                            'the proposed k_0 + k_u u_max, always on)', '-', 0.0)
+    k_theta: float = _p(3.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
+    hold_in_oval: bool = _p(True, 'keep attending a human who leaves the field of view while '
+                            'the robot is still inside their oval (false: reset as soon as '
+                            "no human is in view, the paper's Algorithm 1 read literally)")
     fov_half_angle: float = _p(math.pi / 3, 'half-angle of the field of view in which a human '
                                'can be attended', 'rad', 0.0, math.pi, low_open=True)
     k_r: float = _p(1.5, 'opinion-only baseline: heading gain k_r', '1/s', 0.0, low_open=True)
@@ -155,9 +161,10 @@ class ControllerParams(_Validated):
     attention_range: float = _p(8.0, 'opinion-only baseline: farthest human it attends', 'm',
                                 0.0, low_open=True)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
-    v_min: float = _p(0.1, 'least forward speed while not at the goal', 'm/s', 0.0)
+    v_min: float = _p(0.0, 'least forward speed while not at the goal (0: the walker may '
+                      'stop and turn when the field points behind it)', 'm/s', 0.0)
     omega_max: float = _p(1.0, 'turn-rate limit', 'rad/s', 0.0, low_open=True)
-    heading_slowdown: float = _p(1.0, 'speed factor max(cos(heading error), 0)^p: exponent p '
+    heading_slowdown: float = _p(2.0, 'speed factor max(cos(heading error), 0)^p: exponent p '
                                  '(0 disables)', '-', 0.0)
     goal_tolerance: float = _p(0.15, 'distance to the goal at which the robot stops', 'm',
                                0.0, low_open=True)
@@ -194,7 +201,7 @@ class Params:
         return out
 
     def with_values(self, values):
-        """Validated copy with the given flat {name: value}; unknown names raise."""
+        """Return a validated copy with the given flat {name: value}; unknown names raise."""
         groups = {g: {} for g in self.GROUPS}
         index = parameter_index()
         for name, value in values.items():
@@ -223,7 +230,8 @@ def parameter_index():
 
 
 def load_params_yaml(path, node_name='planner'):
-    """Read parameters from a ROS 2 parameter file (`<node>: ros__parameters: {...}`).
+    """
+    Read parameters from a ROS 2 parameter file (`<node>: ros__parameters: {...}`).
 
     Only the core's parameters are taken; node-only parameters (topics, rates) are ignored.
     Raises ParameterError / ValueError naming the file and the problem.

@@ -1,4 +1,5 @@
-"""Deterministic fixed-step closed loop: controller + FriWalk kinematics + human models.
+"""
+Deterministic fixed-step closed loop: controller + FriWalk kinematics + human models.
 
 `simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
 run plus its SPEC 6 metrics); `simulate_batch` runs many. Same inputs, same output: nothing
@@ -19,7 +20,8 @@ from .types import BodyState
 
 @dataclass
 class Scenario:
-    """A robot, its goal and the humans around it.
+    """
+    A robot, its goal and the humans around it.
 
     robot_start: (x, y, yaw) [m, m, rad]; goal: (x, y) [m]; humans: list of human-model dicts
     (see humans.make_human); duration: time limit [s]; second_agent: for the two-agent mode
@@ -55,7 +57,7 @@ class Run:
 
 
 def _opinion_of(controller):
-    """The opinion z a controller shares in the two-agent mode (None for the ovals baseline)."""
+    """Return the opinion z a controller shares in the two-agent mode (None: ovals baseline)."""
     state = getattr(controller, 'opinion', None)
     return None if state is None else state.z
 
@@ -66,7 +68,8 @@ def _two_agent_params(params):
 
 def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision_radius=0.4,
              controller=None):
-    """Run `scenario` with `params` (method in params.controller.method) at step dt [s].
+    """
+    Run `scenario` with `params` (method in params.controller.method) at step dt [s].
 
     controller: optional object with the controller interface (`.step(robot, humans, goal, dt,
     ids, opinions) -> (Command, Internals)`, `.reset()`, attribute `method`) that drives the
@@ -150,7 +153,8 @@ def with_method(params, method):
 
 def simulate_batch(scenarios, params=None, methods=('opinion', 'ovals', 'proposed'), dt=0.02,
                    progress=None):
-    """Every method on every scenario: {method: [metrics dict per scenario]}.
+    """
+    Every method on every scenario: {method: [metrics dict per scenario]}.
 
     progress: optional callable(done, total) for long runs.
     """

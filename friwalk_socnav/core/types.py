@@ -1,4 +1,5 @@
-"""Plain data types passed between the core and the shells (nodes, replay, simulation).
+"""
+Plain data types passed between the core and the shells (nodes, replay, simulation).
 
 Units are SI (m, s, rad). Positions and headings are in the world (mocap) frame,
 ENU with z up and yaw counter-clockwise from +x (REP-103).
@@ -9,7 +10,8 @@ import math
 
 @dataclass(frozen=True)
 class BodyState:
-    """Planar pose and velocity of a tracked body (robot or human).
+    """
+    Planar pose and velocity of a tracked body (robot or human).
 
     x, y: position in the world frame [m]; yaw: heading [rad], counter-clockwise from +x;
     vx, vy: world-frame velocity [m/s]; stamp: time of the measurement [s].
@@ -30,7 +32,8 @@ class BodyState:
 
 @dataclass(frozen=True)
 class Command:
-    """Motion command for the FriWalk.
+    """
+    Motion command for the FriWalk.
 
     v: forward speed [m/s]; omega: turn rate [rad/s], positive counter-clockwise;
     steering: front steering angle [rad], positive to the left (bicycle model).
@@ -43,7 +46,8 @@ class Command:
 
 @dataclass(frozen=True)
 class Internals:
-    """What the controller decided in one step, for debugging, plotting and bags.
+    """
+    What the controller decided in one step, for debugging, plotting and bags.
 
     z: opinion (> 0: robot passes moving to its left, human on its right);
     u: attention [-]; gamma: rotation sense of the attended vortex (+1/-1, 0 when none);

@@ -1,0 +1,159 @@
+"""The combined controller (Algorithm 1), the baselines and the FriWalk kinematics."""
+import math
+
+from friwalk_socnav.core.baselines import boldrer_side, OvalsOnlyController
+from friwalk_socnav.core.controller import make_controller, ProposedController
+from friwalk_socnav.core.kinematics import KinematicLimits, steering_angle, unicycle_step
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.simulation import with_method
+from friwalk_socnav.core.types import BodyState
+import pytest
+
+GOAL = (5.0, 0.0)
+
+
+def params(**values):
+    return Params().with_values(values)
+
+
+def test_no_human_drives_straight_to_goal_at_cruise_speed():
+    c = ProposedController()
+    cmd, internals = c.step(BodyState(0.0, 0.0, 0.0), [], GOAL, 0.02)
+    assert cmd.v == pytest.approx(c.params.controller.v_max)
+    assert cmd.omega == pytest.approx(0.0) and cmd.steering == pytest.approx(0.0)
+    assert internals.attended == -1 and internals.gamma == 0
+
+
+def test_turn_rate_saturates_and_steering_matches_bicycle_model():
+    p = params()
+    c = ProposedController(p)
+    cmd, _ = c.step(BodyState(0.0, 0.0, 0.0), [], (3.0, 3.0), 0.02)   # goal 45 deg left
+    assert cmd.omega == pytest.approx(p.controller.omega_max)
+    assert cmd.v > 0.0
+    expected = math.atan(p.controller.wheelbase * cmd.omega / cmd.v)
+    assert cmd.steering == pytest.approx(min(expected, p.controller.steering_max))
+
+
+def test_stops_at_goal():
+    c = ProposedController()
+    cmd, internals = c.step(BodyState(4.95, 0.0, 0.0), [], GOAL, 0.02)
+    assert internals.at_goal and cmd.v == 0.0 and cmd.omega == 0.0
+
+
+def test_human_outside_oval_is_ignored():
+    c = ProposedController()
+    far = BodyState(4.9, 0.0, math.pi)       # 4.9 m > x_t + b1
+    cmd, internals = c.step(BodyState(0.0, 0.0, 0.0), [far], (10.0, 0.0), 0.02)
+    assert internals.attended == -1 and internals.rho[0] < 0
+    assert cmd.omega == pytest.approx(0.0)
+
+
+def run_encounter(human_yaw, steps=60, method='proposed'):
+    c = make_controller(with_method(Params(), method))
+    robot = BodyState(0.0, 0.0, 0.0)
+    human = BodyState(3.0, 0.0, human_yaw)
+    out = None
+    for _ in range(steps):
+        out = c.step(robot, [human], (10.0, 0.0), 0.02)
+    return out
+
+
+def test_human_drifting_to_robots_right_gives_positive_opinion_and_left_turn():
+    cmd, internals = run_encounter(math.pi + 0.25)
+    assert internals.attended == 0
+    assert internals.z > 0 and internals.gamma == -1
+    assert cmd.omega > 0                       # robot turns to its left
+
+
+def test_mirror_human_drifting_to_robots_left():
+    cmd, internals = run_encounter(math.pi - 0.25)
+    assert internals.z < 0 and internals.gamma == 1
+    assert cmd.omega < 0
+
+
+def test_mirror_symmetry_of_the_whole_step():
+    a_cmd, a = run_encounter(math.pi + 0.25)
+    b_cmd, b = run_encounter(math.pi - 0.25)
+    assert a.z == pytest.approx(-b.z) and a_cmd.omega == pytest.approx(-b_cmd.omega)
+
+
+def test_human_behind_the_robot_is_not_attended():
+    c = ProposedController(params(hold_in_oval=False))
+    behind = BodyState(-2.0, 0.0, 0.0)
+    _, internals = c.step(BodyState(0.0, 0.0, 0.0), [behind], GOAL, 0.02)
+    assert internals.rho[0] > 0 and internals.attended == -1
+
+
+def test_attended_is_the_closest_in_view():
+    c = ProposedController()
+    humans = [BodyState(3.0, 0.5, math.pi), BodyState(2.0, -0.3, math.pi),
+              BodyState(-1.0, 0.0, 0.0)]
+    _, internals = c.step(BodyState(0.0, 0.0, 0.0), humans, (10.0, 0.0), 0.02)
+    assert internals.attended == 1
+
+
+def test_copy_and_reset_keep_state_independent():
+    c = ProposedController()
+    for _ in range(30):
+        c.step(BodyState(0.0, 0.0, 0.0), [BodyState(2.5, 0.0, math.pi + 0.2)], GOAL, 0.02)
+    twin = c.copy()
+    c.reset()
+    assert c.opinion.z == c.params.opinion.z_initial and twin.opinion.z > 0
+
+
+def test_many_humans_step_is_finite():
+    humans = [BodyState(1.0 + 0.3 * k, (-1) ** k * 0.2 * k, math.pi) for k in range(50)]
+    for method in ('proposed', 'opinion', 'ovals'):
+        cmd, internals = make_controller(with_method(Params(), method)).step(
+            BodyState(0.0, 0.0, 0.0), humans, GOAL, 0.02)
+        assert all(math.isfinite(v) for v in (cmd.v, cmd.omega, cmd.steering))
+        assert len(internals.rho) in (0, 50)
+
+
+def test_opinion_only_baseline_heading_law():
+    p = Params()
+    c = make_controller(with_method(p, 'opinion'))
+    cmd, internals = c.step(BodyState(0.0, 0.0, 0.3), [], GOAL, 0.02)
+    assert cmd.omega == pytest.approx(p.controller.k_r * math.sin(-0.3))
+    assert cmd.v == pytest.approx(p.controller.v_max)
+
+
+def test_boldrer_side_prefers_the_goal_side_and_passing_behind():
+    robot = BodyState(0.0, 0.0, 0.0)
+    standing = BodyState(2.0, 0.0, math.pi)
+    # goal to the robot's right (-y): h_perp for this pair points -y, so gamma = +1
+    assert boldrer_side(robot, standing, (5.0, -2.0)) == 1
+    assert boldrer_side(robot, standing, (5.0, 2.0)) == -1
+    # a human walking toward the robot's left (+y): go the other way (behind it)
+    crossing = BodyState(2.0, 0.0, math.pi / 2, 0.0, 1.0)
+    assert boldrer_side(robot, crossing, (5.0, 0.0)) == 1
+
+
+def test_ovals_baseline_freezes_side_per_encounter():
+    c = OvalsOnlyController()
+    robot = BodyState(0.0, 0.0, 0.0)
+    c.step(robot, [BodyState(2.0, 0.0, math.pi)], (5.0, 2.0), 0.02, ids=['a'])
+    side = c.sides['a']
+    # the goal moves to the other side: the frozen side does not change during the encounter
+    c.step(robot, [BodyState(2.0, 0.0, math.pi)], (5.0, -2.0), 0.02, ids=['a'])
+    assert c.sides['a'] == side
+    c.step(robot, [BodyState(9.0, 0.0, math.pi)], (5.0, -2.0), 0.02, ids=['a'])
+    assert 'a' not in c.sides                  # encounter over: forgotten
+
+
+def test_unicycle_step_limits_and_arc():
+    lim = KinematicLimits(v_max=0.5, accel_max=1.0, omega_max=1.0)
+    s = BodyState(0.0, 0.0, 0.0)
+    s1 = unicycle_step(s, 10.0, 10.0, 0.1, lim, 0.0)
+    assert s1.speed == pytest.approx(0.1)               # accel limit 1 m/s^2 over 0.1 s
+    assert s1.yaw == pytest.approx(0.1)                 # omega limit 1 rad/s
+    s = BodyState(0.0, 0.0, 0.0)
+    for _ in range(300):                                # half a circle of radius 0.5 m
+        s = unicycle_step(s, 0.5, 1.0, math.pi / 300, lim, 0.5)
+    assert (s.x, s.y) == (pytest.approx(0.0, abs=1e-6), pytest.approx(1.0, abs=1e-6))
+
+
+def test_steering_angle_holds_at_standstill_and_saturates():
+    assert steering_angle(0.0, 1.0, 0.6, 1.0, previous=0.3) == 0.3
+    assert steering_angle(0.5, 1.0, 0.6, 1.0) == pytest.approx(math.atan(1.2))
+    assert steering_angle(0.01, 1.0, 0.6, 1.0) == 1.0
