@@ -1,4 +1,5 @@
-"""The navground plugin, the navground peers in our loop, and `evaluate peers`.
+"""
+The navground plugin, the navground peers in our loop, and `evaluate peers`.
 
 navground is an optional extra: these tests skip where it is not importable (requirements.txt
 installs it, so CI runs them). Gains of the core are tuned elsewhere: nothing here hard-codes

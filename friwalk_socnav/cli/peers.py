@@ -1,4 +1,5 @@
-"""`evaluate peers`: our three methods beside navground's ORCA, HL, HRVO and SocialForce.
+"""
+`evaluate peers`: our three methods beside navground's ORCA, HL, HRVO and SocialForce.
 
     evaluate peers --scenarios N --seed S --out DIR [--crowd FILE --runs M]
 
@@ -55,7 +56,8 @@ def _require_navground():
 
 
 def make_driver(method, params):
-    """Return the controller object for `method` (a navground peer), or None for ours.
+    """
+    Return the controller object for `method` (a navground peer), or None for ours.
 
     None means: let simulate() build the core controller from params (with_method).
     """
@@ -86,7 +88,8 @@ def _metrics_task(task):
 
 
 def run_all(scenarios, params, methods=ALL_METHODS, dt=0.02, jobs=1, label='evaluate peers'):
-    """Run every method on every scenario: {method: [metrics per scenario]}, scenario order.
+    """
+    Run every method on every scenario: {method: [metrics per scenario]}, scenario order.
 
     Every method gets the very same list of scenarios (the same Scenario objects).
     """

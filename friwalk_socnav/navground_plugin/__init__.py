@@ -1,4 +1,5 @@
-"""navground plugin: the FriWalk controllers as navground behaviours, navground as a peer.
+"""
+navground plugin: the FriWalk controllers as navground behaviours, navground as a peer.
 
 Optional: nothing else in friwalk_socnav imports this package, and the planner and the
 simulator never need navground. Importing it registers three navground behaviours (the

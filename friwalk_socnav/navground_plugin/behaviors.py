@@ -1,4 +1,5 @@
-"""The FriWalk controllers as navground behaviours (registered on import).
+"""
+The FriWalk controllers as navground behaviours (registered on import).
 
 Each behaviour wraps `core.controller.make_controller` with its own `Params`. Every core
 parameter except `method` is a registered navground property of the same name, unit and range

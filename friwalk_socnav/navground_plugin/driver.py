@@ -1,4 +1,5 @@
-"""A navground behaviour behind the core controller interface, to drive the FriWalk in our loop.
+"""
+A navground behaviour behind the core controller interface, to drive the FriWalk in our loop.
 
 `NavgroundController(name, params)` has the interface of `core.controller.make_controller`'s
 controllers (`step(robot, humans, goal, dt, ids, opinions) -> (Command, Internals)`, `reset()`,
@@ -43,7 +44,8 @@ class NavgroundController:
 
     def __init__(self, name, params=None, robot_radius=ROBOT_RADIUS, human_radius=HUMAN_RADIUS,
                  horizon=5.0):
-        """Behaviour `name` ('orca', 'hl', 'hrvo', 'social_force' or a navground type).
+        """
+        Behaviour `name` ('orca', 'hl', 'hrvo', 'social_force' or a navground type).
 
         params: core Params for the FriWalk's limits (v_max [m/s], omega_max [rad/s],
         goal_tolerance [m], wheelbase, steering_max); horizon: the behaviour's look-ahead [s].

@@ -1,4 +1,5 @@
-"""Per-step compute time of our controller beside navground's ORCA and HL, on the same states.
+"""
+Per-step compute time of our controller beside navground's ORCA and HL, on the same states.
 
 `peer_step_times()` draws, for each neighbour count, `states` random situations (seeded: a
 robot heading for its goal 6 m ahead, the neighbours uniformly in a 4 m disc in front of it
@@ -69,7 +70,8 @@ def _mean_us(fn, repeats):
 
 def peer_step_times(counts=(1, 10, 100), states=20, repeats=20, seed=0, params=None,
                     method='proposed', dt=0.02):
-    """{'neighbours': {n: {method: us, peer: us, ..., 'ratio_<method>_over_<peer>': x}}, ...}.
+    """
+    {'neighbours': {n: {method: us, peer: us, ..., 'ratio_<method>_over_<peer>': x}}, ...}.
 
     Times in microseconds per control step (median over the states of the mean of `repeats`
     calls); methods interleaved state by state in the same run.
