@@ -1,0 +1,205 @@
+"""
+Message types, topic names and QoS of the bags, through the rosbags Jazzy typestore.
+
+The topic names and types are the planner's (friwalk_socnav.ros.topics, which imports no
+rclpy at module level); this module turns them into CDR bytes and back without rclpy.
+Stamps are integers in nanoseconds; poses are in the mocap frame, metres and radians.
+"""
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
+from rosbags.interfaces import QosTime
+from rosbags.typesys import get_typestore, Stores
+
+from ..ros import topics as ros_topics
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
+TWIST = 'geometry_msgs/msg/Twist'
+FLOAT64 = 'std_msgs/msg/Float64'
+INT8 = 'std_msgs/msg/Int8'
+STRING = 'std_msgs/msg/String'
+FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
+
+PLANNER = 'planner'
+ROBOT_TOPIC = ros_topics.mocap_topic(ros_topics.ROBOT_BODY)
+MOCAP_PREFIX = ros_topics.MOCAP_PREFIX
+MOCAP_FRAME = ros_topics.MOCAP_FRAME
+GOAL_TOPIC = ros_topics.resolved(ros_topics.GOAL, PLANNER)
+CMD_TOPIC = ros_topics.resolved(ros_topics.CMD_VEL, PLANNER)
+STEERING_TOPIC = ros_topics.resolved(ros_topics.STEERING, PLANNER)
+INTERNAL_TOPICS = {
+    'z': (ros_topics.resolved(ros_topics.OPINION, PLANNER), FLOAT64),
+    'u': (ros_topics.resolved(ros_topics.ATTENTION, PLANNER), FLOAT64),
+    'gamma': (ros_topics.resolved(ros_topics.ROTATION_SENSE, PLANNER), INT8),
+    'attended': (ros_topics.resolved(ros_topics.ATTENDED, PLANNER), STRING),
+    'rho': (ros_topics.resolved(ros_topics.RHO, PLANNER), FLOAT64_ARRAY),
+    'k_rep': (ros_topics.resolved(ros_topics.K_REP, PLANNER), FLOAT64),
+}
+
+_T = TYPESTORE.types
+_INFINITE = QosTime(9223372036, 854775807)   # how rosbag2 writes an infinite duration
+
+
+mocap_topic = ros_topics.mocap_topic
+
+
+def human_topic(i):
+    """Topic of the i-th simulated human (1-based): the simulator's mocap body human_<i>."""
+    return ros_topics.mocap_topic(f'human_{i}')
+
+
+def qos(reliability='reliable', durability='volatile', depth=10, history='keep_last'):
+    """Make a rosbags Qos as ros2 bag records it (infinite deadline, lifespan, lease)."""
+    return Qos(QosHistory[history.upper()], depth, QosReliability[reliability.upper()],
+               QosDurability[durability.upper()], _INFINITE, _INFINITE,
+               QosLiveliness.AUTOMATIC, _INFINITE, False)
+
+
+SENSOR_QOS = qos('best_effort', depth=5)
+RELIABLE_QOS = qos()
+LATCHED_QOS = qos(durability='transient_local', depth=1)
+
+
+def _policy(value, enum, field):
+    """Parse a policy given as rosbags enum, int (rclpy enum .value) or name."""
+    value = getattr(value, 'value', value)
+    if isinstance(value, str):
+        try:
+            return enum[value.upper()]
+        except KeyError:
+            raise ValueError(f'QoS {field} {value!r} is not one of '
+                             f'{[m.name.lower() for m in enum]}') from None
+    try:
+        return enum(int(value))
+    except (TypeError, ValueError):
+        raise ValueError(f'QoS {field} {value!r} is not a valid policy') from None
+
+
+def _duration(value):
+    if value is None:
+        return _INFINITE
+    if isinstance(value, QosTime):
+        return value
+    ns = getattr(value, 'nanoseconds', None)
+    if ns is None and isinstance(value, dict):
+        return QosTime(int(value['sec']), int(value['nsec']))
+    ns = int(ns if ns is not None else value)
+    if ns <= 0 or ns >= 9223372036854775807:
+        return _INFINITE
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def to_qos(profile):
+    """
+    Convert None (reliable default), a Qos, a dict or an rclpy QoSProfile to a Qos.
+
+    Duck-typed on the attribute names of rclpy's QoSProfile (history, depth, reliability,
+    durability, deadline, lifespan, liveliness, liveliness_lease_duration), so the node need
+    not know rosbags and this module need not import rclpy.
+    """
+    if profile is None:
+        return RELIABLE_QOS
+    if isinstance(profile, Qos):
+        return profile
+    get = profile.get if isinstance(profile, dict) else (
+        lambda k, d=None: getattr(profile, k, d))
+    return Qos(_policy(get('history', 'keep_last'), QosHistory, 'history'),
+               int(get('depth', 10)),
+               _policy(get('reliability', 'reliable'), QosReliability, 'reliability'),
+               _policy(get('durability', 'volatile'), QosDurability, 'durability'),
+               _duration(get('deadline')), _duration(get('lifespan')),
+               _policy(get('liveliness', 'automatic'), QosLiveliness, 'liveliness'),
+               _duration(get('liveliness_lease_duration')),
+               bool(get('avoid_ros_namespace_conventions', False)))
+
+
+def normalize_type(name):
+    """'geometry_msgs/PoseStamped' or 'geometry_msgs/msg/PoseStamped' -> the latter."""
+    parts = name.split('/')
+    if len(parts) == 2:
+        return f'{parts[0]}/msg/{parts[1]}'
+    return name
+
+
+def _stamp(ns):
+    return _T['builtin_interfaces/msg/Time'](int(ns // 1_000_000_000), int(ns % 1_000_000_000))
+
+
+def _header(ns, frame_id):
+    return _T['std_msgs/msg/Header'](_stamp(ns), frame_id)
+
+
+def encode(msg, msgtype):
+    """CDR bytes of a typestore message."""
+    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+
+
+def decode(data, msgtype):
+    """Typestore message from CDR bytes (raises on malformed data)."""
+    return TYPESTORE.deserialize_cdr(data, msgtype)
+
+
+def pose_stamped(stamp_ns, frame_id, position, quaternion):
+    """CDR of a PoseStamped: position (x, y, z) [m], quaternion (x, y, z, w)."""
+    pose = _T['geometry_msgs/msg/Pose'](
+        _T['geometry_msgs/msg/Point'](*(float(v) for v in position)),
+        _T['geometry_msgs/msg/Quaternion'](*(float(v) for v in quaternion)))
+    return encode(_T[POSE_STAMPED](_header(stamp_ns, frame_id), pose), POSE_STAMPED)
+
+
+def read_pose(data):
+    """
+    (stamp [ns, int], frame_id, (x, y, z), (qx, qy, qz, qw)) of a PoseStamped's CDR bytes.
+
+    The stamp stays an integer: seconds since 1970 as a float keep only ~0.2 us.
+    """
+    m = decode(data, POSE_STAMPED)
+    p, q, s = m.pose.position, m.pose.orientation, m.header.stamp
+    return (s.sec * 1_000_000_000 + s.nanosec, m.header.frame_id, (p.x, p.y, p.z),
+            (q.x, q.y, q.z, q.w))
+
+
+def _twist(v, omega):
+    vec = _T['geometry_msgs/msg/Vector3']
+    return _T[TWIST](vec(float(v), 0.0, 0.0), vec(0.0, 0.0, float(omega)))
+
+
+def twist_stamped(stamp_ns, frame_id, v, omega):
+    """CDR of a TwistStamped command: linear.x = v [m/s], angular.z = omega [rad/s]."""
+    return encode(_T[TWIST_STAMPED](_header(stamp_ns, frame_id), _twist(v, omega)),
+                  TWIST_STAMPED)
+
+
+def read_command(data, msgtype):
+    """(v [m/s], omega [rad/s]) of a Twist or TwistStamped's CDR bytes."""
+    m = decode(data, msgtype)
+    t = m.twist if msgtype == TWIST_STAMPED else m
+    return t.linear.x, t.angular.z
+
+
+def scalar(value, msgtype=FLOAT64):
+    """CDR of a std_msgs Float64 / Int8 / String."""
+    cast = {FLOAT64: float, INT8: int, STRING: str}[msgtype]
+    return encode(_T[msgtype](cast(value)), msgtype)
+
+
+def read_scalar(data, msgtype):
+    """Value of a std_msgs Float64 / Int8 / String's CDR bytes."""
+    return decode(data, msgtype).data
+
+
+def float_array(values, label=''):
+    """CDR of a one-dimensional Float64MultiArray whose dimension's label is `label`."""
+    import numpy as np
+    dim = _T['std_msgs/msg/MultiArrayDimension'](label, len(values), len(values))
+    layout = _T['std_msgs/msg/MultiArrayLayout']([dim], 0)
+    return encode(_T[FLOAT64_ARRAY](layout, np.asarray(values, dtype=np.float64)),
+                  FLOAT64_ARRAY)
+
+
+def read_float_array(data):
+    """(values as a list, label of the first dimension or '') of a Float64MultiArray."""
+    m = decode(data, FLOAT64_ARRAY)
+    label = m.layout.dim[0].label if len(m.layout.dim) else ''
+    return [float(v) for v in m.data], label

@@ -1,0 +1,131 @@
+"""
+Read rosbag2 bags (MCAP or SQLite3 directories, metadata v4-v9, or a bare .mcap file).
+
+Everything that can go wrong with a bag file ends in `BagError` (a ValueError) with a message
+naming the bag and what is wrong with it: missing, not a bag, truncated, corrupt. Topic names
+are matched with or without their leading slash (some recorders drop it).
+"""
+from pathlib import Path
+import struct
+
+from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.errors import ReaderError
+
+from . import messages
+
+
+class BagError(ValueError):
+    """The bag cannot be used; the message names the bag (and the topic) and the reason."""
+
+
+def _bag_path(path):
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f'bag {path} does not exist')
+    if path.is_dir():
+        if not (path / 'metadata.yaml').exists():
+            mcaps = sorted(path.glob('*.mcap'))
+            if len(mcaps) == 1:
+                # a recorder that died before writing metadata.yaml: read the file itself
+                return mcaps[0]
+            raise BagError(f'bag {path} is not a rosbag2 directory: it has no metadata.yaml')
+        return path
+    if path.suffix not in ('.mcap', '.db3'):
+        raise BagError(f'bag {path} is neither a rosbag2 directory nor a .mcap file')
+    return path
+
+
+class Bag:
+    """
+    An open bag: `topics` {name: (type, count)}, `messages(topics)` in log-time order.
+
+    Use as a context manager; errors while opening or reading raise BagError.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self._reader = Reader(_bag_path(path))
+        try:
+            self._reader.open()
+        except (ReaderError, OSError, KeyError, ValueError, TypeError, struct.error) as exc:
+            raise BagError(f'bag {self.path} cannot be read (missing, truncated or corrupt): '
+                           f'{_short(exc)}') from None
+        self.topics = {}
+        for c in self._reader.connections:
+            old = self.topics.get(c.topic, (c.msgtype, 0))
+            self.topics[c.topic] = (c.msgtype, old[1] + c.msgcount)
+        self.version = getattr(getattr(self._reader, 'metadata', None), 'version', None)
+
+    def close(self):
+        self._reader.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def find(self, topic):
+        """Return the bag's name for `topic` (exact, else without leading slash) or None."""
+        if topic in self.topics:
+            return topic
+        want = topic.lstrip('/')
+        matches = [t for t in self.topics if t.lstrip('/') == want]
+        return matches[0] if matches else None
+
+    def of_type(self, msgtype):
+        """Sorted topic names of the bag with this message type."""
+        return sorted(t for t, (ty, _n) in self.topics.items() if ty == msgtype)
+
+    def messages(self, topics):
+        """
+        Yield (topic, log time [ns], CDR bytes) of the given bag topic names, in log order.
+
+        Raises BagError when the storage turns out truncated or corrupt while reading.
+        """
+        conns = [c for c in self._reader.connections if c.topic in set(topics)]
+        if not conns:
+            return
+        try:
+            for conn, stamp, data in self._reader.messages(connections=conns):
+                yield conn.topic, stamp, data
+        except (ReaderError, OSError, KeyError, ValueError, TypeError, struct.error) as exc:
+            raise BagError(f'bag {self.path} is truncated or corrupt: {_short(exc)}') from None
+
+
+def _short(exc):
+    text = str(exc).strip() or type(exc).__name__
+    return text.splitlines()[0]
+
+
+# --- fast PoseStamped decoding ----------------------------------------------------------------
+
+_LE = struct.Struct('<iII')
+_BE = struct.Struct('>iII')
+_D7_LE = struct.Struct('<7d')
+_D7_BE = struct.Struct('>7d')
+
+
+def read_pose_fast(data):
+    """
+    Decode a PoseStamped like messages.read_pose, faster: reads the CDR layout.
+
+    CDR of PoseStamped: 4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian),
+    int32 sec, uint32 nanosec, uint32 string length (with NUL), the frame id, padding to 8
+    bytes (counted after the header), then 7 float64 (position x y z, orientation x y z w).
+    Falls back to the typestore for anything unexpected.
+    """
+    try:
+        little = data[1] == 1
+        head, d7 = (_LE, _D7_LE) if little else (_BE, _D7_BE)
+        sec, nsec, n = head.unpack_from(data, 4)
+        end = 16 + n
+        frame = bytes(data[16:end - 1]).decode('utf-8') if n else ''
+        off = 4 + ((end - 4 + 7) & ~7)
+        if off + 56 != len(data):
+            return messages.read_pose(data)
+        v = d7.unpack_from(data, off)
+    except (IndexError, struct.error, UnicodeDecodeError):
+        return messages.read_pose(data)
+    return sec * 1_000_000_000 + nsec, frame, v[0:3], v[3:7]

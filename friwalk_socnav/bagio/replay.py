@@ -1,0 +1,564 @@
+"""
+Replay a recorded bag through the core controller, offline (no ROS graph, no rclpy).
+
+- open loop: the recorded robot and human poses go, at the planner's control rate on bag
+  time, through the same pose rules (friwalk_socnav.pose_filter) and the same controller as
+  the live planner; the recomputed commands and internals are compared with the recorded ones.
+- closed loop: the humans come from the bag, the robot is simulated with the core kinematics
+  from its recorded start (or a given one) with any method and parameters.
+
+`replay(bag_path, options)` returns a `ReplayResult` (arrays per control tick and the metrics
+dict); `write_outputs` writes metrics.json, replay.png and the recomputed bag. All times in
+the arrays are seconds since the first control tick; positions in metres in the mocap frame.
+"""
+from dataclasses import dataclass, field, replace
+import math
+
+import numpy as np
+
+from . import messages
+from .reader import Bag, BagError, read_pose_fast
+from ..core.controller import make_controller
+from ..core.kinematics import KinematicLimits, unicycle_step
+from ..core.metrics import evaluate_run
+from ..core.params import Params
+from ..core.types import BodyState, Command
+from ..pose_filter import age_problem, PoseRules, PoseTrack, REASONS
+
+MODES = ('open-loop', 'closed-loop')
+COMMAND_TYPES = (messages.TWIST_STAMPED, messages.TWIST)
+
+
+@dataclass
+class ReplayOptions:
+    """
+    What to replay and how (the `replay` CLI's options).
+
+    robot_topic: PoseStamped topic of the robot; human_topics: list of PoseStamped topics, or
+    None for every other PoseStamped topic in the bag (the goal excepted); goal: (x, y) [m] or
+    None for the bag's goal_pose; start: (x, y, yaw) [m, m, rad] of the simulated robot in
+    closed loop, or None for its first recorded pose; rate_hz: control rate; max_dt: longest
+    controller step [s]; rules: pose checks and up axis (frame_id '' = the bodies' own frame).
+    """
+
+    mode: str = 'open-loop'
+    robot_topic: str = messages.ROBOT_TOPIC
+    human_topics: list = None
+    goal: tuple = None
+    start: tuple = None
+    params: Params = field(default_factory=Params)
+    rate_hz: float = 50.0
+    max_dt: float = 0.2
+    rules: PoseRules = field(default_factory=lambda: PoseRules(frame_id=''))
+    limits: KinematicLimits = field(default_factory=KinematicLimits)
+    collision_radius: float = 0.4
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ValueError(f'mode {self.mode!r} is not one of {list(MODES)}')
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
+            raise ValueError(f'rate_hz = {self.rate_hz!r}: must be > 0')
+
+
+@dataclass
+class ReplayResult:
+    """Everything replay computed, per control tick k (T ticks)."""
+
+    t: np.ndarray              # (T,) s since the first tick
+    t0_ns: int                 # bag time of the first tick [ns]
+    robot: np.ndarray          # (T, 4) x, y, yaw, v (NaN before the first robot pose)
+    humans: np.ndarray         # (T, N, 3) x, y, yaw; NaN while a human is not tracked
+    human_names: list
+    command: np.ndarray        # (T, 3) v [m/s], omega [rad/s], steering [rad]
+    z: np.ndarray
+    u: np.ndarray
+    gamma: np.ndarray
+    k_rep: np.ndarray
+    attended: np.ndarray       # (T,) index into human_names, -1 when none
+    rho: np.ndarray            # (T, N) oval level per human, NaN while not tracked
+    inside: np.ndarray         # (T,) robot inside some limit cycle
+    stepped: np.ndarray        # (T,) the controller ran (else: stop held)
+    goal: tuple
+    metrics: dict
+    frame_id: str = ''
+    warnings: list = field(default_factory=list)
+
+
+def body_name(topic):
+    """Mocap body name of a topic: '/vrpn_mocap/<body>/pose' -> '<body>', else the topic."""
+    parts = [p for p in topic.split('/') if p]
+    if len(parts) >= 2 and parts[-1] == 'pose':
+        return parts[-2]
+    return topic.strip('/')
+
+
+def _pose_topics_text(bag):
+    poses = bag.of_type(messages.POSE_STAMPED)
+    return ', '.join(poses) if poses else 'none'
+
+
+def _resolve_topics(bag, options):
+    """(robot topic or None, [human topics], goal topic or None, command topic or None)."""
+    robot = bag.find(options.robot_topic) if options.robot_topic else None
+    if robot is not None and bag.topics[robot][0] != messages.POSE_STAMPED:
+        raise BagError(f"bag {bag.path}: robot topic '{robot}' is a {bag.topics[robot][0]}, "
+                       f'not a PoseStamped; PoseStamped topics in the bag: '
+                       f'{_pose_topics_text(bag)}')
+    if robot is None and (options.mode == 'open-loop' or options.start is None):
+        need = '' if options.mode == 'open-loop' else ' (or pass --start X,Y,YAW)'
+        raise BagError(f"bag {bag.path} has no robot topic '{options.robot_topic}'{need}; "
+                       f'PoseStamped topics in the bag: {_pose_topics_text(bag)}')
+    goal = bag.find(messages.GOAL_TOPIC)
+    if goal is not None and bag.topics[goal][0] != messages.POSE_STAMPED:
+        goal = None
+    if options.human_topics is None:
+        humans = [t for t in bag.of_type(messages.POSE_STAMPED) if t not in (robot, goal)]
+    else:
+        humans = []
+        for want in options.human_topics:
+            got = bag.find(want)
+            if got is None or bag.topics[got][0] != messages.POSE_STAMPED:
+                raise BagError(f"bag {bag.path} has no PoseStamped human topic '{want}'; "
+                               f'PoseStamped topics in the bag: {_pose_topics_text(bag)}')
+            if got in humans or got == robot:
+                raise BagError(f"topic '{want}' is given twice (as robot or human)")
+            humans.append(got)
+    cmd = bag.find(messages.CMD_TOPIC)
+    if cmd is not None and bag.topics[cmd][0] not in COMMAND_TYPES:
+        cmd = None
+    return robot, humans, goal, cmd
+
+
+def _load(bag, topics):
+    """
+    Decode the messages of `topics`, sorted by log time: [(ns, topic, payload)].
+
+    Poses become (stamp [ns], frame, position, quaternion); undecodable payloads are counted per
+    topic in the returned {topic: n} and skipped.
+    """
+    out, corrupt = [], {}
+    poses = {t for t in topics if bag.topics[t][0] == messages.POSE_STAMPED}
+    types = {t: bag.topics[t][0] for t in topics}
+    for seq, (topic, ns, data) in enumerate(bag.messages(topics)):
+        try:
+            if topic in poses:
+                payload = read_pose_fast(data)
+            else:
+                payload = messages.read_command(data, types[topic])
+        except Exception:  # noqa: B902 - any malformed payload is skipped and counted
+            corrupt[topic] = corrupt.get(topic, 0) + 1
+            continue
+        out.append((ns, seq, topic, payload))
+    out.sort(key=lambda m: (m[0], m[1]))
+    return [(ns, topic, payload) for ns, _seq, topic, payload in out], corrupt
+
+
+def _common_frame(bag, msgs, body_topics):
+    """Return the frame id all bodies share (first of each topic), else raise BagError."""
+    first = {}
+    for _ns, topic, payload in msgs:
+        if topic in body_topics and topic not in first:
+            first[topic] = payload[1]
+            if len(first) == len(body_topics):
+                break
+    frames = sorted(set(first.values()))
+    if len(frames) > 1:
+        listing = ', '.join(f"{t}: '{f}'" for t, f in sorted(first.items()))
+        raise BagError(f'bag {bag.path}: the bodies are in different frames ({listing}); '
+                       'all must share one')
+    return frames[0] if frames else ''
+
+
+def _up_axis_hint(positions):
+    """
+    Return a hint when the bodies move in x-z at constant y (a Y-up stream), or None.
+
+    positions: {topic: [(x, y, z), ...]} as recorded. Each body's y must stay within 0.1 of
+    its z span and some body's z must span more than 0.5 m.
+    """
+    spans = []
+    for pts in positions.values():
+        pts = np.array(pts, dtype=float).reshape(-1, 3)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if len(pts) >= 2:
+            spans.append(pts.max(axis=0) - pts.min(axis=0))
+    if not spans:
+        return None
+    z_span = max(s[2] for s in spans)
+    if z_span > 0.5 and all(s[1] <= max(0.1 * s[2], 0.02) for s in spans):
+        y_span = max(s[1] for s in spans)
+        return (f'the bodies move in x-z (z spans {z_span:.2f} m) at almost constant y '
+                f'(within {y_span:.3f} m): this looks like a Y-up stream (Motive default); '
+                'try --up-axis y')
+    return None
+
+
+def _finite_goal(goal):
+    return goal is not None and all(math.isfinite(v) for v in goal)
+
+
+def replay(bag_path, options=ReplayOptions()):
+    """Replay the bag at bag_path; returns a ReplayResult. Raises BagError / ValueError."""
+    with Bag(bag_path) as bag:
+        robot_topic, human_topics, goal_topic, cmd_topic = _resolve_topics(bag, options)
+        bodies = ([robot_topic] if robot_topic else []) + human_topics
+        wanted = bodies + [t for t in (goal_topic, cmd_topic) if t]
+        msgs, corrupt = _load(bag, wanted)
+        frame = _common_frame(bag, msgs, set(bodies)) if not options.rules.frame_id else \
+            options.rules.frame_id
+        path = bag.path
+    if not any(topic in bodies for _ns, topic, _p in msgs):
+        raise BagError(f'bag {path} has no message on {", ".join(bodies)}')
+    if options.goal is None and goal_topic is None:
+        raise BagError(f'bag {path} has no {messages.GOAL_TOPIC}: pass --goal X,Y')
+    rules = replace(options.rules, frame_id=frame)
+    return _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
+                corrupt)
+
+
+def _tick_start(msgs, options, robot_topic, human_topics, cmd_topic):
+    """Bag time [ns] of the first control tick."""
+    if options.mode == 'open-loop':
+        if cmd_topic is not None:
+            for ns, topic, _p in msgs:
+                if topic == cmd_topic:
+                    return ns     # the planner's own tick times, when it was recorded
+        first = next(ns for ns, topic, _p in msgs if topic == robot_topic)
+        return first
+    return next(ns for ns, topic, _p in msgs if topic in human_topics or topic == robot_topic)
+
+
+def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
+         corrupt):
+    period_ns = int(round(1e9 / options.rate_hz))
+    dt_nominal = period_ns * 1e-9
+    t0 = _tick_start(msgs, options, robot_topic, human_topics, cmd_topic)
+    t_end = msgs[-1][0]
+    ticks = max(1, (t_end - t0) // period_ns + 1)
+    n = len(human_topics)
+    names = [body_name(t) for t in human_topics]
+    robot_track = PoseTrack(robot_topic, rules) if robot_topic else None
+    tracks = {t: PoseTrack(t, rules) for t in human_topics}
+    if robot_track is not None:
+        tracks[robot_topic] = robot_track
+    params = options.params
+    controller = make_controller(params)
+    closed = options.mode == 'closed-loop'
+    goal = tuple(options.goal) if options.goal is not None else None
+    goal_skipped = 0
+    recorded = []
+    raw_xyz = {}
+
+    rob = np.full((ticks, 4), np.nan)
+    hum = np.full((ticks, n, 3), np.nan)
+    cmd = np.zeros((ticks, 3))
+    z, u = np.zeros(ticks), np.zeros(ticks)
+    gam = np.zeros(ticks, dtype=int)
+    krep = np.zeros(ticks)
+    att = np.full(ticks, -1, dtype=int)
+    rho = np.full((ticks, n), np.nan)
+    inside = np.zeros(ticks, dtype=bool)
+    stepped = np.zeros(ticks, dtype=bool)
+    holds = {'stale': 0, 'future': 0, 'no_pose': 0, 'no_goal': 0, 'at_goal': 0}
+    gaps, was_stale = 0, False
+    sim_robot, v_robot = None, 0.0
+    if closed and options.start is not None:
+        sim_robot = BodyState(*(float(v) for v in options.start))
+    reached, t_goal, last = False, math.nan, ticks
+    last_now = None
+    k_msg = 0
+    for k in range(ticks):
+        now_ns = t0 + k * period_ns
+        while k_msg < len(msgs) and msgs[k_msg][0] <= now_ns:
+            _ns, topic, payload = msgs[k_msg]
+            k_msg += 1
+            if topic == cmd_topic:
+                recorded.append((_ns, payload))
+            elif topic == goal_topic:
+                if options.goal is not None:
+                    continue
+                _stamp, frm, pos, _q = payload
+                if all(math.isfinite(v) for v in pos) and (not rules.frame_id
+                                                           or frm == rules.frame_id):
+                    new = (float(pos[0]), float(pos[1]))
+                    if new != goal:
+                        if goal is not None:
+                            controller.reset()
+                        goal = new
+                else:
+                    goal_skipped += 1
+            else:
+                stamp, frm, pos, quat = payload
+                raw = raw_xyz.setdefault(topic, [])
+                if len(raw) < 2000:
+                    raw.append(pos)
+                # times relative to the first tick: epoch seconds as floats lose ~0.2 us
+                tracks[topic].offer((stamp - t0) * 1e-9, pos, quat, frm)
+        now = (now_ns - t0) * 1e-9
+        for i, topic in enumerate(human_topics):
+            st = tracks[topic].state
+            if st is not None and now - st.stamp <= rules.human_timeout:
+                hum[k, i] = st.x, st.y, st.yaw
+        if closed and sim_robot is None and robot_track is not None \
+                and robot_track.state is not None:
+            s = robot_track.state
+            sim_robot = BodyState(s.x, s.y, s.yaw, 0.0, 0.0, now)
+        # what the planner's timer does at this tick
+        dt = dt_nominal if last_now is None else (now_ns - last_now) * 1e-9
+        dt = min(max(dt, 1e-4), options.max_dt)
+        last_now = now_ns
+        if closed:
+            robot = sim_robot
+            problem = None if robot is not None else 'no_pose'
+        else:
+            robot = robot_track.state
+            problem = 'no_pose' if robot is None else age_problem(now, robot.stamp,
+                                                                  rules.stale_timeout)
+        if robot is not None:
+            rob[k] = robot.x, robot.y, robot.yaw, robot.speed
+        if problem in ('stale', 'future') and not was_stale:
+            gaps += 1
+        was_stale = problem in ('stale', 'future')
+        if problem is None and not _finite_goal(goal):
+            problem = 'no_goal'
+        if problem is not None:
+            holds[problem] += 1
+            cmd[k] = 0.0, 0.0, controller.steering
+            if closed and robot is not None:
+                sim_robot = unicycle_step(robot, 0.0, 0.0, dt_nominal, options.limits, v_robot)
+                sim_robot = replace(sim_robot, stamp=now + dt_nominal)
+                v_robot = sim_robot.speed
+            continue
+        present = [i for i in range(n) if np.isfinite(hum[k, i, 0])]
+        states = [tracks[human_topics[i]].state for i in present]
+        command, internals = controller.step(robot, states, goal, dt,
+                                             ids=[names[i] for i in present])
+        stepped[k] = True
+        if internals.at_goal:
+            command = Command(0.0, 0.0, command.steering)
+            holds['at_goal'] += 1
+            if not reached:
+                reached, t_goal = True, (now_ns - t0) * 1e-9
+        cmd[k] = command.v, command.omega, command.steering
+        z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
+        krep[k] = internals.k_rep
+        att[k] = present[internals.attended] if internals.attended >= 0 else -1
+        for j, i in enumerate(present):
+            rho[k, i] = internals.rho[j]
+        inside[k] = any(level > 0.0 for level in internals.rho)
+        if closed:
+            if internals.at_goal:
+                last = k + 1
+                break
+            sim_robot = unicycle_step(robot, command.v, command.omega, dt_nominal,
+                                      options.limits, v_robot)
+            sim_robot = replace(sim_robot, stamp=now + dt_nominal)
+            v_robot = sim_robot.speed
+
+    sl = slice(0, last)
+    t = (np.arange(ticks)[sl] * period_ns) * 1e-9
+    result = ReplayResult(t, t0, rob[sl], hum[sl], names, cmd[sl], z[sl], u[sl], gam[sl],
+                          krep[sl], att[sl], rho[sl], inside[sl], stepped[sl], goal, {},
+                          rules.frame_id)
+    hint = _up_axis_hint(raw_xyz) if rules.up_axis == 'z' else None
+    if hint:
+        result.warnings.append(hint)
+    skipped = {topic: dict(tr.skipped) for topic, tr in sorted(tracks.items())}
+    for topic, count in corrupt.items():
+        skipped.setdefault(topic, {r: 0 for r in REASONS})['corrupt'] = count
+    result.metrics = _metrics(result, options, path, robot_topic, human_topics, skipped,
+                              goal_skipped, holds, gaps, recorded, t0, period_ns, reached,
+                              t_goal)
+    return result
+
+
+def _compare(recorded, result, t0, period_ns):
+    """Compare each recorded command with the recomputed one of the last tick <= it."""
+    if not recorded:
+        return None
+    dv, dw = [], []
+    for ns, (v, w) in recorded:
+        k = (ns - t0) // period_ns
+        if k < 0 or k >= len(result.t) or not (math.isfinite(v) and math.isfinite(w)):
+            continue
+        dv.append(v - result.command[k, 0])
+        dw.append(w - result.command[k, 1])
+    dv, dw = np.abs(np.array(dv)), np.abs(np.array(dw))
+    if not len(dv):
+        return {'compared': 0}
+
+    def stats(d):
+        return {'max_abs': float(d.max()), 'mean_abs': float(d.mean()),
+                'rms': float(np.sqrt(np.mean(d * d)))}
+    return {'compared': int(len(dv)), 'v': stats(dv), 'omega': stats(dw)}
+
+
+def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_skipped, holds,
+             gaps, recorded, t0, period_ns, reached, t_goal):
+    have = np.isfinite(result.robot[:, 0])
+    goal = result.goal if _finite_goal(result.goal) else (math.nan, math.nan)
+    if np.any(have):
+        rob = result.robot[have]
+        start = (float(rob[0, 0]), float(rob[0, 1]))
+        if options.mode == 'open-loop':
+            dist = np.hypot(rob[:, 0] - goal[0], rob[:, 1] - goal[1])
+            hit = np.flatnonzero(dist < options.params.controller.goal_tolerance)
+            reached = bool(len(hit))
+            t_goal = float(result.t[have][hit[0]]) if reached else math.nan
+        core = evaluate_run(result.t[have], rob[:, :2], rob[:, 2], result.humans[have][:, :, :2],
+                            start, goal, reached, t_goal, options.collision_radius)
+    else:
+        core = {}
+    total = {r: sum(s.get(r, 0) for s in skipped.values()) for r in REASONS + ('corrupt',)}
+    return {
+        'bag': path.name,
+        'mode': options.mode,
+        'method': options.params.controller.method,
+        'goal': list(goal),
+        'robot_topic': robot_topic,
+        'human_topics': list(human_topics),
+        'frame_id': result.frame_id,
+        'up_axis': options.rules.up_axis,
+        'rate_hz': options.rate_hz,
+        'ticks': int(len(result.t)),
+        'controller_steps': int(result.stepped.sum()),
+        'duration': float(result.t[-1]) if len(result.t) else 0.0,
+        'start_bag_time_ns': int(t0),
+        'metrics': core,
+        'skipped': skipped,
+        'skipped_total': total,
+        'goal_messages_skipped': goal_skipped,
+        'held_ticks': dict(holds),
+        'robot_stream_gaps': int(gaps),
+        'command_difference': _compare(recorded, result, t0, period_ns)
+        if options.mode == 'open-loop' else None,
+        'warnings': list(result.warnings),
+    }
+
+
+# --- outputs ----------------------------------------------------------------------------------
+
+OUTPUT_BAG = 'replay_bag'
+METRICS = 'metrics.json'
+PLOT = 'replay.png'
+
+
+def _jsonable(value):
+    """NaN/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def metrics_text(result):
+    """metrics.json content: sorted keys, strict JSON (NaN as null), trailing newline."""
+    import json
+    return json.dumps(_jsonable(result.metrics), indent=2, sort_keys=True,
+                      allow_nan=False) + '\n'
+
+
+def write_bag(result, path, robot_topic=None):
+    """
+    Write the recomputed commands and internals as an MCAP bag at `path` (must be new).
+
+    Topics as the planner publishes them; in closed loop also the simulated robot pose on
+    `robot_topic`. Stamps: the tick times on bag time.
+    """
+    from .recorder import BagRecorder
+    m = messages
+    names = ','.join(result.human_names)
+    topics = m.INTERNAL_TOPICS
+    with BagRecorder(path, custom_data={'content': 'friwalk_socnav replay'}) as rec:
+        for k in range(len(result.t)):
+            ns = result.t0_ns + int(round(result.t[k] * 1e9))
+            if robot_topic is not None and np.isfinite(result.robot[k, 0]):
+                from ..pose_filter import quaternion_of_yaw
+                x, y, yaw, _v = result.robot[k]
+                rec.write(robot_topic, m.POSE_STAMPED,
+                          m.pose_stamped(ns, result.frame_id or m.MOCAP_FRAME, (x, y, 0.0),
+                                         quaternion_of_yaw(yaw)), ns, m.SENSOR_QOS)
+            v, w, steer = result.command[k]
+            rec.write(m.CMD_TOPIC, m.TWIST_STAMPED, m.twist_stamped(ns, 'base_link', v, w), ns)
+            rec.write(m.STEERING_TOPIC, m.FLOAT64, m.scalar(steer), ns)
+            if not result.stepped[k]:
+                continue
+            present = np.isfinite(result.rho[k])
+            a = int(result.attended[k])
+            rec.write(topics['z'][0], m.FLOAT64, m.scalar(result.z[k]), ns)
+            rec.write(topics['u'][0], m.FLOAT64, m.scalar(result.u[k]), ns)
+            rec.write(topics['gamma'][0], m.INT8, m.scalar(int(result.gamma[k]), m.INT8), ns)
+            rec.write(topics['attended'][0], m.STRING,
+                      m.scalar(result.human_names[a] if a >= 0 else '', m.STRING), ns)
+            label = ','.join(n for n, p in zip(result.human_names, present) if p) \
+                if not present.all() else names
+            rec.write(topics['rho'][0], m.FLOAT64_ARRAY,
+                      m.float_array(result.rho[k][present], label), ns)
+            rec.write(topics['k_rep'][0], m.FLOAT64, m.scalar(result.k_rep[k]), ns)
+
+
+def plot(result, path, params=None):
+    """replay.png: trajectories (the oval at the closest approach), z and u over time."""
+    from .. import plots
+    params = params if params is not None else Params()
+    have = np.isfinite(result.robot[:, 0])
+    rob = result.robot[have, :2]
+    hum = result.humans[have][:, :, :2]
+    inside = result.inside[have]
+    oval, moment = None, None
+    if len(rob) and hum.size:
+        moment, i = plots.representative_moment(rob, hum, inside)
+        if moment is not None:
+            oval = plots.oval_at(rob[moment], hum[moment, i], params.oval,
+                                 u=result.u[have][moment], u_max=params.opinion.u_max)
+    goal = result.goal if _finite_goal(result.goal) else None
+    title = f"replay ({result.metrics.get('mode')}, {result.metrics.get('method')}): " \
+            f"{result.metrics.get('bag')}"
+    plots.plot_trajectories(result.t[have], rob, hum, inside, result.z[have], result.u[have],
+                            goal, path, title=title, oval=oval, moment=moment)
+
+
+def write_outputs(result, out_dir, params=None, robot_topic=None, bag=True, png=True):
+    """
+    Write metrics.json, replay.png and replay_bag/ into out_dir, all or nothing.
+
+    Everything is first written into a hidden temporary directory inside out_dir, then moved
+    into place, metrics.json last: a failure leaves no partial output that looks complete.
+    Returns the list of written paths.
+    """
+    import os
+    from pathlib import Path
+    import shutil
+    import tempfile
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix='.replay-', dir=out_dir))
+    try:
+        names = []
+        if bag:
+            write_bag(result, tmp / OUTPUT_BAG,
+                      robot_topic if result.metrics.get('mode') == 'closed-loop' else None)
+            names.append(OUTPUT_BAG)
+        if png:
+            plot(result, tmp / PLOT, params)
+            names.append(PLOT)
+        (tmp / METRICS).write_text(metrics_text(result), encoding='utf-8')
+        names.append(METRICS)
+        stale = out_dir / METRICS
+        if stale.exists():
+            stale.unlink()     # no old metrics next to half-replaced outputs
+        for name in names:
+            dest = out_dir / name
+            if dest.is_dir():
+                shutil.rmtree(dest)
+            os.replace(tmp / name, dest)
+        return [out_dir / n for n in names]
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -1,0 +1,166 @@
+"""
+`replay`: rerun a recorded rosbag2 bag through the controller, offline.
+
+    replay BAG --out DIR [--mode open-loop|closed-loop] [--params config/planner.yaml]
+           [--method proposed|opinion|ovals] [--goal X,Y] [--start X,Y,YAW]
+           [--robot-topic T] [--human-topics T [T ...]] [--up-axis z|y] [--rate HZ]
+
+BAG is a rosbag2 directory (MCAP or SQLite3 storage, metadata v4-v9) or a bare .mcap file.
+Writes DIR/metrics.json (SPEC 6 metrics, skipped poses, held ticks, recorded vs recomputed
+commands), DIR/replay.png and DIR/replay_bag/ (the recomputed commands and internals, MCAP).
+Same input, same files. Errors print one line naming the problem and exit with status 2; no
+output is left that looks complete.
+"""
+import argparse
+import math
+import sys
+
+EXIT_USAGE = 2
+NODE_KEYS = ('rate_hz', 'stale_timeout', 'human_timeout', 'max_dt', 'robot_body',
+             'robot_topic', 'mocap_prefix', 'human_bodies', 'human_topics')
+
+
+class _Parser(argparse.ArgumentParser):
+    """One-line errors with exit status 2 (no usage dump)."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f'{self.prog}: error: {message}\n')
+
+
+def _floats(count, what):
+    def parse(text):
+        try:
+            values = tuple(float(v) for v in text.split(','))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{what} {text!r} is not {count} numbers '
+                                             'separated by commas') from None
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f'{what} {text!r} must be {count} finite numbers '
+                                             'separated by commas')
+        return values
+    return parse
+
+
+def _rate(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not (math.isfinite(value) and 0 < value <= 1000):
+        raise argparse.ArgumentTypeError(f'rate {value} must be in (0, 1000] Hz')
+    return value
+
+
+def build_parser():
+    p = _Parser(prog='replay', description='Replay a rosbag2 bag through the controller '
+                '(open loop: recorded poses; closed loop: recorded humans, simulated robot).')
+    p.add_argument('bag', help='rosbag2 directory (mcap or sqlite3) or a .mcap file')
+    p.add_argument('--out', required=True, help='output directory')
+    p.add_argument('--mode', choices=('open-loop', 'closed-loop'), default='open-loop')
+    p.add_argument('--params', help="planner YAML ('planner: ros__parameters:'): core "
+                   'parameters, rate_hz, stale_timeout, human_timeout, max_dt, topics')
+    p.add_argument('--method', choices=('proposed', 'opinion', 'ovals'),
+                   help="controller method (default: the YAML's, else proposed)")
+    p.add_argument('--goal', type=_floats(2, 'goal'), help='goal X,Y [m] (default: the '
+                   "bag's goal_pose)")
+    p.add_argument('--start', type=_floats(3, 'start'), help='closed loop: robot start '
+                   'X,Y,YAW [m, m, rad] (default: its first recorded pose)')
+    p.add_argument('--robot-topic', help="robot PoseStamped topic (default: the planner's, "
+                   '/vrpn_mocap/friwalk/pose)')
+    p.add_argument('--human-topics', nargs='+', metavar='TOPIC', help='human PoseStamped '
+                   'topics (default: every other PoseStamped topic but goal_pose)')
+    p.add_argument('--up-axis', choices=('z', 'y'), default='z', help="'y': the mocap "
+                   'streamed Y-up (Motive default): (x, y, z) -> (x, -z, y)')
+    p.add_argument('--rate', type=_rate, help='control rate [Hz] (default: rate_hz, 50)')
+    p.add_argument('--no-plot', action='store_true', help='skip replay.png')
+    return p
+
+
+def _node_values(path):
+    """Read the planner node's own keys of the parameter YAML (topics, rate, timeouts)."""
+    import yaml
+    with open(path, encoding='utf-8') as fh:
+        doc = yaml.safe_load(fh) or {}
+    values = (doc.get('planner') or {}).get('ros__parameters') or {}
+    return {k: values[k] for k in NODE_KEYS if k in values}
+
+
+def options_from_args(args):
+    """Build the ReplayOptions of the parsed arguments; ValueError names the bad input."""
+    from friwalk_socnav.bagio import messages
+    from friwalk_socnav.bagio.replay import ReplayOptions
+    from friwalk_socnav.core.params import load_params_yaml, Params
+    from friwalk_socnav.core.simulation import with_method
+    from friwalk_socnav.pose_filter import PoseRules
+    params, node = Params(), {}
+    if args.params:
+        params = load_params_yaml(args.params)
+        node = _node_values(args.params)
+    if args.method:
+        params = with_method(params, args.method)
+    robot_topic = args.robot_topic
+    if robot_topic is None:
+        robot_topic = node.get('robot_topic') or (
+            f"{str(node.get('mocap_prefix', messages.MOCAP_PREFIX)).rstrip('/')}/"
+            f"{node.get('robot_body', 'friwalk')}/pose")
+    humans = args.human_topics
+    if humans is None and (node.get('human_bodies') or node.get('human_topics')):
+        prefix = str(node.get('mocap_prefix', messages.MOCAP_PREFIX)).rstrip('/')
+        humans = [f'{prefix}/{b}/pose' for b in node.get('human_bodies') or []]
+        humans += list(node.get('human_topics') or [])
+
+    def number(key, default):
+        value = node.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"parameter file {args.params}: '{key}' = {value!r} is not a "
+                             'number')
+        return float(value)
+    # frame_id is not taken from the YAML: a bag's bodies are in whatever frame its recorder
+    # used, and replay only requires that they all share it
+    rules = PoseRules(frame_id='',
+                      stale_timeout=number('stale_timeout', 0.2),
+                      human_timeout=number('human_timeout', 1.0), up_axis=args.up_axis)
+    return ReplayOptions(mode=args.mode, robot_topic=robot_topic, human_topics=humans,
+                         goal=args.goal, start=args.start, params=params,
+                         rate_hz=args.rate or number('rate_hz', 50.0),
+                         max_dt=number('max_dt', 0.2), rules=rules)
+
+
+def main(argv=None):
+    """Entry point; returns the exit status (0 ok, 2 bad input or bag)."""
+    args = build_parser().parse_args(argv)
+    try:
+        from friwalk_socnav.bagio.replay import replay, write_outputs
+        options = options_from_args(args)
+        result = replay(args.bag, options)
+        written = write_outputs(result, args.out, options.params, options.robot_topic,
+                                png=not args.no_plot)
+    except (ValueError, OSError) as exc:   # BagError, ParameterError are ValueErrors
+        print(f'replay: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    m = result.metrics
+    for w in m['warnings']:
+        print(f'replay: warning: {w}', file=sys.stderr)
+    core = m['metrics']
+    skipped = sum(m['skipped_total'].values())
+    print(f"replay {m['mode']} {m['method']}: {m['ticks']} ticks ({m['duration']:.2f} s), "
+          f"{len(m['human_topics'])} human(s), {skipped} pose(s) skipped, "
+          f"min distance {_fmt(core.get('min_distance'))} m, "
+          f"path increase {_fmt(core.get('path_increase_pct'))} %, "
+          f"goal {'reached' if core.get('reached_goal') else 'not reached'}")
+    diff = m.get('command_difference')
+    if diff and diff.get('compared'):
+        print(f"recorded vs recomputed ({diff['compared']} commands): max |dv| "
+              f"{diff['v']['max_abs']:.3g} m/s, max |domega| {diff['omega']['max_abs']:.3g} "
+              'rad/s')
+    for path in written:
+        print(f'wrote {path}')
+    return 0
+
+
+def _fmt(value):
+    return 'n/a' if value is None or not math.isfinite(value) else f'{value:.3f}'
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,215 @@
+"""
+Validation of incoming mocap poses: the one set of rules for the live planner and replay.
+
+ROS-free on purpose: the planner node (friwalk_socnav.ros) turns a PoseStamped message into
+plain numbers and asks these functions; `replay` does the same with poses read from a bag, so
+a pose the robot would have ignored live is ignored offline too, for the same reason.
+
+Conventions: positions in metres, stamps in seconds, quaternions (x, y, z, w), the world frame
+is the mocap frame with z up (ENU, REP-103). ``stamp`` is the measurement time written by the
+tracker (header.stamp); ``now`` is the listener's clock (the node clock live, the bag's log
+time offline). As in the planner node, ages are ``now - stamp``.
+
+Rules (in this order), each with the reason code counted when a pose is skipped:
+
+- ``nan``: a position or quaternion component (or the stamp) is not finite;
+- ``quaternion``: ``| |q| - 1 | > quaternion_tolerance`` (1e-3 by default; a zero
+  quaternion included);
+- ``frame``: the frame id is not the expected one (an empty expected frame accepts any);
+- ``duplicate``: the stamp equals the last accepted stamp (trackers repeat stamps);
+- ``backwards``: the stamp is older than the last accepted stamp (out of order).
+
+Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
+(0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
+a stop. A human is dropped once ``now - stamp > human_timeout`` (1 s by default).
+"""
+from dataclasses import dataclass
+import math
+
+from .core.types import BodyState
+
+REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards')
+UP_AXES = ('z', 'y')
+QUATERNION_TOLERANCE = 1e-3
+"""Largest accepted | |q| - 1 | of an orientation quaternion."""
+
+
+@dataclass(frozen=True)
+class PoseRules:
+    """Thresholds of the pose checks (SI units); defaults are the planner node's."""
+
+    frame_id: str = 'world'             # expected frame id ('' = any)
+    quaternion_tolerance: float = QUATERNION_TOLERANCE   # allowed | |q| - 1 | [-]
+    stale_timeout: float = 0.2          # robot pose older than this -> stop [s]
+    human_timeout: float = 1.0          # human pose older than this -> dropped [s]
+    velocity_tau: float = 0.1           # low-pass time constant of the velocity [s]
+    velocity_max_gap: float = 0.5       # longest gap the velocity estimate bridges [s]
+    up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
+
+    def __post_init__(self):
+        for name in ('quaternion_tolerance', 'stale_timeout', 'human_timeout',
+                     'velocity_tau', 'velocity_max_gap'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or value < 0 \
+                    or (value == 0 and name != 'velocity_tau'):
+                raise ValueError(f"pose rule '{name}' = {value!r}: must be a number > 0")
+        if self.up_axis not in UP_AXES:
+            raise ValueError(f"pose rule 'up_axis' = {self.up_axis!r}: must be one of "
+                             f'{list(UP_AXES)}')
+
+
+_S = math.sqrt(0.5)
+
+
+def y_up_to_z_up(position, quaternion):
+    """
+    Map a Y-up pose to the Z-up world by a rotation of +90 deg about x.
+
+    This is what the ROS OptiTrack drivers apply: position (x, y, z) -> (x, -z, y);
+    orientation q -> q_x(+90 deg) * q.
+
+    position (x, y, z) [m], quaternion (x, y, z, w); returns both, mapped.
+    """
+    x, y, z = position
+    qx, qy, qz, qw = quaternion
+    # Hamilton product p * q with p = (x, y, z, w) = (s, 0, 0, s), s = sqrt(1/2)
+    return (x, -z, y), (_S * (qw + qx), _S * (qy - qz), _S * (qz + qy), _S * (qw - qx))
+
+
+def z_up_to_y_up(position, quaternion):
+    """Inverse of `y_up_to_z_up` (makes Y-up test streams): (x, y, z) -> (x, z, -y)."""
+    x, y, z = position
+    qx, qy, qz, qw = quaternion
+    return (x, z, -y), (_S * (qx - qw), _S * (qy + qz), _S * (qz - qy), _S * (qw + qx))
+
+
+def yaw_of(quaternion):
+    """Heading [rad] of the body's x axis projected on the ground plane (z-up world)."""
+    qx, qy, qz, qw = quaternion
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def quaternion_of_yaw(yaw):
+    """Return the unit quaternion (x, y, z, w) of a rotation by yaw [rad] about z."""
+    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+def check_pose(stamp, position, quaternion, frame_id, expected_frame, last_stamp,
+               quaternion_tolerance=QUATERNION_TOLERANCE):
+    """
+    Reason code (one of REASONS) to skip this pose, or None to accept it.
+
+    stamp [s] (header.stamp), position (x, y, z) [m], quaternion (x, y, z, w), frame_id of the
+    message, expected_frame ('' or None: any), last_stamp: stamp of the last accepted pose of
+    the same body [s] or None.
+    """
+    values = tuple(position) + tuple(quaternion)
+    if not all(math.isfinite(v) for v in values) or not math.isfinite(stamp):
+        return 'nan'
+    norm = math.sqrt(sum(q * q for q in quaternion))
+    if abs(norm - 1.0) > quaternion_tolerance:
+        return 'quaternion'
+    if expected_frame and frame_id != expected_frame:
+        return 'frame'
+    if last_stamp is not None:
+        if stamp == last_stamp:
+            return 'duplicate'
+        if stamp < last_stamp:
+            return 'backwards'
+    return None
+
+
+def explain(reason, stamp, quaternion, frame_id, expected_frame, last_stamp):
+    """One-line text of a check_pose reason code, for logs and error messages."""
+    if reason == 'nan':
+        return 'position or orientation is NaN or infinite'
+    if reason == 'quaternion':
+        norm = math.sqrt(sum(q * q for q in quaternion))
+        return f'orientation quaternion is not unit (norm {norm:.4g})'
+    if reason == 'frame':
+        return f"frame '{frame_id}' is not '{expected_frame}'"
+    return f'stamp {stamp:.3f} s is not after the previous one ({last_stamp:.3f} s)'
+
+
+def age_problem(now, stamp, timeout):
+    """'stale' (older than timeout [s]), 'future' (stamped more than timeout ahead) or None."""
+    age = now - stamp
+    if age > timeout:
+        return 'stale'
+    if age < -timeout:
+        return 'future'
+    return None
+
+
+class VelocityEstimator:
+    """
+    World-frame velocity [m/s] of a body from successive positions, low-passed.
+
+    v_k = v_(k-1) + a (dp/dt - v_(k-1)) with a = dt / (tau + dt); the first pair of samples sets
+    v directly; a gap longer than max_gap [s] (or time not moving forward) restarts the
+    estimate, with velocity 0 until two close samples arrive.
+    """
+
+    def __init__(self, tau=0.1, max_gap=0.5):
+        """Low-pass time constant tau [s] and the longest gap [s] that is bridged."""
+        self.tau, self.max_gap = tau, max_gap
+        self.reset()
+
+    def reset(self):
+        """Forget the history."""
+        self.last = None
+        self.vx = self.vy = 0.0
+        self.valid = False
+
+    def update(self, x, y, t):
+        """Add a position (x, y) [m] at time t [s]; returns the filtered (vx, vy) [m/s]."""
+        if self.last is not None:
+            lx, ly, lt = self.last
+            dt = t - lt
+            if dt <= 0.0 or dt > self.max_gap:
+                self.reset()
+            else:
+                rx, ry = (x - lx) / dt, (y - ly) / dt
+                if self.valid:
+                    a = dt / (self.tau + dt)
+                    self.vx += a * (rx - self.vx)
+                    self.vy += a * (ry - self.vy)
+                else:
+                    self.vx, self.vy, self.valid = rx, ry, True
+        self.last = (x, y, t)
+        return self.vx, self.vy
+
+
+class PoseTrack:
+    """
+    The accepted pose stream of one body: latest state, velocity, skip counts.
+
+    `offer(...)` applies the rules and, on acceptance, updates `state`: a BodyState in the
+    z-up world with the velocity from VelocityEstimator on the header stamps and stamp = the
+    header stamp [s]. Skips are counted per reason code in `skipped`.
+    """
+
+    def __init__(self, name, rules=PoseRules()):
+        self.name = name
+        self.rules = rules
+        self.state = None
+        self.skipped = {r: 0 for r in REASONS}
+        self.accepted = 0
+        self.velocity = VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
+
+    def offer(self, stamp, position, quaternion, frame_id):
+        """Apply the rules to one pose; returns the skip reason code or None (accepted)."""
+        if self.rules.up_axis == 'y':
+            position, quaternion = y_up_to_z_up(position, quaternion)
+        last = self.state.stamp if self.state is not None else None
+        reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id, last,
+                            self.rules.quaternion_tolerance)
+        if reason is not None:
+            self.skipped[reason] += 1
+            return reason
+        x, y = float(position[0]), float(position[1])
+        vx, vy = self.velocity.update(x, y, stamp)
+        self.state = BodyState(x, y, yaw_of(quaternion), vx, vy, stamp)
+        self.accepted += 1
+        return None
