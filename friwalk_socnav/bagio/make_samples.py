@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 import shutil
 import sys
+import warnings
 
 import numpy as np
 
@@ -113,7 +114,7 @@ def write_untidy_bag(run, path, epoch_ns=EPOCH_NS):
     return Path(path)
 
 
-def crowd_run(pedestrian_file, params=None, t0=None, phi=0.3, duration=20.0):
+def crowd_run(pedestrian_file, params=None, t0=92.0, phi=math.pi, duration=20.0):
     """Simulate the robot crossing a real crowd (ETH/UCY file): (Run, body names, t0)."""
     from .. import datasets
     from ..core.params import Params
@@ -127,7 +128,9 @@ def crowd_run(pedestrian_file, params=None, t0=None, phi=0.3, duration=20.0):
                                 protocol)
         if sc is not None and 3 <= len(sc.humans) <= 8:
             sc.name = f'crowd_{Path(pedestrian_file).stem}'
-            run = simulate(sc, params if params is not None else Params())
+            with warnings.catch_warnings():   # steps with nobody in view: NaN distances
+                warnings.simplefilter('ignore', RuntimeWarning)
+                run = simulate(sc, params if params is not None else Params())
             return run, [h['name'] for h in sc.humans], float(start)
     raise ValueError(f'{pedestrian_file}: no window of {duration:g} s with 3-8 pedestrians')
 
@@ -140,7 +143,9 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog='make_samples', description=__doc__.splitlines()[0])
     p.add_argument('--out', default='bags')
     p.add_argument('--pedestrians', help='ETH/UCY file for the real-pedestrian sample')
-    p.add_argument('--crowd-t0', type=float, help='start of the crowd window [s]')
+    p.add_argument('--crowd-t0', type=float, default=92.0,
+                   help='start of the crowd window in the recording [s] (default 92: five '
+                   'pedestrians of crowds_zara01 walking toward the robot)')
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

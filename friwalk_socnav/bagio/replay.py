@@ -13,6 +13,7 @@ the arrays are seconds since the first control tick; positions in metres in the 
 """
 from dataclasses import dataclass, field, replace
 import math
+import warnings
 
 import numpy as np
 
@@ -343,7 +344,7 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
         z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
         krep[k] = internals.k_rep
         att[k] = present[internals.attended] if internals.attended >= 0 else -1
-        for j, i in enumerate(present):
+        for j, i in enumerate(present[:len(internals.rho)]):   # the opinion baseline has none
             rho[k, i] = internals.rho[j]
         inside[k] = any(level > 0.0 for level in internals.rho)
         if closed:
@@ -405,8 +406,11 @@ def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_ski
             hit = np.flatnonzero(dist < options.params.controller.goal_tolerance)
             reached = bool(len(hit))
             t_goal = float(result.t[have][hit[0]]) if reached else math.nan
-        core = evaluate_run(result.t[have], rob[:, :2], rob[:, 2], result.humans[have][:, :, :2],
-                            start, goal, reached, t_goal, options.collision_radius)
+        with warnings.catch_warnings():   # ticks with no human present: NaN rows, by design
+            warnings.simplefilter('ignore', RuntimeWarning)
+            core = evaluate_run(result.t[have], rob[:, :2], rob[:, 2],
+                                result.humans[have][:, :, :2], start, goal, reached, t_goal,
+                                options.collision_radius)
     else:
         core = {}
     total = {r: sum(s.get(r, 0) for s in skipped.values()) for r in REASONS + ('corrupt',)}

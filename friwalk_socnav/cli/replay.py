@@ -64,7 +64,8 @@ def build_parser():
     p.add_argument('--goal', type=_floats(2, 'goal'), help='goal X,Y [m] (default: the '
                    "bag's goal_pose)")
     p.add_argument('--start', type=_floats(3, 'start'), help='closed loop: robot start '
-                   'X,Y,YAW [m, m, rad] (default: its first recorded pose)')
+                   'X,Y,YAW [m, m, rad] (default: its first recorded pose); write a '
+                   'negative one as --start=-2.5,0,0')
     p.add_argument('--robot-topic', help="robot PoseStamped topic (default: the planner's, "
                    '/vrpn_mocap/friwalk/pose)')
     p.add_argument('--human-topics', nargs='+', metavar='TOPIC', help='human PoseStamped '
