@@ -1,4 +1,5 @@
-"""Loader of the ETH / UCY pedestrian recordings (plain-text, the Trajectron++ copies).
+"""
+Loader of the ETH / UCY pedestrian recordings (plain-text, the Trajectron++ copies).
 
 File format: one observation a line, tab (or blank) separated, no header:
 ``frame_id  pedestrian_id  x  y`` with positions in metres in the recording's fixed world
@@ -46,7 +47,8 @@ def _ped_key(raw):
 
 
 def load_pedestrians(path, frame_period=FRAME_PERIOD):
-    """Read an ETH/UCY file: list of Pedestrian sorted by id (numerically where possible).
+    """
+    Read an ETH/UCY file: list of Pedestrian sorted by id (numerically where possible).
 
     Raises DatasetError naming the file (and the line for a malformed one): unreadable file,
     a line without exactly 4 fields, a field that is not a finite number, a pedestrian seen

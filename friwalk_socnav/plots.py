@@ -1,4 +1,5 @@
-"""Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
+"""
+Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
 
 - `plot_trajectories(...)`: the Fig. 3 layout from plain arrays (robot red, humans blue,
   targets as stars, the robot's line dashed while it is inside a limit cycle, one oval drawn
@@ -94,7 +95,8 @@ def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None,
 
 def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title='', oval=None,
                       moment=None, human_goals=None):
-    """Write a Fig. 3 style figure to `path` (png, pdf, svg: by extension).
+    """
+    Write a Fig. 3 style figure to `path` (png, pdf, svg: by extension).
 
     t: (T,) [s]; robot_xy: (T, 2) [m]; humans_xy: (T, N, 2) [m], NaN where absent;
     inside: (T,) bool, the robot inside some limit cycle (its line is dashed there) or None;
@@ -126,7 +128,8 @@ def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title=''
 
 
 def representative_moment(robot_xy, humans_xy, inside):
-    """Index k and nearest human i for the oval drawing, or (None, None) with no human.
+    """
+    Index k and nearest human i for the oval drawing, or (None, None) with no human.
 
     The moment of closest approach among the steps where the robot is inside a limit cycle
     (all steps if it never is).
@@ -148,7 +151,8 @@ def representative_moment(robot_xy, humans_xy, inside):
 
 
 def oval_at(robot_xy, human_xy, oval_params, u=None, u_max=None):
-    """Limit-cycle points (xs, ys) [m] of the oval around `human_xy` facing `robot_xy`.
+    """
+    Limit-cycle points (xs, ys) [m] of the oval around `human_xy` facing `robot_xy`.
 
     The oval's axis is the human->robot direction. With oval_params.size_from_attention (the
     two-agent mode) the size follows the attention u (SPEC 5).

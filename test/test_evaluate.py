@@ -1,4 +1,5 @@
-"""Tests of the `evaluate` CLI: compare (Table I protocol) and scenario (the paper's scenarios).
+"""
+Tests of the `evaluate` CLI: compare (Table I protocol) and scenario (the paper's scenarios).
 
 The CLI runs in-process through main(argv) (fast); one test runs it as a process and one the
 colcon-installed executable. Expected numbers come from the core, never from this file.

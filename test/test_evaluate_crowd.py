@@ -23,7 +23,8 @@ def run_cli(argv):
 
 
 def synthetic_crowd(path, seconds=90.0, people=8, seed=0):
-    """Write a small recording: people walking straight lines across a 12 m square.
+    """
+    Write a small recording: people walking straight lines across a 12 m square.
 
     Each person is in view for a random part of the recording; frames step by 10 (0.4 s).
     Returns {ped_id: [(frame, x, y), ...]} as written.

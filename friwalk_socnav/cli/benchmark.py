@@ -1,4 +1,5 @@
-"""`benchmark`: how fast the controller and the closed-loop simulation run on this machine.
+"""
+`benchmark`: how fast the controller and the closed-loop simulation run on this machine.
 
     benchmark [--quick] [--json FILE] [--jobs N] [--compare-scenarios N]
 
@@ -175,7 +176,7 @@ def _positive_int(text):
 
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
-    parser = _Parser(prog='benchmark', description=__doc__.split('\n\n')[0])
+    parser = _Parser(prog='benchmark', description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='few iterations (for tests)')
     parser.add_argument('--json', metavar='FILE', help='also write the numbers as JSON')
     parser.add_argument('--jobs', type=_positive_int, default=None,

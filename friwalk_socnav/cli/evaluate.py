@@ -1,4 +1,5 @@
-"""`evaluate`: the paper's experiments from the command line.
+"""
+`evaluate`: the paper's experiments from the command line.
 
     evaluate compare --scenarios N --seed S --out DIR     Table I protocol, all three methods
     evaluate scenario NAME --method M --out DIR           one of the paper's scenarios (Fig. 3)
@@ -132,7 +133,8 @@ def _simulate_metrics(task):
 
 
 def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evaluate'):
-    """Simulate every method on every scenario: {method: [metrics per scenario]}.
+    """
+    Simulate every method on every scenario: {method: [metrics per scenario]}.
 
     Scenario order is kept whatever `jobs` is.
 
@@ -361,7 +363,7 @@ def build_parser():
     common.add_argument('--dt', type=_step, default=0.02, help='simulation step [s] (0.02)')
     common.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
                         help='worker processes (default: number of CPUs)')
-    parser = _Parser(prog='evaluate', description=__doc__.split('\n\n')[0])
+    parser = _Parser(prog='evaluate', description=__doc__.strip().split('\n\n')[0])
     sub = parser.add_subparsers(dest='command', metavar='{compare,scenario,crowd,peers}',
                                 parser_class=_Parser)
     sub.required = True

@@ -1,4 +1,5 @@
-"""Progress reporting of long CLI runs on stderr.
+"""
+Progress reporting of long CLI runs on stderr.
 
 On a terminal: one line updated in place (at most 10 times a second). Otherwise (logs, CI,
 pipes): a start line, a line at every quarter and an end line, so logs stay short.
