@@ -116,9 +116,11 @@ class SimulatorNode(Node):
                       floating_point_range=_range(0.001, 20.0))
         self._declare('omega_max', lim.omega_max, 'walker turn-rate limit [rad/s]',
                       floating_point_range=_range(0.001, 20.0))
-        self._declare('steering_max', lim.steering_max, 'front steering angle limit [rad]: '
-                      '|omega| <= |v| tan(steering_max) / wheelbase',
+        self._declare('steering_max', lim.steering_max, 'front steering angle limit [rad]',
                       floating_point_range=_range(0.01, 1.57))
+        self._declare('bicycle_turn_limit', False, 'limit the turn rate by the steering angle, '
+                      '|omega| <= |v| tan(steering_max) / wheelbase (off: the unicycle of '
+                      'core.simulation, so the two give the same runs)')
         self._declare('wheelbase', lim.wheelbase, 'walker wheelbase [m]',
                       floating_point_range=_range(0.01, 5.0))
         self._declare('goal_tolerance', ControllerParams().goal_tolerance + 0.05,
@@ -141,6 +143,7 @@ class SimulatorNode(Node):
                                       omega_max=self._p('omega_max'),
                                       steering_max=self._p('steering_max'),
                                       wheelbase=self._p('wheelbase'))
+        self.bicycle = self._p('bicycle_turn_limit')
         self.dt = 1.0 / self._p('mocap_rate_hz')
         self.rtf = self._p('real_time_factor')
         self.sim_clock = self._p('publish_clock')
@@ -274,8 +277,9 @@ class SimulatorNode(Node):
         v_next = min(self.limits.v_max, max(self.limits.v_min, v_cmd))
         v_next = self.v + max(-self.limits.accel_max * dt,
                               min(self.limits.accel_max * dt, v_next - self.v))
-        w_lim = abs(v_next) * math.tan(self.limits.steering_max) / self.limits.wheelbase
-        w_cmd = max(-w_lim, min(w_lim, w_cmd))
+        if self.bicycle:
+            w_lim = abs(v_next) * math.tan(self.limits.steering_max) / self.limits.wheelbase
+            w_cmd = max(-w_lim, min(w_lim, w_cmd))
         self.robot.state = unicycle_step(robot, v_cmd, w_cmd, dt, self.limits, self.v)
         self.v = self.robot.state.speed
         self.t = t + dt

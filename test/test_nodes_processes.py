@@ -1,0 +1,157 @@
+"""The nodes as separate processes from the installed executables, talking over DDS."""
+import json
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from test_nodes_support import is_zero, new_domain, pose, probe_node, RosContext
+
+pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
+
+from friwalk_socnav import scenario_files  # noqa: E402
+from friwalk_socnav.ros import topics  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
+           'simulator': 'friwalk_socnav.ros.simulator_node'}
+
+
+def _command(name):
+    """The installed console script next to this interpreter (.venv/bin), else `python -m`."""
+    exe = Path(sys.executable).parent / name
+    if exe.is_file() and os.access(exe, os.X_OK):
+        return [str(exe)]
+    return [sys.executable, '-m', MODULES[name]]
+
+
+def _env(domain):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO), env.get('PYTHONPATH')) if p)
+    return env
+
+
+def _start(name, domain, *ros_args):
+    return subprocess.Popen(_command(name) + ['--ros-args', *ros_args], env=_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _stop(proc, sig=signal.SIGINT, timeout=10):
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f'process did not stop on {sig!r}:\n{err}')
+    return proc.returncode, out + err
+
+
+@pytest.mark.parametrize('name', ['head_on', 'crossing'])
+def test_simulator_and_planner_processes_reach_goal(name, tmp_path):
+    domain = new_domain()
+    sf = scenario_files.load(name)
+    metrics_file = tmp_path / 'metrics.json'
+    planner = _start('planner', domain, '-p', 'use_sim_time:=true',
+                     '-p', f"human_bodies:=[{','.join(sf.human_bodies)}]")
+    sim = _start('simulator', domain, '-p', f'scenario:={name}', '-p', 'real_time_factor:=4.0',
+                 '-p', 'exit_on_done:=true', '-p', f'metrics_file:={metrics_file}')
+    try:
+        out, err = sim.communicate(timeout=60)
+        sim_rc, sim_log = sim.returncode, out + err
+    finally:
+        rc, log = _stop(planner)
+    assert sim_rc == 0, sim_log
+    assert rc == 0, log
+    result = json.loads(metrics_file.read_text())
+    m = result['metrics']
+    assert result['done'] == 'goal reached', (result['done'], sim_log, log)
+    assert m['reached_goal'] and not m['collision']
+    assert math.isfinite(m['min_distance']) and m['min_distance'] > 0.4
+    assert 'reached: stopping' in log
+    assert 'published a zero command' in log
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signal_leaves_zero_command_last(sig):
+    with RosContext() as ros:
+        planner = _start('planner', ros.domain, '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0')
+        try:
+            probe = ros.add(probe_node(ros.context))
+            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                         topics.sensor_qos())
+            cmds = []
+            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                      topics.reliable_qos())
+
+            def feed(seconds, until=lambda: False):
+                end = time.monotonic() + seconds
+                while time.monotonic() < end and not until():
+                    t = probe.get_clock().now().nanoseconds * 1e-9
+                    pub.publish(pose(0.0, 0.0, 0.0, t))
+                    ros.spin_for(0.01)
+            feed(15.0, until=lambda: sum(not is_zero(c.twist) for c in cmds) >= 10)
+            assert sum(not is_zero(c.twist) for c in cmds) >= 10, 'planner never drove'
+            planner.send_signal(sig)
+            feed(5.0, until=lambda: planner.poll() is not None)
+            ros.spin_for(0.3)
+        finally:
+            rc, log = _stop(planner)
+    assert rc == 0, log
+    assert is_zero(cmds[-1].twist), cmds[-1]
+    assert 'published a zero command' in log
+    assert 'Traceback' not in log
+
+
+def test_bad_parameter_at_start_named_and_node_runs():
+    domain = new_domain()
+    planner = _start('planner', domain, '-p', 'x_t:=100.0', '-p', 'rate_hz:=-5.0')
+    time.sleep(2.0)
+    assert planner.poll() is None, 'planner died on a bad parameter'
+    rc, log = _stop(planner)
+    assert rc == 0
+    assert "parameter 'x_t'" in log and "parameter 'rate_hz'" in log
+    assert 'Traceback' not in log
+
+
+def test_unknown_scenario_exits_2_with_message():
+    proc = _start('simulator', new_domain(), '-p', 'scenario:=no_such_scenario')
+    out, err = proc.communicate(timeout=20)
+    rc, log = proc.returncode, out + err
+    assert rc == 2
+    assert "scenario 'no_such_scenario' not found" in log
+    assert 'Traceback' not in log
+
+
+def test_colcon_installed_planner_starts(colcon_install):
+    domain = new_domain()
+    env = dict(colcon_install.env, ROS_DOMAIN_ID=str(domain),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    share = colcon_install.share_dir
+    assert (share / 'config' / 'scenarios' / 'head_on.yaml').is_file()
+    with RosContext(domain) as ros:
+        proc = colcon_install.popen('planner', '--ros-args', '--params-file',
+                                    str(share / 'config' / 'planner.yaml'),
+                                    '-p', 'goal_x:=1.0', '-p', 'goal_y:=0.0', env=env)
+        try:
+            probe = ros.add(probe_node(ros.context))
+            cmds = []
+            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                      topics.reliable_qos())
+            ros.spin_until(lambda: len(cmds) >= 5 or proc.poll() is not None, 20.0)
+        finally:
+            rc, log = _stop(proc)
+    assert len(cmds) >= 5, log
+    assert all(is_zero(c.twist) for c in cmds)      # no robot pose: standstill
+    assert rc == 0, log
+    assert "planner: method 'proposed'" in log
+    assert 'no valid robot pose' in log

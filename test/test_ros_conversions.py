@@ -1,0 +1,114 @@
+"""Message conversions and pose validation (pure: no node, no rclpy.init)."""
+import math
+
+import pytest
+
+pytest.importorskip('geometry_msgs')
+
+from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+
+from friwalk_socnav.core.types import Command  # noqa: E402
+from friwalk_socnav.ros import conversions as cv  # noqa: E402
+from friwalk_socnav.ros.simulator_node import parse_lost_tracking  # noqa: E402
+
+
+def _pose(x=1.0, y=2.0, yaw=0.3, t=5.0, frame='world'):
+    return cv.fill_pose(PoseStamped(), x, y, yaw, t, frame)
+
+
+@pytest.mark.parametrize('yaw', [0.0, 0.5, -1.2, math.pi - 1e-6, -math.pi + 1e-6, 3.0])
+def test_yaw_quaternion_round_trip(yaw):
+    q = cv.quaternion_from_yaw(yaw)
+    assert math.isclose(math.hypot(*q), 1.0)
+    assert cv.yaw_from_quaternion(*q) == pytest.approx(yaw, abs=1e-9)
+
+
+def test_yaw_ignores_roll_and_pitch_sign_convention():
+    # a rotation of +90 deg about z: the body's x axis points to world +y (ENU, CCW positive)
+    s = math.sqrt(0.5)
+    assert cv.yaw_from_quaternion(0.0, 0.0, s, s) == pytest.approx(math.pi / 2)
+
+
+def test_stamp_round_trip():
+    msg = _pose(t=12.345678901)
+    assert cv.stamp_to_sec(msg.header.stamp) == pytest.approx(12.345678901, abs=1e-9)
+    assert msg.header.stamp.nanosec < 1_000_000_000
+
+
+def test_valid_pose_to_state():
+    msg = _pose()
+    assert cv.check_pose(msg, 'world', last_stamp=4.9) is None
+    s = cv.pose_to_state(msg, 0.1, -0.2)
+    assert (s.x, s.y, s.vx, s.vy, s.stamp) == pytest.approx((1.0, 2.0, 0.1, -0.2, 5.0))
+    assert s.yaw == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize('field, value', [
+    ('x', math.nan), ('y', math.inf), ('qz', math.nan), ('qw', -math.inf)])
+def test_non_finite_rejected(field, value):
+    msg = _pose()
+    if field in ('x', 'y'):
+        setattr(msg.pose.position, field, value)
+    else:
+        setattr(msg.pose.orientation, field[1], value)
+    assert 'NaN or infinite' in cv.check_pose(msg, 'world')
+
+
+def test_non_unit_quaternion_rejected_within_tolerance():
+    msg = _pose(yaw=0.0)
+    msg.pose.orientation.w = 1.0 + 2 * cv.QUATERNION_TOLERANCE
+    assert 'not unit' in cv.check_pose(msg, 'world')
+    msg.pose.orientation.w = 1.0 + cv.QUATERNION_TOLERANCE / 2
+    assert cv.check_pose(msg, 'world') is None
+
+
+def test_frame_and_time_checks():
+    assert "frame 'map' is not 'world'" in cv.check_pose(_pose(frame='map'), 'world')
+    assert cv.check_pose(_pose(frame='map'), '') is None
+    assert 'not after' in cv.check_pose(_pose(t=5.0), 'world', last_stamp=5.0)
+    assert 'not after' in cv.check_pose(_pose(t=4.0), 'world', last_stamp=5.0)
+
+
+def test_velocity_estimator_converges_and_restarts_after_gap():
+    est = cv.VelocityEstimator(tau=0.05, max_gap=0.5)
+    vx = vy = 0.0
+    for k in range(100):
+        t = k / 100.0
+        vx, vy = est.update(0.8 * t, -0.3 * t, t)
+    assert (vx, vy) == pytest.approx((0.8, -0.3), rel=1e-6)
+    # a 1 s gap: the old samples are not differenced across it
+    assert est.update(50.0, 50.0, 2.0) == (0.0, 0.0)
+
+
+def test_velocity_estimator_low_passes_noise():
+    import random
+    rng = random.Random(1)
+    est = cv.VelocityEstimator(tau=0.1)
+    raw_err, est_err = [], []
+    for k in range(1, 400):
+        t = k / 120.0
+        x = 0.5 * t + rng.gauss(0.0, 0.002)
+        vx, _ = est.update(x, 0.0, t)
+        if k > 60:
+            est_err.append(abs(vx - 0.5))
+            raw_err.append(abs((x - prev) * 120.0 - 0.5))
+        prev = x
+    assert sum(est_err) < 0.5 * sum(raw_err)
+
+
+def test_twist_conversions():
+    tw = cv.fill_twist(Twist(), Command(0.4, -0.2, 0.1))
+    assert (tw.linear.x, tw.angular.z) == (0.4, -0.2)
+    assert cv.twist_to_v_omega(tw) == (0.4, -0.2)
+    tw.angular.z = math.nan
+    with pytest.raises(ValueError, match='not finite'):
+        cv.twist_to_v_omega(tw)
+
+
+def test_parse_lost_tracking():
+    assert parse_lost_tracking(['friwalk:1.0:2.5', 'h:0:1']) == {
+        'friwalk': [(1.0, 2.5)], 'h': [(0.0, 1.0)]}
+    with pytest.raises(ValueError, match="'lost_tracking'"):
+        parse_lost_tracking(['friwalk:2.0'])
+    with pytest.raises(ValueError, match='t_start <= t_end'):
+        parse_lost_tracking(['friwalk:2.0:1.0'])
