@@ -6,7 +6,6 @@ The two methods the paper combines, as baselines (SPEC 4, the paper's Table I).
 - Oval limit cycles only (Boldrer et al. 2020): the vortex fields of SPEC 2 with a constant
   k_rep and Boldrer's own side rule, frozen at the first activation of each encounter.
 """
-from dataclasses import replace
 import math
 
 from .controller import bearing, closest_in_view, ControllerBase, goal_attraction
@@ -45,7 +44,7 @@ class OpinionOnlyController(ControllerBase):
         internals = Internals(z=z, u=u, gamma=(-1 if z >= 0 else 1) if attended >= 0 else 0,
                               attended=attended, heading_desired=wrap(robot.yaw + phi_g + offset))
         if self._at_goal(robot, goal):
-            return self._stop(replace(internals, at_goal=True))
+            return self._stop(internals._replace(at_goal=True))
         omega = c.k_r * math.sin(offset + phi_g)
         return self._drive(robot, goal, omega, phi_g + offset, humans, speed_law=False), internals
 
@@ -121,7 +120,7 @@ class OvalsOnlyController(ControllerBase):
                               attended=nearest, rho=tuple(levels), k_rep=c.k_rep_ovals,
                               heading_desired=heading)
         if self._at_goal(robot, goal):
-            return self._stop(replace(internals, at_goal=True))
+            return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
         return self._drive(robot, goal, c.k_theta * err, err, humans), internals
 

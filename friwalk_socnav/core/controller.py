@@ -9,7 +9,6 @@ State (z, u, the steering angle held at standstill, the baselines' frozen sides)
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
 """
 import copy
-from dataclasses import replace
 import math
 
 from .kinematics import steering_angle
@@ -184,7 +183,7 @@ class ProposedController(ControllerBase):
         internals = Internals(z=z, u=u, gamma=gamma, attended=attended, rho=tuple(levels),
                               k_rep=k_rep, heading_desired=heading)
         if self._at_goal(robot, goal):
-            return self._stop(replace(internals, at_goal=True))
+            return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
         return self._drive(robot, goal, c.k_theta * err, err, humans), internals
 

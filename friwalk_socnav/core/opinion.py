@@ -11,13 +11,13 @@ distances in m, time in s. Plain floats and the math module: one call is a few h
 """
 import math
 
+TWO_PI = 2.0 * math.pi
+
 
 def wrap(angle):
     """Map an angle [rad] to (-pi, pi]."""
-    a = math.fmod(angle + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
+    a = math.remainder(angle, TWO_PI)
+    return math.pi if a == -math.pi else a
 
 
 def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):

@@ -95,55 +95,62 @@ def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision
         other_goal = tuple(scenario.second_agent['goal'])
         v_other = 0.0
     steps = int(round(scenario.duration / dt)) + 1
-    n = len(models) + (1 if two else 0)
-    t_arr = np.arange(steps) * dt
-    rob = np.full((steps, 4), np.nan)
-    hum = np.full((steps, n, 3), np.nan)
-    cmd = np.zeros((steps, 3))
-    z, u = np.zeros(steps), np.zeros(steps)
-    gam, att = np.zeros(steps, dtype=int), np.full(steps, -1, dtype=int)
-    inside = np.zeros(steps, dtype=bool)
-    reached, t_goal, last = False, math.nan, steps
+    offset = 1 if two else 0
+    replayed = [i for i, m in enumerate(models) if hasattr(m, 'present')]
+    absent = (math.nan, math.nan, math.nan)
+    rob, hum, cmd, opi, att, inside = [], [], [], [], [], []
+    reached, t_goal = False, math.nan
+    ids_all = list(range(len(models)))
     for k in range(steps):
         t = k * dt
-        rob[k] = robot.x, robot.y, robot.yaw, v_robot
-        present = [getattr(m, 'present', lambda _t: True)(t) for m in models]
-        visible = [s for s, p in zip(hstates, present) if p]
-        ids = [i for i, p in enumerate(present) if p]
-        for i, (s, p) in enumerate(zip(hstates, present)):
-            if p:
-                hum[k, i + (1 if two else 0)] = s.x, s.y, s.yaw
+        rob.append((robot.x, robot.y, robot.yaw, v_robot))
+        row = [(h.x, h.y, h.yaw) for h in hstates]
+        visible, ids = hstates, ids_all
+        if replayed:
+            gone = {i for i in replayed if not models[i].present(t)}
+            if gone:
+                for i in gone:
+                    row[i] = absent
+                ids = [i for i in ids_all if i not in gone]
+                visible = [hstates[i] for i in ids]
         opinions = None
         if two:
-            hum[k, 0] = other.x, other.y, other.yaw
+            row.insert(0, (other.x, other.y, other.yaw))
             visible = [other] + visible
             ids = ['agent'] + ids
             opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
+        hum.append(row)
         command, internals = ctrl.step(robot, visible, scenario.goal, dt, ids=ids,
                                        opinions=opinions)
-        cmd[k] = command.v, command.omega, command.steering
-        z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
-        att[k] = ids[internals.attended] if internals.attended >= 0 and not two else \
-            internals.attended
-        inside[k] = any(level > 0.0 for level in internals.rho)
+        cmd.append((command.v, command.omega, command.steering))
+        opi.append((internals.z, internals.u, internals.gamma))
+        a = internals.attended
+        att.append(ids[a] if a >= 0 and not two else a)
+        inside.append(any(level > 0.0 for level in internals.rho))
         if internals.at_goal:
-            reached, t_goal, last = True, t, k + 1
+            reached, t_goal = True, t
             break
         if two:
             c2, _ = other_ctrl.step(other, [robot], other_goal, dt, ids=['robot'],
                                     opinions=[_opinion_of(ctrl)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
-        hstates = [m.step(s, robot, t, dt) for m, s in zip(models, hstates)]
+        hstates = [m.step(h, robot, t, dt) for m, h in zip(models, hstates)]
         robot = unicycle_step(robot, command.v, command.omega, dt, limits, v_robot)
         v_robot = robot.speed
-    sl = slice(0, last)
-    metrics = evaluate_run(t_arr[sl], rob[sl, :2], rob[sl, 2], hum[sl, :, :2],
+    n = len(models) + offset
+    t_arr = np.arange(len(rob)) * dt
+    rob = np.array(rob, dtype=float)
+    hum = np.array(hum, dtype=float).reshape(len(t_arr), n, 3)
+    cmd = np.array(cmd, dtype=float)
+    opi = np.array(opi, dtype=float)
+    metrics = evaluate_run(t_arr, rob[:, :2], rob[:, 2], hum[:, :, :2],
                            scenario.robot_start[:2], scenario.goal, reached, t_goal,
                            collision_radius)
     method = params.controller.method if controller is None else controller.method
-    return Run(scenario, method, t_arr[sl], rob[sl], hum[sl], cmd[sl], z[sl],
-               u[sl], gam[sl], att[sl], inside[sl], metrics)
+    return Run(scenario, method, t_arr, rob, hum, cmd, opi[:, 0], opi[:, 1],
+               opi[:, 2].astype(int), np.array(att, dtype=int), np.array(inside, dtype=bool),
+               metrics)
 
 
 def with_method(params, method):

@@ -2,14 +2,14 @@
 Plain data types passed between the core and the shells (nodes, replay, simulation).
 
 Units are SI (m, s, rad). Positions and headings are in the world (mocap) frame,
-ENU with z up and yaw counter-clockwise from +x (REP-103).
+ENU with z up and yaw counter-clockwise from +x (REP-103). Named tuples: immutable, and cheap
+to build in the control loop (a frozen dataclass costs several times more per instance).
 """
-from dataclasses import dataclass, field
 import math
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class BodyState:
+class BodyState(NamedTuple):
     """
     Planar pose and velocity of a tracked body (robot or human).
 
@@ -30,8 +30,7 @@ class BodyState:
         return math.hypot(self.vx, self.vy)
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """
     Motion command for the FriWalk.
 
@@ -44,8 +43,7 @@ class Command:
     steering: float = 0.0
 
 
-@dataclass(frozen=True)
-class Internals:
+class Internals(NamedTuple):
     """
     What the controller decided in one step, for debugging, plotting and bags.
 
@@ -61,7 +59,7 @@ class Internals:
     u: float = 0.0
     gamma: int = 0
     attended: int = -1
-    rho: tuple = field(default_factory=tuple)
+    rho: tuple = ()
     k_rep: float = 0.0
     heading_desired: float = 0.0
     at_goal: bool = False
