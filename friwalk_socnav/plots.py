@@ -210,7 +210,7 @@ def plot_comparison(runs_by_method, path, title=None):
     for ax, m in zip(axes[0], methods):
         run = runs_by_method[m]
         _draw_xy(ax, run.robot[:, :2], run.humans[..., :2], run.inside, run.scenario.goal,
-                 _human_goals(run.scenario), adjustable='box')
+                 None, adjustable='box')
         limits.append((ax.get_xlim(), ax.get_ylim()))
     if limits:
         xlim = (min(a[0][0] for a in limits), max(a[0][1] for a in limits))
