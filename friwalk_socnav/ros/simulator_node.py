@@ -22,7 +22,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 from . import topics
 from .common import string_list, Throttle
@@ -132,6 +132,10 @@ class SimulatorNode(Node):
                       floating_point_range=_range(0.0, 10.0))
         self._declare('duration', 0.0, "time limit [simulated s] (0: the scenario's)",
                       floating_point_range=_range(0.0, 3600.0))
+        self._declare('wait_for_planner', True, 'hold the time at 0 until a node subscribes to '
+                      'the robot pose and the goal and publishes cmd_vel')
+        self._declare('wait_timeout', 30.0, 'start anyway after waiting this long [wall s]',
+                      floating_point_range=_range(0.0, 3600.0))
         self._declare('exit_on_done', False, 'exit the process when the run is over')
         self._declare('metrics_file', '', 'write the metrics (and trajectory) as JSON here')
         self._declare('bag_path', '', 'record a bag here (needs friwalk_socnav.bagio)')
@@ -169,9 +173,15 @@ class SimulatorNode(Node):
             self.agent_goal = tuple(sc.second_agent['goal'])
             self.agent_ctrl = make_controller(_two_agent_params(Params()))
             self.agent_v = 0.0
-            self.planner_opinion = None
-            self.create_subscription(Float64, topics.resolved(topics.OPINION, 'planner'),
-                                     self._on_opinion, topics.reliable_qos())
+        # the planner's internals, recorded with the trajectory (and the agent's coupling)
+        self.planner_opinion, self.planner_attention, self.planner_inside = None, None, False
+        rel = topics.reliable_qos()
+        self.create_subscription(Float64, topics.resolved(topics.OPINION, 'planner'),
+                                 self._on_opinion, rel)
+        self.create_subscription(Float64, topics.resolved(topics.ATTENTION, 'planner'),
+                                 self._on_attention, rel)
+        self.create_subscription(Float64MultiArray, topics.resolved(topics.RHO, 'planner'),
+                                 self._on_rho, rel)
         self.bodies = [self.robot] + ([self.agent] if self.agent else []) + self.humans
         lost = {b: [w] for b, w in self.file.lost_tracking.items()}
         for b, ws in parse_lost_tracking(string_list(self, 'lost_tracking')).items():
@@ -194,6 +204,7 @@ class SimulatorNode(Node):
         self.queue = []            # (release time [s], publisher, message): latency
         self.reached, self.t_goal = False, math.nan
         self.log_t, self.log_robot, self.log_humans = [], [], []
+        self.log_internals = []      # (z, u, inside) of the planner, as last received
         self._record()
         self.recorder = self._open_recorder(self._p('bag_path'))
         self._publish_clock()
@@ -201,6 +212,7 @@ class SimulatorNode(Node):
         self.pub_goal.publish(goal)
         self._publish_poses()
         self.wall_start = time.monotonic()
+        self.waiting = self._p('wait_for_planner')
         period = max(self.dt / self.rtf, 0.001)
         self.timer = self.create_timer(period, self._on_timer)
         self.get_logger().info(
@@ -239,6 +251,12 @@ class SimulatorNode(Node):
     def _on_opinion(self, msg):
         self.planner_opinion = msg.data if math.isfinite(msg.data) else None
 
+    def _on_attention(self, msg):
+        self.planner_attention = msg.data if math.isfinite(msg.data) else None
+
+    def _on_rho(self, msg):
+        self.planner_inside = any(v > 0.0 for v in msg.data)
+
     # --- time -------------------------------------------------------------------------------
     def _now(self):
         """Stamp time [s]: simulated, or wall clock when not on simulated time."""
@@ -252,9 +270,24 @@ class SimulatorNode(Node):
             sec_to_stamp(self.t, c.clock)
             self.pub_clock.publish(c)
 
+    def _planner_connected(self):
+        return (self.robot.publisher.get_subscription_count() > 0
+                and self.pub_goal.get_subscription_count() > 0
+                and self.count_publishers(topics.CMD_VEL) > 0)
+
     def _on_timer(self):
         if self.done:
             return
+        if self.waiting:
+            waited = time.monotonic() - self.wall_start
+            if self._planner_connected():
+                self.get_logger().info(f'planner connected after {waited:.2f} s: starting')
+            elif waited > self._p('wait_timeout'):
+                self.get_logger().warning(f'no planner after {waited:.1f} s: starting anyway')
+            else:
+                return
+            self.waiting = False
+            self.wall_start = time.monotonic()
         target = (time.monotonic() - self.wall_start) * self.rtf
         for _ in range(10):       # catch up at most 10 steps per tick (no spiral)
             if self.t + self.dt > target + 1e-9 or self.done:
@@ -292,6 +325,11 @@ class SimulatorNode(Node):
         r = self.robot.state
         self.log_t.append(self.t)
         self.log_robot.append((r.x, r.y, r.yaw, self.v))
+        nan = math.nan
+        self.log_internals.append((
+            nan if self.planner_opinion is None else self.planner_opinion,
+            nan if self.planner_attention is None else self.planner_attention,
+            self.planner_inside))
         others = ([self.agent] if self.agent else []) + self.humans
         self.log_humans.append([(b.state.x, b.state.y) if b.present(self.t) else
                                 (math.nan, math.nan) for b in others])
@@ -356,7 +394,8 @@ class SimulatorNode(Node):
             'done': reason, 'sim_time': self.t, 'metrics': m,
             'bodies': [b.name for b in others],
             'trajectory': {'t': self.log_t[::step], 'robot': self.log_robot[::step],
-                           'humans': self.log_humans[::step]},
+                           'humans': self.log_humans[::step],
+                           'planner_z_u_inside': self.log_internals[::step]},
         }
         text = json.dumps({k: v for k, v in self.result.items() if k != 'trajectory'},
                           allow_nan=True)

@@ -1,0 +1,158 @@
+"""`make demo`: the simulator and the planner as two processes talking over DDS.
+
+Starts `simulator` (a paper scenario, stand-in for OptiTrack and the FriWalk, on simulated
+time) and `planner` (the installed executables next to this interpreter, else `python -m`)
+in a ROS domain of their own, waits for the simulator to finish, prints the metrics and writes
+a plot of what happened (friwalk_socnav.plots) with the two nodes' logs.
+
+    python -m friwalk_socnav.cli.demo [--scenario head_on] [--method proposed] [--out DIR]
+
+Exit code 0 when the robot reached its goal without collision, 1 when it did not, 2 on a
+usage or setup error.
+"""
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
+           'simulator': 'friwalk_socnav.ros.simulator_node'}
+
+
+def _command(name):
+    exe = Path(sys.executable).parent / name
+    if exe.is_file() and os.access(exe, os.X_OK):
+        return [str(exe)]
+    return [sys.executable, '-m', MODULES[name]]
+
+
+def _stop(proc, timeout=10.0):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
+
+
+def build_parser():
+    """Command-line interface of the demo."""
+    p = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
+    p.add_argument('--scenario', default='head_on',
+                   help='scenario file name in config/scenarios or a path (default head_on)')
+    p.add_argument('--method', default='proposed', choices=('proposed', 'opinion', 'ovals'))
+    p.add_argument('--out', default='out/demo', help='output folder (default out/demo)')
+    p.add_argument('--real-time-factor', type=float, default=1.0,
+                   help='simulated seconds per wall second (default 1: real time)')
+    p.add_argument('--domain', type=int, default=None,
+                   help='ROS_DOMAIN_ID (default: from the process id, 20-39)')
+    return p
+
+
+def run(args):
+    """Run the demo; returns the exit code."""
+    from .. import scenario_files
+    try:
+        sf = scenario_files.load(args.scenario)
+    except ValueError as exc:
+        print(f'demo: {exc}', file=sys.stderr)
+        return 2
+    if not 0.01 <= args.real_time_factor <= 100.0:
+        print('demo: --real-time-factor must be in [0.01, 100]', file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics_file = out / 'metrics.json'
+    if metrics_file.exists():
+        metrics_file.unlink()
+    domain = args.domain if args.domain is not None else 20 + os.getpid() % 20
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    bodies = sf.human_bodies + ([sf.agent_body] if sf.agent_body else [])
+    params_file = Path(scenario_files.scenario_dir()).parent / 'planner.yaml'
+    planner_args = ['--ros-args', '-p', 'use_sim_time:=true', '-p', f'method:={args.method}']
+    if params_file.is_file():
+        planner_args[1:1] = ['--params-file', str(params_file)]
+    if bodies:
+        planner_args += ['-p', f"human_bodies:=[{','.join(bodies)}]"]
+    sim_args = ['--ros-args', '-p', f'scenario:={sf.path}', '-p',
+                f'real_time_factor:={args.real_time_factor:g}', '-p', 'exit_on_done:=true',
+                '-p', f'metrics_file:={metrics_file.resolve()}']
+    print(f"demo: scenario '{sf.scenario.name}' ({sf.path}), method '{args.method}', "
+          f'ROS_DOMAIN_ID={domain}, simulated time x{args.real_time_factor:g}')
+    logs = {n: open(out / f'{n}.log', 'w') for n in ('planner', 'simulator')}
+    procs = {}
+    try:
+        procs['planner'] = subprocess.Popen(_command('planner') + planner_args, env=env,
+                                            stdout=logs['planner'], stderr=subprocess.STDOUT)
+        time.sleep(0.5)
+        procs['simulator'] = subprocess.Popen(_command('simulator') + sim_args, env=env,
+                                              stdout=logs['simulator'],
+                                              stderr=subprocess.STDOUT)
+        limit = sf.scenario.duration / args.real_time_factor + 30.0
+        try:
+            sim_rc = procs['simulator'].wait(timeout=limit)
+        except subprocess.TimeoutExpired:
+            print(f'demo: the simulator did not finish within {limit:.0f} s', file=sys.stderr)
+            return 1
+    except KeyboardInterrupt:
+        print('demo: interrupted', file=sys.stderr)
+        return 1
+    finally:
+        for p in procs.values():
+            _stop(p)
+        for f in logs.values():
+            f.close()
+    if sim_rc != 0 or not metrics_file.is_file():
+        print(f'demo: the simulator failed (exit {sim_rc}); see {out / "simulator.log"}',
+              file=sys.stderr)
+        return 1
+    result = json.loads(metrics_file.read_text())
+    m = result['metrics']
+    print(f"demo: {result['done']} at t = {result['sim_time']:.2f} s (simulated)")
+    for key in ('reached_goal', 'collision', 'success', 'min_distance', 'path_increase_pct',
+                'time_to_goal', 'path_length', 'intimate_time_share', 'personal_time_share'):
+        v = m.get(key)
+        text = f'{v:.3f}' if isinstance(v, float) and not isinstance(v, bool) else str(v)
+        print(f'  {key:22s} {text}')
+    plot = _plot(result, sf, args.method, out / 'demo.png')
+    print(f'demo: plot {plot}, metrics {metrics_file}, logs {out}/planner.log, '
+          f'{out}/simulator.log')
+    return 0 if m['success'] else 1
+
+
+def _plot(result, sf, method, path):
+    """The run's trajectories, opinion and attention (plots.plot_trajectories)."""
+    import numpy as np
+    from .. import plots
+    tr = result['trajectory']
+    t = np.asarray(tr['t'], dtype=float)
+    robot = np.asarray(tr['robot'], dtype=float)
+    humans = np.asarray(tr['humans'], dtype=float).reshape(len(t), -1, 2)
+    zui = np.asarray(tr['planner_z_u_inside'], dtype=float).reshape(len(t), 3)
+    title = f"{sf.scenario.name}: {method} over ROS 2 (min distance " \
+            f"{result['metrics']['min_distance']:.2f} m)"
+    z = np.where(np.isfinite(zui[:, 0]), zui[:, 0], 0.0)
+    u = np.where(np.isfinite(zui[:, 1]), zui[:, 1], 0.0)
+    goal = sf.scenario.goal
+    if not math.isfinite(result['metrics']['min_distance']):
+        title = f'{sf.scenario.name}: {method} over ROS 2'
+    return plots.plot_trajectories(t, robot[:, :2], humans, zui[:, 2] > 0.5, z, u, goal,
+                                   str(path), title=title)
+
+
+def main(argv=None):
+    """Entry point: python -m friwalk_socnav.cli.demo."""
+    args = build_parser().parse_args(argv)
+    sys.exit(run(args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,39 @@
+"""`make demo`'s script: simulator and planner as two processes, metrics and a plot."""
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+from test_nodes_support import new_domain
+
+pytest.importorskip('rclpy')
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_demo_runs_two_processes_and_writes_plot(tmp_path):
+    env = dict(os.environ, MPLBACKEND='Agg', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO), env.get('PYTHONPATH')) if p)
+    proc = subprocess.run(
+        [sys.executable, '-m', 'friwalk_socnav.cli.demo', '--out', str(tmp_path),
+         '--real-time-factor', '5', '--domain', str(new_domain())],
+        env=env, capture_output=True, text=True, timeout=90)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    result = json.loads((tmp_path / 'metrics.json').read_text())
+    assert result['done'] == 'goal reached'
+    assert f"min_distance           {result['metrics']['min_distance']:.3f}" in proc.stdout
+    assert (tmp_path / 'demo.png').stat().st_size > 10_000
+    assert 'planner connected' in (tmp_path / 'simulator.log').read_text()
+    assert 'published a zero command' in (tmp_path / 'planner.log').read_text()
+
+
+def test_demo_unknown_scenario_exits_2(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run([sys.executable, '-m', 'friwalk_socnav.cli.demo', '--scenario',
+                           'nowhere', '--out', str(tmp_path)], env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "scenario 'nowhere' not found" in proc.stderr and 'Traceback' not in proc.stderr
