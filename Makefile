@@ -102,7 +102,7 @@ test: venv
 	fi; exit $$rc
 
 demo: venv
-	$(RUN_ENV) $(VENV)/bin/evaluate scenario head_on_straight --method proposed --out out/demo
+	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.demo --scenario head_on --method proposed --out out/demo
 
 build: venv
 	$(VENV)/bin/colcon --log-base log build --base-paths . --build-base build --install-base install
