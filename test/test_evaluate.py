@@ -188,13 +188,14 @@ def test_scenario_default_method_is_proposed(tmp_path):
     (['scenario', 'head_on_straight', '--method', 'teleport'], '--method'),
     (['scenario'], 'head_on_straight'),
     (['crowd', 'MISSING'], 'MISSING'),
+    (['crowd', 'FOLDER'], 'is a directory'),
     (['fly'], 'fly'),
     ([], 'required'),
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, argv, needle):
     paths = {'MISSING': str(tmp_path / 'missing.yaml'),
              'BADPARAM': str(_write_params(tmp_path / 'bad.yaml', {'b1': -1.0})),
-             'NOTYAML': str(tmp_path / 'notyaml.yaml')}
+             'NOTYAML': str(tmp_path / 'notyaml.yaml'), 'FOLDER': str(tmp_path)}
     (tmp_path / 'notyaml.yaml').write_text('planner: [unclosed\n')
     argv = [paths.get(a, a) for a in argv]
     needle = paths.get(needle, needle)

@@ -286,6 +286,8 @@ def cmd_crowd(args):
     """Cross a replayed real crowd: every method on the same windows."""
     from friwalk_socnav import datasets
     params = load_params(args.params)
+    if os.path.isdir(args.file):
+        raise UsageError(f'pedestrian file {args.file} is a directory')
     if not os.path.isfile(args.file):
         raise UsageError(f'pedestrian file {args.file} does not exist')
     peds = datasets.load_pedestrians(args.file)
