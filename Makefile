@@ -2,6 +2,7 @@
 #
 #   make test    lint + unit/node/packaging tests in .venv (creates .venv on first use)
 #   make demo    one scenario with the proposed method, results in out/demo
+#   make results README results tables (compare, crowd, peers at N=100, seed 0; ~15 min)
 #   make build   colcon build of the ament_python package into ./build ./install ./log
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed
 #   make clean   remove build outputs; `make distclean` also removes .venv
@@ -11,7 +12,7 @@
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := help
-.PHONY: help venv test demo build clean distclean
+.PHONY: help venv test demo results build clean distclean
 
 VENV := .venv
 VPY := $(VENV)/bin/python
@@ -103,6 +104,10 @@ test: venv
 
 demo: venv
 	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.demo --scenario head_on --method proposed --out out/demo
+
+# RESULTS_ARGS='--n 100 --seed 0 --crowd FILE' is passed to tools/results.py.
+results: venv
+	$(RUN_ENV) $(VPY) tools/results.py $(RESULTS_ARGS)
 
 build: venv
 	$(VENV)/bin/colcon --log-base log build --base-paths . --build-base build --install-base install
