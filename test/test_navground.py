@@ -364,3 +364,16 @@ def test_peer_step_times_cover_1_10_100_neighbours_on_the_same_states():
     assert doc['neighbours']['100']['proposed'] > doc['neighbours']['1']['proposed']
     table = format_peer_times(doc)
     assert table.count('\n') == 5 and '| 100 |' in table
+
+
+def test_benchmark_json_has_peers_step_us(tmp_path, capsys):
+    _navground()
+    from friwalk_socnav.cli import benchmark
+    path = tmp_path / 'bench.json'
+    assert benchmark.main(['--quick', '--json', str(path), '--jobs', '1',
+                           '--compare-scenarios', '1']) == 0
+    peers = json.loads(path.read_text())['peers_step_us']
+    assert sorted(peers['neighbours'], key=int) == ['1', '10', '100']
+    for row in peers['neighbours'].values():
+        assert row['ratio_proposed_over_orca'] == pytest.approx(row['proposed'] / row['orca'])
+    assert 'proposed / ORCA' in capsys.readouterr().out

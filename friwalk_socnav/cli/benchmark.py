@@ -14,6 +14,10 @@
    small set (default 50 scenarios), serial and on --jobs processes, and the time for 1000
    scenarios extrapolated from it (stated as such: 1000 scenarios are not run).
 
+4. Beside navground (when installed): our controller's time per step next to navground's ORCA
+   and HL on the same states, 1, 10 and 100 neighbours, in the same run, with the ratios
+   (friwalk_socnav.navground_plugin.timing; JSON key `peers_step_us`, null without navground).
+
 `--json FILE` writes the same numbers: `controller_step_us` {"1", "10", "100", "1000"} for the
 proposed method, `controller_step_us_by_method`, `sim_robot_steps_per_s` (proposed),
 `sim_robot_steps_per_s_by_method`, `compare`. Timings vary from run to run; nothing else here
@@ -158,10 +162,30 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
                     'extrapolated_1000_scenarios_s': 1000.0 / best,
                     'note': 'the 1000-scenario time is extrapolated from the measured rate'},
         'steps_per_count': {str(k): v for k, v in steps.items()},
+        'peers_step_us': _peers_step_us(quick, out),
         'quick': quick,
         'machine': {'cpu_count': os.cpu_count(), 'python': platform.python_version(),
                     'platform': platform.platform()},
     }
+
+
+# Beside navground (the navground plugin's section) ------------------------------------------
+
+def _peers_step_us(quick, out):
+    """
+    Time our controller beside navground's ORCA and HL on the same states; None without it.
+
+    Prints a table with the ratios ours / peer to `out`.
+    """
+    try:
+        from friwalk_socnav.navground_plugin.timing import format_peer_times, peer_step_times
+    except ImportError as exc:
+        out.write(f'beside navground: skipped, navground is not installed ({exc})\n')
+        return None
+    doc = peer_step_times(states=4 if quick else 20, repeats=3 if quick else 20)
+    out.write('controller step beside navground [us], same states, same run:\n')
+    out.write(format_peer_times(doc))
+    return doc
 
 
 def _positive_int(text):
