@@ -1,4 +1,5 @@
-"""Scenario files (config/scenarios/*.yaml) <-> core Scenario, with mocap body names.
+"""
+Scenario files (config/scenarios/*.yaml) <-> core Scenario, with mocap body names.
 
 File I/O at the edge, shared by the simulator node and the CLIs. A file reads::
 
@@ -38,7 +39,8 @@ _AGENT_KEYS = {'body', 'start', 'goal', 'lost_tracking'}
 
 @dataclass
 class ScenarioFile:
-    """A parsed scenario file: the core Scenario plus what the mocap stand-in needs.
+    """
+    A parsed scenario file: the core Scenario plus what the mocap stand-in needs.
 
     robot_body / human_bodies / agent_body: mocap body names (topics
     /vrpn_mocap/<body>/pose); lost_tracking: {body: (t_start, t_end)} [s].
@@ -53,7 +55,7 @@ class ScenarioFile:
 
 
 def scenario_dir():
-    """The config/scenarios folder: the installed share/ one, else the source tree's."""
+    """Return the config/scenarios folder: the source tree's, else the installed one."""
     here = os.path.dirname(os.path.abspath(__file__))
     source = os.path.join(os.path.dirname(here), 'config', 'scenarios')
     if os.path.isdir(source):
@@ -67,8 +69,12 @@ def scenario_dir():
 
 
 def resolve(name_or_path):
-    """Path of a scenario: an existing path, or a file name (with or without .yaml) from
-    scenario_dir(). Raises ValueError listing the available names."""
+    """
+    Return the path of a scenario.
+
+    An existing path, or a file name (with or without .yaml) from scenario_dir().
+    Raises ValueError listing the available names.
+    """
     if os.path.isfile(name_or_path):
         return name_or_path
     folder = scenario_dir()
@@ -101,7 +107,7 @@ def _window(value, where):
 
 
 def parse(doc, path='<scenario>'):
-    """ScenarioFile from a loaded YAML document; ValueError naming `path` and the key."""
+    """Parse a loaded YAML document into a ScenarioFile; ValueError names `path` and key."""
     if not isinstance(doc, dict):
         raise ValueError(f'{path}: a scenario file is a mapping (name, robot, humans, ...)')
     unknown = set(doc) - {'name', 'description', 'duration', 'robot', 'humans', 'second_agent'}

@@ -5,11 +5,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from test_nodes_support import new_domain
-
-pytest.importorskip('rclpy')
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -2,21 +2,16 @@
 import math
 import time
 
+from friwalk_socnav import scenario_files
+from friwalk_socnav.core.params import parameter_index, Params
+from friwalk_socnav.ros import topics
+from friwalk_socnav.ros.planner_node import PlannerNode
+from friwalk_socnav.ros.simulator_node import SimulatorNode
+from geometry_msgs.msg import PoseStamped, TwistStamped
 import pytest
-
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64, Float64MultiArray, String
 from test_nodes_support import finite_twist, is_zero, LogRecorder, pose, probe_node, RosContext
-
-rclpy = pytest.importorskip('rclpy')
-
-from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import Float64, String  # noqa: E402
-
-from friwalk_socnav import scenario_files  # noqa: E402
-from friwalk_socnav.core.params import parameter_index, Params  # noqa: E402
-from friwalk_socnav.ros import topics  # noqa: E402
-from friwalk_socnav.ros.planner_node import PlannerNode  # noqa: E402
-from friwalk_socnav.ros.simulator_node import SimulatorNode  # noqa: E402
 
 RTF = 5.0
 
@@ -26,7 +21,7 @@ def _params(**kw):
 
 
 def _run_scenario(name, timeout=30.0):
-    """Simulator + planner (sim time) on one executor until the simulator is done."""
+    """Run simulator + planner (sim time) on one executor until the simulator is done."""
     sf = scenario_files.load(name)
     with RosContext() as ros:
         sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
@@ -60,7 +55,7 @@ def test_scenario_reaches_goal_over_topics(name):
 
 
 def _planner_only(ros, **kw):
-    """A planner on wall time with a goal, and a probe publishing the robot pose."""
+    """Start a planner on wall time with a goal, and a probe publishing the robot pose."""
     planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
         goal_x=2.0, goal_y=0.0, **kw)))
     probe = ros.add(probe_node(ros.context))
@@ -150,7 +145,6 @@ def test_human_dropped_after_timeout():
                                       topics.sensor_qos())
         rho = []
         probe.create_subscription(Float64, '/planner/opinion', lambda m: None, 10)
-        from std_msgs.msg import Float64MultiArray
         probe.create_subscription(Float64MultiArray, '/planner/rho', rho.append, 10)
         end = time.monotonic() + 0.4
         while time.monotonic() < end:

@@ -8,16 +8,11 @@ import subprocess
 import sys
 import time
 
+from friwalk_socnav import scenario_files
+from friwalk_socnav.ros import topics
+from geometry_msgs.msg import PoseStamped, TwistStamped
 import pytest
-
 from test_nodes_support import is_zero, new_domain, pose, probe_node, RosContext
-
-pytest.importorskip('rclpy')
-
-from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
-
-from friwalk_socnav import scenario_files  # noqa: E402
-from friwalk_socnav.ros import topics  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
@@ -25,7 +20,7 @@ MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
 
 
 def _command(name):
-    """The installed console script next to this interpreter (.venv/bin), else `python -m`."""
+    """Return the installed console script next to this interpreter, else `python -m`."""
     exe = Path(sys.executable).parent / name
     if exe.is_file() and os.access(exe, os.X_OK):
         return [str(exe)]

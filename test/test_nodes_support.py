@@ -11,7 +11,7 @@ _BASE = 40 + (os.getpid() % 6) * 10
 
 
 def new_domain():
-    """A ROS_DOMAIN_ID for one test: 40-99, 10 per pytest process (by pid), cycling."""
+    """Return a ROS_DOMAIN_ID for one test: 40-99, 10 per pytest process (by pid), cycling."""
     return _BASE + next(_COUNTER) % 10
 
 
@@ -65,25 +65,25 @@ class RosContext:
 
 
 def probe_node(context, name='probe'):
-    """A plain node on `context` (publishers/subscribers of a test)."""
+    """Create a plain node on `context` (publishers/subscribers of a test)."""
     from rclpy.node import Node
     return Node(name, context=context)
 
 
 def pose(x, y, yaw, t, frame='world'):
-    """A PoseStamped of a planar pose stamped at t [s]."""
+    """Build a PoseStamped of a planar pose stamped at t [s]."""
     from geometry_msgs.msg import PoseStamped
     from friwalk_socnav.ros.conversions import fill_pose
     return fill_pose(PoseStamped(), x, y, yaw, t, frame)
 
 
 def is_zero(twist):
-    """The twist commands standstill (v = 0, omega = 0)."""
+    """Say whether the twist commands standstill (v = 0, omega = 0)."""
     return twist.linear.x == 0.0 and twist.angular.z == 0.0
 
 
 def finite_twist(twist):
-    """Every component of the twist is finite."""
+    """Say whether every component of the twist is finite."""
     return all(math.isfinite(v) for v in (twist.linear.x, twist.linear.y, twist.linear.z,
                                           twist.angular.x, twist.angular.y, twist.angular.z))
 

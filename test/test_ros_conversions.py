@@ -1,15 +1,11 @@
 """Message conversions and pose validation (pure: no node, no rclpy.init)."""
 import math
 
+from friwalk_socnav.core.types import Command
+from friwalk_socnav.ros import conversions as cv
+from friwalk_socnav.ros.simulator_node import parse_lost_tracking
+from geometry_msgs.msg import PoseStamped, Twist
 import pytest
-
-pytest.importorskip('geometry_msgs')
-
-from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
-
-from friwalk_socnav.core.types import Command  # noqa: E402
-from friwalk_socnav.ros import conversions as cv  # noqa: E402
-from friwalk_socnav.ros.simulator_node import parse_lost_tracking  # noqa: E402
 
 
 def _pose(x=1.0, y=2.0, yaw=0.3, t=5.0, frame='world'):
@@ -84,7 +80,7 @@ def test_velocity_estimator_low_passes_noise():
     import random
     rng = random.Random(1)
     est = cv.VelocityEstimator(tau=0.1)
-    raw_err, est_err = [], []
+    raw_err, est_err, prev = [], [], 0.0
     for k in range(1, 400):
         t = k / 120.0
         x = 0.5 * t + rng.gauss(0.0, 0.002)

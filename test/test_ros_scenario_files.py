@@ -1,9 +1,8 @@
 """Scenario files of the simulator mirror the core's paper scenarios; bad files are named."""
-import pytest
-
 from friwalk_socnav import scenario_files
 from friwalk_socnav.core.params import load_params_yaml, parameter_index
 from friwalk_socnav.core.scenarios import paper_scenarios
+import pytest
 
 
 @pytest.mark.parametrize('fname, core_name', sorted(scenario_files.FILE_OF_SCENARIO.items()))

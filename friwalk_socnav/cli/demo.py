@@ -1,4 +1,5 @@
-"""`make demo`: the simulator and the planner as two processes talking over DDS.
+"""
+`make demo`: the simulator and the planner as two processes talking over DDS.
 
 Starts `simulator` (a paper scenario, stand-in for OptiTrack and the FriWalk, on simulated
 time) and `planner` (the installed executables next to this interpreter, else `python -m`)
@@ -129,7 +130,7 @@ def run(args):
 
 
 def _plot(result, sf, method, path):
-    """The run's trajectories, opinion and attention (plots.plot_trajectories)."""
+    """Plot the run's trajectories, opinion and attention (plots.plot_trajectories)."""
     import numpy as np
     from .. import plots
     tr = result['trajectory']
@@ -137,7 +138,7 @@ def _plot(result, sf, method, path):
     robot = np.asarray(tr['robot'], dtype=float)
     humans = np.asarray(tr['humans'], dtype=float).reshape(len(t), -1, 2)
     zui = np.asarray(tr['planner_z_u_inside'], dtype=float).reshape(len(t), 3)
-    title = f"{sf.scenario.name}: {method} over ROS 2 (min distance " \
+    title = f'{sf.scenario.name}: {method} over ROS 2 (min distance ' \
             f"{result['metrics']['min_distance']:.2f} m)"
     z = np.where(np.isfinite(zui[:, 0]), zui[:, 0], 0.0)
     u = np.where(np.isfinite(zui[:, 1]), zui[:, 1], 0.0)

@@ -31,7 +31,7 @@ class Throttle:
 
 
 def string_list(node, name):
-    """A declared STRING_ARRAY parameter's value, [] when it was never set."""
+    """Return a declared STRING_ARRAY parameter's value, [] when it was never set."""
     try:
         value = node.get_parameter(name).value
     except ParameterUninitializedException:
@@ -40,7 +40,8 @@ def string_list(node, name):
 
 
 def run(make_node, args=None, on_stop=None, flush=0.3):
-    """Init rclpy, build the node, spin until SIGINT/SIGTERM or node.done, then clean up.
+    """
+    Init rclpy, build the node, spin until SIGINT/SIGTERM or node.done, then clean up.
 
     rclpy's own signal handlers are off so that the node can still publish after the signal
     (the planner's last zero command). make_node() raising ValueError (a configuration error)

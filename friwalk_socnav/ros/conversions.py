@@ -1,4 +1,5 @@
-"""Messages <-> core types, and validation of incoming mocap poses.
+"""
+Messages <-> core types, and validation of incoming mocap poses.
 
 Pure functions on message objects (no node, no rclpy.init): world frame ENU, metres, radians,
 seconds. A pose that fails validation never reaches the controller; the reason string says why.
@@ -34,7 +35,8 @@ def quaternion_from_yaw(yaw):
 
 
 def check_pose(msg, frame_id, last_stamp=None):
-    """Reason a PoseStamped must be ignored, or None when it is valid.
+    """
+    Reason a PoseStamped must be ignored, or None when it is valid.
 
     Checks: finite position and orientation, a unit quaternion (within QUATERNION_TOLERANCE),
     header.frame_id == frame_id (skipped when frame_id is ''), and a stamp later than
@@ -56,7 +58,7 @@ def check_pose(msg, frame_id, last_stamp=None):
 
 
 def pose_to_state(msg, vx=0.0, vy=0.0):
-    """BodyState (x, y, yaw, vx, vy, stamp) of a validated PoseStamped."""
+    """Convert a validated PoseStamped to a BodyState (x, y, yaw, vx, vy, stamp)."""
     p, q = msg.pose.position, msg.pose.orientation
     return BodyState(p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), vx, vy,
                      stamp_to_sec(msg.header.stamp))
@@ -73,7 +75,8 @@ def fill_pose(msg, x, y, yaw, t, frame_id):
 
 
 class VelocityEstimator:
-    """World-frame velocity [m/s] of a body from successive positions, low-passed.
+    """
+    World-frame velocity [m/s] of a body from successive positions, low-passed.
 
     v_k = v_{k-1} + a (dp/dt - v_{k-1}) with a = dt / (tau + dt); a gap longer than
     max_gap [s] restarts the estimate (velocity 0 until two close samples arrive).

@@ -1,4 +1,5 @@
-"""Declare every core parameter on a node, from the core's dataclass metadata.
+"""
+Declare every core parameter on a node, from the core's dataclass metadata.
 
 Each parameter gets a descriptor with its description and unit, a range where the core gives
 one (open ends are enforced by the core's own validation) and its choices. Values are
@@ -12,11 +13,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
-from ..core.params import ParameterError, parameter_index, Params
+from ..core.params import parameter_index, ParameterError, Params
 
 
 def describe(f):
-    """ParameterDescriptor of one core dataclass field."""
+    """Build the ParameterDescriptor of one core dataclass field."""
     m = f.metadata
     text = m['description']
     if m.get('unit') and m['unit'] != '-':
@@ -43,14 +44,15 @@ def describe(f):
 
 
 def _coerce(default, value):
-    """An integer where the core wants a float (YAML `n: 7`) is taken as that float."""
+    """Take an integer where the core wants a float (YAML `n: 7`) as that float."""
     if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     return value
 
 
 def declare_checked(node, name, default, descriptor):
-    """Declare a parameter; an override of the wrong type or range is logged and refused.
+    """
+    Declare a parameter; an override of the wrong type or range is logged and refused.
 
     An integer override of a float parameter is taken as that float. Returns the value in
     force (the override, or `default` when the override was refused).
@@ -68,7 +70,8 @@ def declare_checked(node, name, default, descriptor):
 
 
 class CoreParameters:
-    """The core's parameters declared on `node`, kept valid; `.params` is the current Params.
+    """
+    The core's parameters declared on `node`, kept valid; `.params` is the current Params.
 
     on_change(params) is called after every accepted change (e.g. to rebuild the controller).
     """

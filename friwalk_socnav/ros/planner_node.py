@@ -1,4 +1,5 @@
-"""The `planner` node: mocap poses in, FriWalk command out, at a fixed rate.
+"""
+The `planner` node: mocap poses in, FriWalk command out, at a fixed rate.
 
 Subscribes to geometry_msgs/PoseStamped of the robot and of each human (vrpn_mocap topics,
 best-effort sensor-data QoS by default) and to `goal_pose`; runs the core controller from a
@@ -39,7 +40,7 @@ class Track:
     """Latest valid pose of one mocap body, with its velocity estimate and rejection count."""
 
     def __init__(self, name, topic):
-        """A body `name` tracked on `topic`."""
+        """Track a body `name` on `topic`."""
         self.name, self.topic = name, topic
         self.state = None          # BodyState of the last valid pose
         self.last_stamp = None     # its header stamp [s]
@@ -67,7 +68,7 @@ class PlannerNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self.done = False
         self._stopped = False
-        ro = dict(read_only=True)
+        ro = {'read_only': True}
         self._declare('robot_body', topics.ROBOT_BODY, 'mocap body name of the walker', **ro)
         self._declare('robot_topic', '', "robot PoseStamped topic ('' = "
                       '<mocap_prefix>/<robot_body>/pose)', **ro)
@@ -82,7 +83,7 @@ class PlannerNode(Node):
         self._declare('frame_id', topics.MOCAP_FRAME, "frame of the poses and the goal ('' "
                       'accepts any)', **ro)
         self._declare('base_frame', 'base_link', 'frame_id of the TwistStamped command', **ro)
-        self._declare('mocap_qos', 'sensor_data', "QoS of the pose subscriptions: "
+        self._declare('mocap_qos', 'sensor_data', 'QoS of the pose subscriptions: '
                       "'sensor_data' (best effort, as vrpn_mocap) or 'reliable'",
                       additional_constraints='one of: sensor_data, reliable', **ro)
         self._declare('rate_hz', 50.0, 'control rate [Hz]', floating_point_range=_range(
@@ -166,7 +167,7 @@ class PlannerNode(Node):
         self.diag_timer = self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f"planner: method '{self.core.params.controller.method}', robot '{self.robot.name}'"
-            f" on {self.robot.topic}, {len(self.humans)} human(s) "
+            f' on {self.robot.topic}, {len(self.humans)} human(s) '
             f"[{', '.join(h.name for h in self.humans)}], {self._p('rate_hz'):g} Hz, "
             f'goal {self.goal if self.goal else "from goal_pose"}')
 
@@ -179,7 +180,7 @@ class PlannerNode(Node):
         return self.get_parameter(name).value
 
     def _params_changed(self, params):
-        """A core parameter changed: new controller (its state, z and u, starts afresh)."""
+        """Rebuild the controller after a core parameter changed (z and u start afresh)."""
         self.controller = make_controller(params)
 
     def _node_params_changed(self, parameters):

@@ -1,4 +1,5 @@
-"""The `simulator` node: a stand-in for OptiTrack (vrpn_mocap) and the FriWalk.
+"""
+The `simulator` node: a stand-in for OptiTrack (vrpn_mocap) and the FriWalk.
 
 Integrates the walker's kinematics (speed, acceleration, turn-rate and steering limits, core
 kinematics) from `cmd_vel`, moves the humans of a scenario file (core human models) and
@@ -65,13 +66,13 @@ class Body:
     """One simulated mocap body: its true state and its publisher."""
 
     def __init__(self, name, publisher, model=None, state=None):
-        """A body `name` published with `publisher`; humans have a core `model`."""
+        """Publish a body `name` with `publisher`; humans have a core `model`."""
         self.name, self.publisher, self.model = name, publisher, model
         self.state = state if state is not None else model.start()
         self.lost = []
 
     def present(self, t):
-        """The body is in the capture volume at t [s] (replayed humans may not be)."""
+        """Say whether the body is in the capture volume at t [s] (replayed humans may not be)."""
         return getattr(self.model, 'present', lambda _t: True)(t)
 
 
@@ -87,7 +88,7 @@ class SimulatorNode(Node):
                       '(with or without .yaml) or a path')
         self._declare('mocap_prefix', topics.MOCAP_PREFIX, 'prefix of the mocap topics')
         self._declare('frame_id', topics.MOCAP_FRAME, 'frame_id of the published poses')
-        self._declare('mocap_qos', 'sensor_data', "QoS of the pose publishers: "
+        self._declare('mocap_qos', 'sensor_data', 'QoS of the pose publishers: '
                       "'sensor_data' (as vrpn_mocap) or 'reliable'")
         self._declare('mocap_rate_hz', 120.0, 'mocap rate = simulation step rate [Hz]',
                       floating_point_range=_range(1.0, 2000.0))
@@ -374,7 +375,7 @@ class SimulatorNode(Node):
             self._finish('time limit')
 
     def metrics(self):
-        """Core metrics (SPEC 6) of the run so far, as a dict of plain values."""
+        """Return the SPEC 6 measures of the run so far (core.metrics), as plain values."""
         import numpy as np
         sc = self.file.scenario
         t = np.asarray(self.log_t)

@@ -1,4 +1,5 @@
-"""Topic names, message types and QoS of the nodes, in one place (nodes, tests, bags).
+"""
+Topic names, message types and QoS of the nodes, in one place (nodes, tests, bags).
 
 Relative names resolve in the node's namespace (``/`` by default); ``~/x`` names resolve to
 ``/<node name>/x``, so the planner's internals are ``/planner/opinion`` and so on.
@@ -61,7 +62,7 @@ def mocap_topic(body, prefix=MOCAP_PREFIX):
 
 
 def resolved(name, node_name):
-    """Resolved name of a planner/simulator topic in the root namespace (``~/`` expanded)."""
+    """Resolve the name of a planner/simulator topic in the root namespace (``~/`` expanded)."""
     if name.startswith('~/'):
         return f'/{node_name}/{name[2:]}'
     return name if name.startswith('/') else '/' + name
@@ -89,7 +90,7 @@ def latched_qos():
 
 
 def mocap_qos(kind, depth=5):
-    """QoS for the mocap poses: 'sensor_data' (default, as vrpn_mocap) or 'reliable'."""
+    """Return the QoS of the mocap poses: 'sensor_data' (default, as vrpn_mocap) or 'reliable'."""
     if kind == 'sensor_data':
         return sensor_qos(depth)
     if kind == 'reliable':
