@@ -110,6 +110,20 @@ def time_compare(params, count, jobs, dt=0.02):
     return count / (time.perf_counter() - t0)
 
 
+def _import_core(_):
+    import friwalk_socnav.core.simulation  # noqa: F401
+    return os.getpid()
+
+
+def time_pool_startup(jobs):
+    """Seconds to start `jobs` spawn workers that have imported the core (a fixed cost)."""
+    import multiprocessing
+    t0 = time.perf_counter()
+    with multiprocessing.get_context('spawn').Pool(jobs) as pool:
+        pool.map(_import_core, range(jobs))
+    return time.perf_counter() - t0
+
+
 def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
     """Measure everything; return the JSON-ready dict (and print a summary to `out`)."""
     import warnings
@@ -141,11 +155,17 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
     out.write('closed-loop simulation [robot steps/s]: ' +
               ', '.join(f'{m} {v:,.0f}' for m, v in sim_rate.items()) + '\n')
     serial = time_compare(params, compare_scenarios, 1)
-    parallel = time_compare(params, compare_scenarios, jobs) if jobs > 1 else serial
-    best = max(serial, parallel)
+    startup, parallel, steady = 0.0, serial, serial
+    if jobs > 1:
+        startup = time_pool_startup(jobs)
+        parallel = time_compare(params, compare_scenarios, jobs)
+        busy = compare_scenarios / parallel - startup
+        steady = compare_scenarios / busy if busy > 0 else parallel
+    extrapolated = min(1000.0 / serial, startup + 1000.0 / steady)
     out.write(f'evaluate compare on {compare_scenarios} scenarios: {serial:.1f} scenarios/s '
-              f'serial, {parallel:.1f} scenarios/s with --jobs {jobs}; extrapolated, not run: '
-              f'1000 scenarios in {1000.0 / best:.0f} s\n')
+              f'serial, {parallel:.1f} scenarios/s with --jobs {jobs} ({steady:.1f} without '
+              f'the {startup:.1f} s worker start); extrapolated, not run: 1000 scenarios in '
+              f'{extrapolated:.0f} s\n')
     prop = by_method['proposed']
     slope = (prop['1000'] - prop['1']) / 999.0
     out.write(f'proposed: {slope:.2f} us per extra human (from 1 to 1000 humans)\n')
@@ -159,7 +179,8 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
         'sim_robot_steps_per_s_by_method': sim_rate,
         'compare': {'scenarios_measured': compare_scenarios, 'jobs': jobs,
                     'scenarios_per_s_serial': serial, 'scenarios_per_s': parallel,
-                    'extrapolated_1000_scenarios_s': 1000.0 / best,
+                    'scenarios_per_s_steady': steady, 'worker_startup_s': startup,
+                    'extrapolated_1000_scenarios_s': extrapolated,
                     'note': 'the 1000-scenario time is extrapolated from the measured rate'},
         'steps_per_count': {str(k): v for k, v in steps.items()},
         'peers_step_us': _peers_step_us(quick, out),
