@@ -104,10 +104,14 @@ def check_pose(stamp, position, quaternion, frame_id, expected_frame, last_stamp
     message, expected_frame ('' or None: any), last_stamp: stamp of the last accepted pose of
     the same body [s] or None.
     """
-    values = tuple(position) + tuple(quaternion)
-    if not all(math.isfinite(v) for v in values) or not math.isfinite(stamp):
+    x, y, z = position
+    qx, qy, qz, qw = quaternion
+    # written out (no generator): replay checks ~20k poses a minute of a 3-body bag
+    finite = math.isfinite
+    if not (finite(x) and finite(y) and finite(z) and finite(qx) and finite(qy)
+            and finite(qz) and finite(qw) and finite(stamp)):
         return 'nan'
-    norm = math.sqrt(sum(q * q for q in quaternion))
+    norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     if abs(norm - 1.0) > quaternion_tolerance:
         return 'quaternion'
     if expected_frame and frame_id != expected_frame:

@@ -5,6 +5,8 @@ The topic names and types are the planner's (friwalk_socnav.ros.topics, which im
 rclpy at module level); this module turns them into CDR bytes and back without rclpy.
 Stamps are integers in nanoseconds; poses are in the mocap frame, metres and radians.
 """
+import struct
+
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 from rosbags.typesys import get_typestore, Stores
@@ -178,9 +180,15 @@ def read_command(data, msgtype):
     return t.linear.x, t.angular.z
 
 
+_CDR_LE = b'\x00\x01\x00\x00'    # CDR encapsulation header, little endian
+_F64 = struct.Struct('<d')
+
+
 def scalar(value, msgtype=FLOAT64):
-    """CDR of a std_msgs Float64 / Int8 / String."""
-    cast = {FLOAT64: float, INT8: int, STRING: str}[msgtype]
+    """CDR of a std_msgs Float64 / Int8 / String (Float64 packed directly: the common one)."""
+    if msgtype == FLOAT64:
+        return _CDR_LE + _F64.pack(float(value))
+    cast = {INT8: int, STRING: str}[msgtype]
     return encode(_T[msgtype](cast(value)), msgtype)
 
 

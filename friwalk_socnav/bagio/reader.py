@@ -11,7 +11,7 @@ import struct
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
-from . import messages
+from . import mcapscan, messages
 
 
 class BagError(ValueError):
@@ -35,16 +35,79 @@ def _bag_path(path):
     return path
 
 
+def _metadata(path):
+    """Storage id and file paths of a rosbag2 directory, from metadata.yaml (v1-v9)."""
+    import yaml
+    meta = path / 'metadata.yaml'
+    try:
+        doc = yaml.load(meta.read_text(encoding='utf-8'), Loader=getattr(
+            yaml, 'CSafeLoader', yaml.SafeLoader))
+        info = doc['rosbag2_bagfile_information']
+        version = int(info['version'])
+        storage = str(info['storage_identifier'])
+        files = [path / Path(f).name for f in info['relative_file_paths']]
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        raise BagError(f'bag {path}: metadata.yaml is not valid rosbag2 metadata '
+                       f'({_short(exc)})') from None
+    if not 1 <= version <= 9:
+        raise BagError(f'bag {path}: metadata version {version} is not supported (1-9)')
+    missing = [str(f.name) for f in files if not f.exists()]
+    if missing:
+        raise BagError(f"bag {path}: storage file(s) {', '.join(missing)} listed in "
+                       'metadata.yaml are missing')
+    if info.get('compression_mode') not in (None, '', 'none', 'NONE'):
+        storage = 'compressed'
+    return storage, files
+
+
 class Bag:
     """
     An open bag: `topics` {name: (type, count)}, `messages(topics)` in log-time order.
 
-    Use as a context manager; errors while opening or reading raise BagError.
+    MCAP storage is read in one pass by mcapscan (fast); SQLite3, compressed bags and MCAP
+    features mcapscan does not handle go through rosbags. Use as a context manager; errors
+    while opening or reading raise BagError.
     """
 
     def __init__(self, path):
         self.path = Path(path)
-        self._reader = Reader(_bag_path(path))
+        target = _bag_path(path)
+        self._reader = None
+        self._scanned = None
+        files = [target] if target.suffix == '.mcap' else None
+        if target.is_dir():
+            storage, found = _metadata(target)
+            files = found if storage == 'mcap' else None
+        if files is not None:
+            try:
+                self._scan(files)
+            except mcapscan.Unsupported:
+                self._scanned = None
+            except mcapscan.McapError as exc:
+                raise BagError(f'bag {self.path} is truncated or corrupt: {exc}') from None
+            except OSError as exc:
+                raise BagError(f'bag {self.path} cannot be read: {exc.strerror}') from None
+        if self._scanned is None:
+            self._open_rosbags(target)
+
+    def _scan(self, files):
+        topics, msgs = {}, []
+        for f in files:
+            channels, found = mcapscan.scan(f)
+            names = {cid: t for cid, (t, _ty) in channels.items()}
+            for cid, (topic, msgtype) in channels.items():
+                old = topics.get(topic, (msgtype, 0))
+                topics[topic] = (old[0], old[1])
+            for ns, cid, data in found:
+                topic = names[cid]
+                msgs.append((ns, topic, data))
+                ty, n = topics[topic]
+                topics[topic] = (ty, n + 1)
+        self.topics = topics
+        self._scanned = msgs
+
+    def _open_rosbags(self, target):
+        self._reader = Reader(target)
         try:
             self._reader.open()
         except (ReaderError, OSError, KeyError, ValueError, TypeError, struct.error) as exc:
@@ -54,10 +117,12 @@ class Bag:
         for c in self._reader.connections:
             old = self.topics.get(c.topic, (c.msgtype, 0))
             self.topics[c.topic] = (c.msgtype, old[1] + c.msgcount)
-        self.version = getattr(getattr(self._reader, 'metadata', None), 'version', None)
 
     def close(self):
-        self._reader.close()
+        if self._reader is not None:
+            self._reader.close()
+            self._reader = None
+        self._scanned = None
 
     def __enter__(self):
         return self
@@ -82,9 +147,17 @@ class Bag:
         """
         Yield (topic, log time [ns], CDR bytes) of the given bag topic names, in log order.
 
-        Raises BagError when the storage turns out truncated or corrupt while reading.
+        Messages with equal log times keep their order in the file. Raises BagError when the
+        storage turns out truncated or corrupt while reading.
         """
-        conns = [c for c in self._reader.connections if c.topic in set(topics)]
+        wanted = set(topics)
+        if self._scanned is not None:
+            picked = [m for m in self._scanned if m[1] in wanted]
+            picked.sort(key=lambda m: m[0])
+            for ns, topic, data in picked:
+                yield topic, ns, data
+            return
+        conns = [c for c in self._reader.connections if c.topic in wanted]
         if not conns:
             return
         try:

@@ -10,13 +10,65 @@ complete (the partial one stays in ``.<name>.partial/`` for inspection).
 import os
 from pathlib import Path
 import shutil
+import struct
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
+from rosbags.rosbag2.storage_mcap import McapWriter
 
 from . import messages
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+_MESSAGE = struct.Struct('<BQHIQQ')   # MCAP message record: opcode, length, channel, seq, times
+_CLOCK = struct.Struct('<iI')         # rosgraph_msgs/Clock after the CDR header (little end.)
+
+
+class _FastMcapWriter(McapWriter):
+    """
+    rosbags' MCAP storage with a faster `write` (one struct.pack per message record).
+
+    The record written is byte for byte the one of McapWriter.write (sequence 0, publish
+    time = log time); chunking, indexes and the summary are rosbags' own (tested by reading
+    the bags back with rosbags and with mcapscan).
+    """
+
+    def write(self, connection, timestamp, data):
+        chunk = self.chunk
+        if timestamp < self.message_start_time:
+            self.message_start_time = timestamp
+        if timestamp > self.message_end_time:
+            self.message_end_time = timestamp
+        if timestamp < chunk.message_start_time:
+            chunk.message_start_time = timestamp
+        if timestamp > chunk.message_end_time:
+            chunk.message_end_time = timestamp
+        self.channel_stats[connection.id] += 1
+        bio = chunk.bio
+        chunk.msgs[connection.id].append((timestamp, bio.tell()))
+        bio.write(_MESSAGE.pack(0x05, 22 + len(data), connection.id, 0, timestamp, timestamp))
+        bio.write(data)
+        if bio.tell() > 2**20:
+            self.close_chunk()
+
+
+class _Writer(Writer):
+    """rosbags Writer with the fast MCAP storage and a dict lookup of connections."""
+
+    STORAGE_PLUGINS = dict(Writer.STORAGE_PLUGINS)
+    STORAGE_PLUGINS[StoragePlugin.MCAP] = _FastMcapWriter
+
+    def write(self, connection, timestamp, data):
+        if self.compression_mode.name == 'MESSAGE':
+            super().write(connection, timestamp, data)
+            return
+        if self.storage is None:
+            raise WriterError('Bag was not opened.')
+        self.storage.write(connection, timestamp, data)
+        self.counts[connection.id] += 1
+        if timestamp < self.min_timestamp:
+            self.min_timestamp = timestamp
+        if timestamp > self.max_timestamp:
+            self.max_timestamp = timestamp
 
 
 class RecorderError(RuntimeError):
@@ -43,8 +95,8 @@ class BagRecorder:
         if self._partial.exists():
             shutil.rmtree(self._partial)
         # written as .<name>.partial/<name>/ so the storage file is already <name>.mcap
-        self._writer = Writer(self._partial / self.path.name, version=version,
-                              storage_plugin=STORAGES[storage])
+        self._writer = _Writer(self._partial / self.path.name, version=version,
+                               storage_plugin=STORAGES[storage])
         if compress and storage == 'mcap':
             from rosbags.rosbag2 import CompressionFormat, CompressionMode
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
@@ -116,3 +168,98 @@ class BagRecorder:
         else:
             self.abort()
         return False
+
+
+def ros_type_name(msg_type):
+    """'geometry_msgs/msg/PoseStamped' of an rclpy message class (from its module path)."""
+    package = msg_type.__module__.split('.')[0]
+    return f'{package}/msg/{msg_type.__name__}'
+
+
+class NodeRecorder:
+    """
+    Record, as `ros2 bag record` would, every topic a running node publishes or subscribes.
+
+    Duck-typed on the rclpy Node API (publishers, subscriptions, create_subscription with
+    raw=True, get_publishers_info_by_topic, get_clock), so this module imports no rclpy: the
+    node passes itself. Each topic gets a raw subscription (CDR bytes, nothing decoded);
+    its log time is the latest /clock time when the node publishes or hears /clock (as
+    ``ros2 bag record --use-sim-time``), else the node clock at arrival; its offered QoS
+    is the first publisher's, as discovered when the first message arrives. Subscriptions are
+    best effort + volatile (compatible with any publisher), transient local for latched topics
+    (the goal) so a message published before discovery is still received.
+    """
+
+    SKIP = ('/rosout', '/parameter_events')
+
+    def __init__(self, node, path, custom_data=None):
+        self.node = node
+        data = {'node': node.get_name()}
+        data.update(custom_data or {})
+        self.bag = BagRecorder(path, custom_data=data)
+        self.path = self.bag.path
+        self._subs = []
+        self._types = {}
+        self._failed = False
+        self._sim_ns = None          # latest /clock time [ns], when there is a /clock
+        endpoints = [(p.topic_name, p.msg_type, p.qos_profile) for p in node.publishers]
+        endpoints += [(s.topic_name, s.msg_type, s.qos_profile) for s in node.subscriptions]
+        for topic, msg_type, qos in endpoints:
+            if topic in self.SKIP or topic in self._types:
+                continue
+            self._types[topic] = ros_type_name(msg_type)
+            if topic == '/clock':
+                self._sim_ns = 0     # simulated time starts at 0, before the first /clock
+            sub = node.create_subscription(msg_type, topic, self._callback(topic),
+                                           self._listen_qos(qos), raw=True)
+            self._subs.append(sub)
+
+    @staticmethod
+    def _listen_qos(qos):
+        rel, dur = type(qos.reliability), type(qos.durability)
+        latched = qos.durability == dur.TRANSIENT_LOCAL
+        return type(qos)(history=qos.history, depth=max(int(qos.depth), 10),
+                         reliability=rel.RELIABLE if latched else rel.BEST_EFFORT,
+                         durability=dur.TRANSIENT_LOCAL if latched else dur.VOLATILE)
+
+    def _offered(self, topic):
+        try:
+            infos = self.node.get_publishers_info_by_topic(topic)
+        except Exception:  # noqa: B902 - graph queries can fail during shutdown
+            infos = []
+        return infos[0].qos_profile if infos else None
+
+    def _callback(self, topic):
+        def on_message(data):
+            if self.bag.closed:
+                return
+            try:
+                if topic not in self.bag.counts:
+                    self.bag.add_topic(topic, self._types[topic], self._offered(topic))
+                if topic == '/clock':
+                    sec, nsec = _CLOCK.unpack_from(data, 4)
+                    self._sim_ns = sec * 1_000_000_000 + nsec
+                stamp = self._sim_ns if self._sim_ns is not None else \
+                    self.node.get_clock().now().nanoseconds
+                self.bag.write(topic, self._types[topic], data, stamp)
+            except (RecorderError, ValueError, OSError) as exc:
+                if not self._failed:
+                    self._failed = True
+                    self.node.get_logger().error(f'bag {self.path}: {exc}')
+        return on_message
+
+    def close(self):
+        """Stop recording and finish the bag (metadata.yaml, final name)."""
+        for sub in self._subs:
+            try:
+                self.node.destroy_subscription(sub)
+            except Exception:  # noqa: B902 - the node may already be shutting down
+                pass
+        self._subs = []
+        if not self.bag.closed:
+            self.bag.close()
+
+
+def open_recorder(node, path):
+    """Record the node's topics into a new bag at `path` (the simulator's `bag_path`)."""
+    return NodeRecorder(node, path)

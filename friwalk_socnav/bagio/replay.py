@@ -27,6 +27,7 @@ from ..core.types import BodyState, Command
 from ..pose_filter import age_problem, PoseRules, PoseTrack, REASONS
 
 MODES = ('open-loop', 'closed-loop')
+MAX_SPAN = 6 * 3600.0   # longest replayed span of bag time [s]
 COMMAND_TYPES = (messages.TWIST_STAMPED, messages.TWIST)
 
 
@@ -217,6 +218,10 @@ def replay(bag_path, options=ReplayOptions()):
                 corrupt)
 
 
+def _restamp(s, stamp):
+    return BodyState(s.x, s.y, s.yaw, s.vx, s.vy, stamp)
+
+
 def _tick_start(msgs, options, robot_topic, human_topics, cmd_topic):
     """Bag time [ns] of the first control tick."""
     if options.mode == 'open-loop':
@@ -236,6 +241,9 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
     t0 = _tick_start(msgs, options, robot_topic, human_topics, cmd_topic)
     t_end = msgs[-1][0]
     ticks = max(1, (t_end - t0) // period_ns + 1)
+    if (t_end - t0) * 1e-9 > MAX_SPAN:
+        raise BagError(f'bag {path} spans {(t_end - t0) * 1e-9:.0f} s of log time from the '
+                       f'first control tick (more than {MAX_SPAN / 3600:g} h): mixed clocks?')
     n = len(human_topics)
     names = [body_name(t) for t in human_topics]
     robot_track = PoseTrack(robot_topic, rules) if robot_topic else None
@@ -326,8 +334,8 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
             holds[problem] += 1
             cmd[k] = 0.0, 0.0, controller.steering
             if closed and robot is not None:
-                sim_robot = unicycle_step(robot, 0.0, 0.0, dt_nominal, options.limits, v_robot)
-                sim_robot = replace(sim_robot, stamp=now + dt_nominal)
+                sim_robot = _restamp(unicycle_step(robot, 0.0, 0.0, dt_nominal, options.limits,
+                                                   v_robot), now + dt_nominal)
                 v_robot = sim_robot.speed
             continue
         present = [i for i in range(n) if np.isfinite(hum[k, i, 0])]
@@ -351,9 +359,8 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
             if internals.at_goal:
                 last = k + 1
                 break
-            sim_robot = unicycle_step(robot, command.v, command.omega, dt_nominal,
-                                      options.limits, v_robot)
-            sim_robot = replace(sim_robot, stamp=now + dt_nominal)
+            sim_robot = _restamp(unicycle_step(robot, command.v, command.omega, dt_nominal,
+                                               options.limits, v_robot), now + dt_nominal)
             v_robot = sim_robot.speed
 
     sl = slice(0, last)

@@ -129,7 +129,10 @@ def options_from_args(args):
 
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input or bag)."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:        # bad arguments: argparse printed the one-line error
+        return exc.code
     try:
         from friwalk_socnav.bagio.replay import replay, write_outputs
         options = options_from_args(args)
