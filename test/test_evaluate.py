@@ -106,12 +106,26 @@ def test_compare_table_has_ours_beside_the_papers(compare_out):
     assert evaluate.PAPER_TABLE['proposed']['min_distance_mean'] == 0.6117
 
 
-def test_compare_is_byte_identical_whatever_the_jobs(compare_out, tmp_path):
-    """Same seed: same bytes, also with two worker processes."""
+def test_compare_is_byte_identical_on_a_second_run(compare_out, tmp_path):
+    """Same seed: same bytes (no timestamps, no dict-order or float-print drift)."""
     assert run_cli(['compare', '--scenarios', 6, '--seed', 3, '--out', tmp_path,
-                    '--jobs', 2]) == 0
+                    '--jobs', 1]) == 0
     for name in ('results.json', 'table.md'):
         assert (tmp_path / name).read_bytes() == (compare_out / name).read_bytes(), name
+
+
+def test_worker_processes_give_the_same_results_in_order(capsys):
+    scenarios = random_scenarios(4, 8)
+    serial = evaluate.run_batch(scenarios, Params(), jobs=1)
+    parallel = evaluate.run_batch(scenarios, Params(), jobs=2)
+    assert 'on 2 processes' in capsys.readouterr().err
+    assert evaluate.clean(parallel) == evaluate.clean(serial)
+    assert [len(v) for v in parallel.values()] == [4, 4, 4]
+
+
+def test_small_compare_sets_skip_the_worker_start(tmp_path, capsys):
+    assert run_cli(['compare', '--scenarios', 2, '--out', tmp_path, '--jobs', 2]) == 0
+    assert 'on 1 process' in capsys.readouterr().err
 
 
 def test_compare_seed_changes_the_scenarios(compare_out, tmp_path):

@@ -31,6 +31,8 @@ PAPER_TABLE = {
     'ovals': {'path_increase_pct_mean': 5.2035, 'min_distance_mean': 0.8283},
     'proposed': {'path_increase_pct_mean': 4.2949, 'min_distance_mean': 0.6117},
 }
+# Table I runs take a few tens of ms: below this many per worker, fewer workers are faster.
+COMPARE_TASKS_PER_JOB = 40
 METHOD_NAMES = {'opinion': 'opinion dynamics', 'ovals': 'potential fields (ovals)',
                 'proposed': 'proposed'}
 
@@ -132,18 +134,23 @@ def _simulate_metrics(task):
     return simulate(scenario, params, dt).metrics
 
 
-def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evaluate'):
+def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evaluate',
+              min_tasks_per_job=0):
     """
     Simulate every method on every scenario: {method: [metrics per scenario]}.
 
     Scenario order is kept whatever `jobs` is.
 
     jobs > 1 uses a 'spawn' multiprocessing pool (safe on every platform); results come back
-    in task order (imap), so the output does not depend on scheduling.
+    in task order (imap), so the output does not depend on scheduling. Fewer processes are
+    used when there are fewer than min_tasks_per_job runs (scenario x method) per process:
+    starting a worker costs about a second, more than a few short runs.
     """
     from friwalk_socnav.core.simulation import with_method
     tasks = [(sc, with_method(params, m), dt) for sc in scenarios for m in methods]
     jobs = max(1, min(int(jobs), len(tasks)))
+    if min_tasks_per_job > 0:
+        jobs = max(1, min(jobs, len(tasks) // min_tasks_per_job))
     progress = Progress(len(tasks), label, unit=f'runs on {jobs} process'
                         f"{'es' if jobs > 1 else ''}")
     results = []
@@ -223,7 +230,7 @@ def cmd_compare(args):
     out = prepare_out(args.out)
     scenarios = random_scenarios(args.scenarios, args.seed)
     per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
-                           label='evaluate compare')
+                           label='evaluate compare', min_tasks_per_job=COMPARE_TASKS_PER_JOB)
     doc = results_document(scenarios, per_method, params, {
         'command': 'compare', 'seed': args.seed, 'n': args.scenarios, 'dt': args.dt,
         'protocol': PROTOCOL, 'paper': PAPER_TABLE})
@@ -364,7 +371,8 @@ def build_parser():
                         help='planner parameter YAML (planner: ros__parameters:)')
     common.add_argument('--dt', type=_step, default=0.02, help='simulation step [s] (0.02)')
     common.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
-                        help='worker processes (default: number of CPUs)')
+                        help='at most this many worker processes (default: number of CPUs; '
+                        'compare uses fewer for small sets)')
     parser = _Parser(prog='evaluate', description=__doc__.strip().split('\n\n')[0])
     sub = parser.add_subparsers(dest='command', metavar='{compare,scenario,crowd,peers}',
                                 parser_class=_Parser)
