@@ -377,3 +377,13 @@ def test_benchmark_json_has_peers_step_us(tmp_path, capsys):
     for row in peers['neighbours'].values():
         assert row['ratio_proposed_over_orca'] == pytest.approx(row['proposed'] / row['orca'])
     assert 'proposed / ORCA' in capsys.readouterr().out
+
+
+def test_evaluate_peers_without_navground_exits_2_and_says_how_to_install(
+        tmp_path, monkeypatch, capsys):
+    from friwalk_socnav.cli import evaluate
+    monkeypatch.setitem(sys.modules, 'navground.core', None)   # import fails as if missing
+    assert evaluate.main(['peers', '--scenarios', '1', '--out', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert 'navground is not installed' in err and 'friwalk_socnav[navground]' in err
+    assert not (tmp_path / 'o').exists()
