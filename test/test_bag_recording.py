@@ -1,0 +1,65 @@
+"""Recording a live run: the simulator's bag_path (bagio.recorder.NodeRecorder) over DDS."""
+import json
+
+import pytest
+import yaml
+
+from test_nodes_support import RosContext
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.parameter import Parameter  # noqa: E402
+
+from friwalk_socnav import scenario_files  # noqa: E402
+from friwalk_socnav.bagio import messages as m  # noqa: E402
+from friwalk_socnav.bagio.reader import Bag  # noqa: E402
+from friwalk_socnav.cli.replay import main as replay_main  # noqa: E402
+from friwalk_socnav.ros.planner_node import PlannerNode  # noqa: E402
+from friwalk_socnav.ros.simulator_node import SimulatorNode  # noqa: E402
+
+
+def _params(**kw):
+    return [Parameter(k, value=v) for k, v in kw.items()]
+
+
+def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0):
+    """Run simulator + planner (sim time) until done, recording into `path`; returns result."""
+    sf = scenario_files.load(name)
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario=name, real_time_factor=rtf, bag_path=str(path),
+            mocap_rate_hz=mocap_rate_hz)))
+        ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            use_sim_time=True, human_bodies=sf.human_bodies)))
+        assert ros.spin_until(lambda: sim.result is not None, timeout), 'simulator not done'
+        return sim.result, sf
+
+
+def test_live_run_is_recorded_and_replays(tmp_path):
+    bag = tmp_path / 'live'
+    result, sf = record_live(bag)
+    assert result['done'] == 'goal reached'
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    human = m.mocap_topic(sf.human_bodies[0])
+    for name in (m.ROBOT_TOPIC, human, m.GOAL_TOPIC, m.CMD_TOPIC, '/clock'):
+        assert topics[name]['message_count'] > 0, name
+    qos = topics[m.ROBOT_TOPIC]['topic_metadata']['offered_qos_profiles'][0]
+    assert qos['reliability'] == 'best_effort'          # the simulator's mocap QoS
+    goal_qos = topics[m.GOAL_TOPIC]['topic_metadata']['offered_qos_profiles'][0]
+    assert goal_qos['durability'] == 'transient_local'
+    # bag time is simulated time: the recording spans the simulated run
+    assert info['duration']['nanoseconds'] * 1e-9 == pytest.approx(result['sim_time'], abs=0.5)
+    with Bag(bag) as b:
+        assert b.topics[m.CMD_TOPIC][0] == m.TWIST_STAMPED
+    out = tmp_path / 'out'
+    assert replay_main([str(bag), '--out', str(out), '--no-plot']) == 0
+    doc = json.loads((out / 'metrics.json').read_text())
+    assert doc['metrics']['reached_goal']
+    assert doc['metrics']['min_distance'] == pytest.approx(
+        result['metrics']['min_distance'], abs=0.05)
+    diff = doc['command_difference']
+    assert diff['compared'] > 100
+    # the live planner ran on the same poses: recomputed commands agree on average
+    assert diff['v']['mean_abs'] < 0.02 and diff['omega']['mean_abs'] < 0.05
