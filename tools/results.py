@@ -119,6 +119,9 @@ def main(argv=None):
         '',
         END,
     ]
+    readme = _read(a.readme)     # again: others may have edited it during the runs
+    if BEGIN not in readme or END not in readme:
+        _fail(f'{a.readme} lost its {BEGIN} ... {END} block during the runs')
     head, rest = readme.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     with open(a.readme, 'w', encoding='utf-8') as fh:
