@@ -130,7 +130,7 @@ def _window_track(ped, t0, t1):
     return t, x, y
 
 
-def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL):
+def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL, stats=None):
     """
     Build the crowd window starting at t0 [s] with crossing direction phi [rad].
 
@@ -139,6 +139,8 @@ def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL)
     goes through the centroid c of the pedestrians present at the window's middle
     t0 + duration / 2. Humans: every pedestrian annotated in [t0, t0 + duration], replayed with
     times shifted so the window starts at 0 (one annotated at a single instant is dropped).
+    stats: optional dict counting the exclusions by reason ('few_pedestrians',
+    'blocked_start').
     """
     from .core.simulation import Scenario
     p = protocol
@@ -146,6 +148,7 @@ def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL)
     t1, mid = t0 + p['duration'], t0 + 0.5 * p['duration']
     at_mid = [q.position(mid) for q in pedestrians if q.present(mid)]
     if len(at_mid) < p['min_present_at_middle']:
+        _count(stats, 'few_pedestrians')
         return None
     cx = sum(a for a, _ in at_mid) / len(at_mid)
     cy = sum(b for _, b in at_mid) / len(at_mid)
@@ -153,6 +156,7 @@ def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL)
     sx, sy = cx - half * dx, cy - half * dy
     if any(math.hypot(a - sx, b - sy) < p['min_start_clearance']
            for a, b in (q.position(t0) for q in pedestrians if q.present(t0))):
+        _count(stats, 'blocked_start')
         return None
     humans = []
     for q in pedestrians:
@@ -168,7 +172,7 @@ def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL)
                                 f'{len(at_mid)} at the middle')
 
 
-def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
+def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL, stats=None):
     """
     Draw one robot crossing of a recorded crowd with numpy Generator `rng`.
 
@@ -177,7 +181,7 @@ def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
     is excluded, and redrawn from the same generator, when fewer than min_present_at_middle
     pedestrians are present at its middle or when a pedestrian present at t = 0 is within
     min_start_clearance [m] of the robot's start. Raises DatasetError after max_draws excluded
-    windows in a row, or when the recording is shorter than the window.
+    windows in a row, or when the recording is shorter than the window. stats: see window_at.
     """
     p = protocol
     first, last = time_span(pedestrians)
@@ -187,7 +191,7 @@ def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
     for _ in range(p['max_draws']):
         t0 = float(rng.uniform(first, last - p['duration']))
         phi = float(rng.uniform(-math.pi, math.pi))
-        scenario = window_at(pedestrians, t0, phi, index, source, protocol)
+        scenario = window_at(pedestrians, t0, phi, index, source, protocol, stats)
         if scenario is not None:
             return scenario
     raise DatasetError(f"{source or 'recording'}: no valid window in {p['max_draws']} draws "
@@ -195,7 +199,12 @@ def crowd_window(pedestrians, rng, index=0, source='', protocol=CROWD_PROTOCOL):
                        f'clear start)')
 
 
-def crowd_scenarios(pedestrians, n, seed, source='', protocol=CROWD_PROTOCOL):
+def crowd_scenarios(pedestrians, n, seed, source='', protocol=CROWD_PROTOCOL, stats=None):
     """Draw the first n crowd windows for this seed (a prefix of a longer set)."""
     rng = np.random.default_rng(seed)
-    return [crowd_window(pedestrians, rng, i, source, protocol) for i in range(n)]
+    return [crowd_window(pedestrians, rng, i, source, protocol, stats) for i in range(n)]
+
+
+def _count(stats, reason):
+    if stats is not None:
+        stats[reason] = stats.get(reason, 0) + 1

@@ -155,8 +155,10 @@ def test_a_window_with_one_pedestrian_is_excluded(tmp_path):
     path = tmp_path / 'alone.txt'
     path.write_text(''.join(f'{f}\t1\t{0.01 * f:.3f}\t0.0\n' for f in range(0, 2000, 10)))
     peds = datasets.load_pedestrians(path)
+    stats = {}
     with pytest.raises(datasets.DatasetError, match='no valid window'):
-        datasets.crowd_scenarios(peds, 1, seed=0, source='alone.txt')
+        datasets.crowd_scenarios(peds, 1, seed=0, source='alone.txt', stats=stats)
+    assert stats == {'few_pedestrians': PROTOCOL['max_draws']}
 
 
 def test_a_pedestrian_at_the_start_excludes_the_window(tmp_path):
@@ -177,8 +179,10 @@ def test_a_pedestrian_at_the_start_excludes_the_window(tmp_path):
     ring = [(10 + k, 4.0 * math.cos(k * 0.2), 4.0 * math.sin(k * 0.2)) for k in range(32)]
     far = [(p, x * 100, y) for p, x, y in base]   # keep the centroid at the origin
     path.write_text(''.join(f'{f}\t{p}\t{x}\t{y}\n' for f in frames for p, x, y in far + ring))
+    stats = {}
     with pytest.raises(datasets.DatasetError, match='no valid window'):
-        datasets.crowd_scenarios(datasets.load_pedestrians(path), 1, seed=0)
+        datasets.crowd_scenarios(datasets.load_pedestrians(path), 1, seed=0, stats=stats)
+    assert stats == {'blocked_start': PROTOCOL['max_draws']}
 
 
 def test_recording_shorter_than_a_window_is_an_error(tmp_path):
@@ -201,6 +205,10 @@ def test_crowd_cli_on_a_synthetic_file(tmp_path):
     assert doc['command'] == 'crowd' and doc['seed'] == 2 and doc['n'] == 3
     assert doc['file']['name'] == 'crowd.txt'
     assert doc['file']['pedestrians'] == len(datasets.load_pedestrians(path))
+    counted = {}
+    datasets.crowd_scenarios(datasets.load_pedestrians(path), 3, 2, stats=counted)
+    assert doc['excluded_windows'] == {'few_pedestrians': counted.get('few_pedestrians', 0),
+                                       'blocked_start': counted.get('blocked_start', 0)}
     assert set(doc['methods']) == set(METHODS)
     expected = datasets.crowd_scenarios(datasets.load_pedestrians(path), 3, 2,
                                         source='crowd.txt')

@@ -299,16 +299,21 @@ def cmd_crowd(args):
         raise UsageError(f'pedestrian file {args.file} does not exist')
     peds = datasets.load_pedestrians(args.file)
     source = os.path.basename(args.file)
-    scenarios = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)
+    excluded = {'few_pedestrians': 0, 'blocked_start': 0}
+    scenarios = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source,
+                                         stats=excluded)
     out = prepare_out(args.out)
     per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
                            label='evaluate crowd')
     doc = results_document(scenarios, per_method, params, {
         'command': 'crowd', 'seed': args.seed, 'n': args.runs, 'dt': args.dt,
-        'protocol': datasets.CROWD_PROTOCOL,
+        'protocol': datasets.CROWD_PROTOCOL, 'excluded_windows': excluded,
         'file': {'name': source, 'sha256': _sha256(args.file), 'pedestrians': len(peds)}})
     write_json(os.path.join(out, 'results.json'), doc)
-    title = f'Crowd crossing: {source}, {args.runs} windows, seed {args.seed}'
+    title = (f'Crowd crossing: {source}, {args.runs} windows, seed {args.seed} (excluded and '
+             f"redrawn: {excluded['few_pedestrians']} with < "
+             f"{datasets.CROWD_PROTOCOL['min_present_at_middle']} pedestrians at the middle, "
+             f"{excluded['blocked_start']} with a pedestrian at the start)")
     with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
         fh.write(table_markdown(doc, title))
     _comparison_plot(scenarios[0], params, args.dt, os.path.join(out, 'comparison.png'))
