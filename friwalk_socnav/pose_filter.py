@@ -197,23 +197,38 @@ class PoseTrack:
     def __init__(self, name, rules=PoseRules()):
         self.name = name
         self.rules = rules
-        self.state = None
         self.skipped = {r: 0 for r in REASONS}
         self.accepted = 0
+        self.last_stamp = None
         self.velocity = VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
+        self._last = None       # (x, y, quaternion, vx, vy, stamp) of the last accepted pose
+        self._state = None
+
+    @property
+    def state(self):
+        """
+        Return the state of the last accepted pose (a BodyState), or None.
+
+        Built when asked: poses outnumber control ticks, most are superseded unread.
+        """
+        if self._state is None and self._last is not None:
+            x, y, q, vx, vy, stamp = self._last
+            self._state = BodyState(x, y, yaw_of(q), vx, vy, stamp)
+        return self._state
 
     def offer(self, stamp, position, quaternion, frame_id):
         """Apply the rules to one pose; returns the skip reason code or None (accepted)."""
         if self.rules.up_axis == 'y':
             position, quaternion = y_up_to_z_up(position, quaternion)
-        last = self.state.stamp if self.state is not None else None
-        reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id, last,
-                            self.rules.quaternion_tolerance)
+        reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id,
+                            self.last_stamp, self.rules.quaternion_tolerance)
         if reason is not None:
             self.skipped[reason] += 1
             return reason
         x, y = float(position[0]), float(position[1])
         vx, vy = self.velocity.update(x, y, stamp)
-        self.state = BodyState(x, y, yaw_of(quaternion), vx, vy, stamp)
+        self._last = (x, y, quaternion, vx, vy, stamp)
+        self._state = None
+        self.last_stamp = stamp
         self.accepted += 1
         return None
