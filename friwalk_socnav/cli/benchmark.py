@@ -18,6 +18,10 @@
    and HL on the same states, 1, 10 and 100 neighbours, in the same run, with the ratios
    (friwalk_socnav.navground_plugin.timing; JSON key `peers_step_us`, null without navground).
 
+5. Replay of a recorded bag: a synthetic 60 s bag of 3 mocap bodies at 120 Hz through
+   `replay` open loop (friwalk_socnav.bagio.benchmark; JSON key `replay`): reading and
+   replaying, plus writing metrics.json and the recomputed bag, and the plot separately.
+
 `--json FILE` writes the same numbers: `controller_step_us` {"1", "10", "100", "1000"} for the
 proposed method, `controller_step_us_by_method`, `sim_robot_steps_per_s` (proposed),
 `sim_robot_steps_per_s_by_method`, `compare`. Timings vary from run to run; nothing else here
@@ -184,6 +188,7 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
                     'note': 'the 1000-scenario time is extrapolated from the measured rate'},
         'steps_per_count': {str(k): v for k, v in steps.items()},
         'peers_step_us': _peers_step_us(quick, out),
+        'replay': _replay_benchmark(quick, out),
         'quick': quick,
         'machine': {'cpu_count': os.cpu_count(), 'python': platform.python_version(),
                     'platform': platform.platform()},
@@ -206,6 +211,19 @@ def _peers_step_us(quick, out):
     doc = peer_step_times(states=4 if quick else 20, repeats=3 if quick else 20)
     out.write('controller step beside navground [us], same states, same run:\n')
     out.write(format_peer_times(doc))
+    return doc
+
+
+# Replay of a recorded bag (the bag engineer's section) --------------------------------------
+
+def _replay_benchmark(quick, out):
+    """Time `replay` on a synthetic 3-body 120 Hz bag (60 s; 5 s with --quick)."""
+    from friwalk_socnav.bagio.benchmark import benchmark_replay
+    doc = benchmark_replay(duration=5.0 if quick else 60.0, repeat=1 if quick else 3)
+    out.write(f"replay of a {doc['bag_duration_s']:.0f} s bag, {doc['bodies']} bodies at "
+              f"{doc['rate_hz']:.0f} Hz ({doc['pose_messages']} poses, {doc['ticks']} ticks): "
+              f"{doc['replay_s']:.2f} s, {doc['replay_and_outputs_s']:.2f} s with metrics.json "
+              f"and the recomputed bag, plot {doc['plot_s']:.2f} s\n")
     return doc
 
 
