@@ -271,3 +271,19 @@ def test_params_yaml_and_bad_values(sim, tmp_path, capsys):
     assert not (tmp_path / 'o2' / 'metrics.json').exists()
     assert main([str(bag), '--out', str(tmp_path / 'o3'), '--goal', '1,nan']) == 2
     assert 'goal' in capsys.readouterr().err
+
+
+def test_evaluate_scenario_leaves_a_bag_next_to_its_plot(tmp_path):
+    """`make demo` runs `evaluate scenario`: its bag replays to the same commands."""
+    from friwalk_socnav.cli.evaluate import main as evaluate_main
+    out = tmp_path / 'demo'
+    assert evaluate_main(['scenario', 'head_on_drift_left', '--out', str(out)]) == 0
+    assert (out / 'scenario.png').exists()
+    bag = out / 'scenario_bag'
+    assert (bag / 'metadata.yaml').exists()
+    result = replay(bag, ReplayOptions())
+    diff = result.metrics['command_difference']
+    assert diff['compared'] > 100 and diff['omega']['max_abs'] < 1e-9
+    evaluated = json.loads((out / 'metrics.json').read_text())['metrics']
+    assert result.metrics['metrics']['min_distance'] == pytest.approx(
+        evaluated['min_distance'], abs=1e-6)

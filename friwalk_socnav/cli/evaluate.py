@@ -274,11 +274,21 @@ def cmd_scenario(args):
     })
     write_json(os.path.join(out, 'metrics.json'), doc)
     plots.plot_run(run, os.path.join(out, 'scenario.png'), params)
+    _write_run_bag(run, os.path.join(out, 'scenario_bag'))
     m = run.metrics
     sys.stdout.write(f"{scenario.name} ({args.method}): success {m['success']}, "
                      f"path increase {_fmt(m['path_increase_pct'], 2)} %, min distance "
                      f"{_fmt(m['min_distance'], 3)} m -> {out}\n")
     return 0
+
+
+def _write_run_bag(run, path):
+    """Write the run as a rosbag2 bag next to its plot (bag engineer's: bagio.make_samples)."""
+    import shutil
+    from friwalk_socnav.bagio.make_samples import write_run_bag
+    if os.path.isdir(path):
+        shutil.rmtree(path)     # the bag of a previous run in the same folder
+    write_run_bag(run, path)
 
 
 def _sha256(path):
