@@ -22,7 +22,8 @@ planner:
     human_timeout: 1.0           # [s]
     max_dt: 0.2                  # [s]
     warn_period: 2.0             # [s]
-    marker_rate_hz: 10.0         # [Hz]
+    marker_rate_hz: 5.0          # [Hz]
+    executor: events             # single | events (rclpy EventsExecutor, cheaper)
     # --- opinion and attention (SPEC 1)
     d_r: 1.5  # opinion damping d_r [1/s]
     alpha_r: 100.0  # opinion self-reinforcement alpha_r

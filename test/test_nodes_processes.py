@@ -150,3 +150,13 @@ def test_colcon_installed_planner_starts(colcon_install):
     assert rc == 0, log
     assert "planner: method 'proposed'" in log
     assert 'no valid robot pose' in log
+
+
+def test_latency_benchmark_measures_planner_process():
+    from friwalk_socnav.ros import latency_benchmark
+    r = latency_benchmark._one_run('pose', 50.0, 2, 60.0, 1.5, 0.5, new_domain())
+    # the robot pose comes at 50 Hz and each one triggers a step
+    assert 0.5 * 50 * 1.5 <= r['commands_received'] <= 1.5 * 50 * 1.5
+    assert 0.0 < r['pose_to_cmd_ms_median'] <= r['pose_to_cmd_ms_p99']
+    assert 0.0 < r['dds_round_trip_ms_median'] <= r['dds_round_trip_ms_p99']
+    assert 0.0 < r['cpu_share_of_one_core'] < 2.0

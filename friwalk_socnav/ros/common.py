@@ -39,6 +39,25 @@ def string_list(node, name):
     return list(value or [])
 
 
+def make_executor(kind, node=None, context=None):
+    """
+    Return an executor: 'single' (rclpy's SingleThreadedExecutor) or 'events'.
+
+    'events' is rclpy's experimental EventsExecutor (C++), several times cheaper per message;
+    when it is missing, the single-threaded one is used and `node`'s logger says so.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+    if kind == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+            return EventsExecutor(context=context)
+        except ImportError:
+            if node is not None:
+                node.get_logger().warning('rclpy has no EventsExecutor: using the '
+                                          'single-threaded executor')
+    return SingleThreadedExecutor(context=context)
+
+
 def run(make_node, args=None, on_stop=None, flush=0.3):
     """
     Init rclpy, build the node, spin until SIGINT/SIGTERM or node.done, then clean up.
@@ -48,7 +67,6 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
     prints the message and exits with code 2. Returns the process exit code.
     """
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -63,7 +81,7 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
         except ValueError as exc:
             print(f'error: {exc}', file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = make_executor(getattr(node, 'executor_kind', 'single'), node)
         executor.add_node(node)
         while not stop.is_set() and not getattr(node, 'done', False) and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)

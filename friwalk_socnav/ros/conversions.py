@@ -6,10 +6,9 @@ seconds. A pose that fails validation never reaches the controller; the reason s
 """
 import math
 
+from .. import pose_filter
 from ..core.types import BodyState
-
-QUATERNION_TOLERANCE = 1e-3
-"""Largest accepted | |q| - 1 | of an orientation quaternion."""
+from ..pose_filter import QUATERNION_TOLERANCE, VelocityEstimator  # noqa: F401 (re-exported)
 
 
 def stamp_to_sec(stamp):
@@ -40,21 +39,17 @@ def check_pose(msg, frame_id, last_stamp=None):
 
     Checks: finite position and orientation, a unit quaternion (within QUATERNION_TOLERANCE),
     header.frame_id == frame_id (skipped when frame_id is ''), and a stamp later than
-    last_stamp [s] (time going backwards, or a repeated message).
+    last_stamp [s] (time going backwards, or a repeated message). The rules themselves are
+    friwalk_socnav.pose_filter's, shared with `replay`.
     """
     p, q = msg.pose.position, msg.pose.orientation
-    values = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in values):
-        return 'position or orientation is NaN or infinite'
-    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
-    if abs(norm - 1.0) > QUATERNION_TOLERANCE:
-        return f'orientation quaternion is not unit (norm {norm:.4g})'
-    if frame_id and msg.header.frame_id != frame_id:
-        return f"frame '{msg.header.frame_id}' is not '{frame_id}'"
     t = stamp_to_sec(msg.header.stamp)
-    if last_stamp is not None and t <= last_stamp:
-        return f'stamp {t:.3f} s is not after the previous one ({last_stamp:.3f} s)'
-    return None
+    quat = (q.x, q.y, q.z, q.w)
+    reason = pose_filter.check_pose(t, (p.x, p.y, p.z), quat, msg.header.frame_id, frame_id,
+                                    last_stamp, QUATERNION_TOLERANCE)
+    if reason is None:
+        return None
+    return pose_filter.explain(reason, t, quat, msg.header.frame_id, frame_id, last_stamp)
 
 
 def pose_to_state(msg, vx=0.0, vy=0.0):
@@ -72,44 +67,6 @@ def fill_pose(msg, x, y, yaw, t, frame_id):
     o = msg.pose.orientation
     o.x, o.y, o.z, o.w = quaternion_from_yaw(yaw)
     return msg
-
-
-class VelocityEstimator:
-    """
-    World-frame velocity [m/s] of a body from successive positions, low-passed.
-
-    v_k = v_{k-1} + a (dp/dt - v_{k-1}) with a = dt / (tau + dt); a gap longer than
-    max_gap [s] restarts the estimate (velocity 0 until two close samples arrive).
-    """
-
-    def __init__(self, tau=0.1, max_gap=0.5):
-        """Low-pass time constant tau [s] and the longest gap [s] that is bridged."""
-        self.tau, self.max_gap = tau, max_gap
-        self.reset()
-
-    def reset(self):
-        """Forget the history."""
-        self.last = None
-        self.vx = self.vy = 0.0
-        self.valid = False
-
-    def update(self, x, y, t):
-        """Add a position (x, y) [m] at time t [s]; returns the filtered (vx, vy) [m/s]."""
-        if self.last is not None:
-            lx, ly, lt = self.last
-            dt = t - lt
-            if dt <= 0.0 or dt > self.max_gap:
-                self.reset()
-            else:
-                rx, ry = (x - lx) / dt, (y - ly) / dt
-                if not self.valid:
-                    self.vx, self.vy, self.valid = rx, ry, True
-                else:
-                    a = dt / (self.tau + dt)
-                    self.vx += a * (rx - self.vx)
-                    self.vy += a * (ry - self.vy)
-        self.last = (x, y, t)
-        return self.vx, self.vy
 
 
 def fill_twist(twist, command):

@@ -34,6 +34,14 @@ from ..core.oval import boundary, OvalShape
 from ..core.types import Command
 
 NODE_NAME = 'planner'
+MARKER_SAMPLES = 24
+"""Points per half of an oval marker (the marker has 2 (n + 1))."""
+
+
+def _point(x, y):
+    p = Point()
+    p.x, p.y = float(x), float(y)
+    return p
 
 
 class Track:
@@ -102,10 +110,15 @@ class PlannerNode(Node):
                       floating_point_range=_range(0.001, 60.0))
         self._declare('warn_period', 2.0, 'at most one warning of a kind per period [s]',
                       floating_point_range=_range(0.0, 3600.0))
-        self._declare('marker_rate_hz', 10.0, 'rate of the oval markers [Hz] (0: off)',
+        self._declare('marker_rate_hz', 5.0, 'rate of the oval markers [Hz] (0: off)',
                       floating_point_range=_range(0.0, 1000.0), **ro)
         self._declare('max_dt', 0.2, 'longest controller step after a pause [s]',
                       floating_point_range=_range(0.001, 10.0))
+        self._declare('executor', 'events', "executor of the process: 'single' (rclpy's "
+                      "SingleThreadedExecutor) or 'events' (rclpy's experimental "
+                      'EventsExecutor, cheaper per message)',
+                      additional_constraints='one of: single, events', **ro)
+        self.executor_kind = self._p('executor')
         self.throttle = Throttle(self.get_logger(), self._p('warn_period'))
         mocap_qos = self._p('mocap_qos')
         if mocap_qos not in ('sensor_data', 'reliable'):
@@ -380,8 +393,8 @@ class PlannerNode(Node):
             m.color.a = 1.0
             m.text = name
             axis = math.atan2(r.y - h.y, r.x - h.x)
-            xs, ys = boundary(h.x, h.y, axis, shape, samples=40)
-            m.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in zip(xs, ys)]
+            xs, ys = boundary(h.x, h.y, axis, shape, samples=MARKER_SAMPLES)
+            m.points = [_point(x, y) for x, y in zip(xs, ys)]
             arr.markers.append(m)
         self.pub_markers.publish(arr)
 

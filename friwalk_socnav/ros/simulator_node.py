@@ -140,6 +140,9 @@ class SimulatorNode(Node):
         self._declare('exit_on_done', False, 'exit the process when the run is over')
         self._declare('metrics_file', '', 'write the metrics (and trajectory) as JSON here')
         self._declare('bag_path', '', 'record a bag here (needs friwalk_socnav.bagio)')
+        self._declare('executor', 'events', "executor of the process: 'single' or 'events' "
+                      "(rclpy's experimental EventsExecutor, cheaper per message)")
+        self.executor_kind = self._p('executor')
         self.throttle = Throttle(self.get_logger())
         self.file = scenario_files.load(self._p('scenario'))
         sc = self.file.scenario
