@@ -227,6 +227,17 @@ def _replay_benchmark(quick, out):
     return doc
 
 
+# The ROS 2 planner process (the ROS engineer's section) --------------------------------------
+
+def _ros_planner(quick, out):
+    """Measure the planner node's latency and CPU (friwalk_socnav.ros.latency_benchmark)."""
+    from friwalk_socnav.ros import latency_benchmark
+    doc = latency_benchmark.measure(duration=3.0 if quick else 10.0,
+                                    warmup=1.0 if quick else 2.0)
+    out.write(latency_benchmark.format_result(doc))
+    return doc
+
+
 def _positive_int(text):
     try:
         value = int(text)
@@ -246,6 +257,9 @@ def main(argv=None):
                         help='processes for the compare throughput (default: number of CPUs)')
     parser.add_argument('--compare-scenarios', type=_positive_int, default=None, metavar='N',
                         help='scenarios for the compare throughput (50; 4 with --quick)')
+    parser.add_argument('--ros', action='store_true',
+                        help='also measure the planner node: pose -> command latency and CPU at '
+                             '100 Hz with 10 humans at 120 Hz (starts ROS 2 processes)')
     args = parser.parse_args(argv)
     if args.json:
         folder = os.path.dirname(os.path.abspath(args.json))
@@ -255,6 +269,8 @@ def main(argv=None):
             return 2
     try:
         result = run(args.quick, args.jobs, args.compare_scenarios)
+        if args.ros:
+            result['ros_planner'] = _ros_planner(args.quick, sys.stdout)
     except KeyboardInterrupt:
         sys.stderr.write('benchmark: interrupted\n')
         return 130
