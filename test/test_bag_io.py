@@ -9,6 +9,7 @@ from friwalk_socnav.bagio import mcapscan
 from friwalk_socnav.bagio import messages as m
 from friwalk_socnav.bagio.reader import Bag, BagError, read_pose_fast
 from friwalk_socnav.bagio.recorder import BagRecorder, RecorderError
+import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 import yaml
@@ -123,6 +124,23 @@ def test_scalar_and_pose_codecs_agree_with_the_typestore():
     assert m.read_scalar(m.scalar('ped_3', m.STRING), m.STRING) == 'ped_3'
     values, label = m.read_float_array(m.float_array([0.5, -2.0], 'a,b'))
     assert values == [0.5, -2.0] and label == 'a,b'
+    types = m.TYPESTORE.types
+    for text in ('', 'a', 'ped_12', 'human_1,human_2'):
+        assert m.scalar(text, m.STRING) == m.encode(types[m.STRING](text), m.STRING)
+        for vals in ([], [0.5], [0.5, -2.0, 3.0]):
+            dim = types['std_msgs/msg/MultiArrayDimension'](text, len(vals), len(vals))
+            layout = types['std_msgs/msg/MultiArrayLayout']([dim], 0)
+            ref = types[m.FLOAT64_ARRAY](layout, np.asarray(vals, dtype=np.float64))
+            assert m.float_array(vals, text) == m.encode(ref, m.FLOAT64_ARRAY)
+        for ns in (0, 1_767_225_600_123_456_789):
+            header = types['std_msgs/msg/Header'](
+                types['builtin_interfaces/msg/Time'](ns // 10**9, ns % 10**9), text)
+            vec = types['geometry_msgs/msg/Vector3']
+            twist = types[m.TWIST](vec(0.5, 0.0, 0.0), vec(0.0, 0.0, -0.25))
+            assert m.twist_stamped(ns, text, 0.5, -0.25) == \
+                m.encode(types[m.TWIST_STAMPED](header, twist), m.TWIST_STAMPED)
+    for v in (-3, 0, 127):
+        assert m.scalar(v, m.INT8) == m.encode(types[m.INT8](v), m.INT8)
     for frame in ('', 'w', 'world', 'abcdefgh', 'a_much_longer_frame_name'):
         data = m.pose_stamped(1_767_225_600_123_456_789, frame, (1.0, -2.0, 3.5),
                               (0.1, 0.2, 0.3, 0.9))

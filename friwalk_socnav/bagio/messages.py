@@ -167,10 +167,30 @@ def _twist(v, omega):
     return _T[TWIST](vec(float(v), 0.0, 0.0), vec(0.0, 0.0, float(omega)))
 
 
+def _cdr_string(out, text):
+    """Append a CDR string (u32 length with NUL, bytes, NUL) aligned to 4 after the header."""
+    data = text.encode('utf-8') + b'\x00'
+    out += b'\x00' * (-(len(out) - 4) % 4)
+    out += struct.pack('<I', len(data)) + data
+    return out
+
+
+def _align(out, n):
+    out += b'\x00' * (-(len(out) - 4) % n)
+    return out
+
+
 def twist_stamped(stamp_ns, frame_id, v, omega):
-    """CDR of a TwistStamped command: linear.x = v [m/s], angular.z = omega [rad/s]."""
-    return encode(_T[TWIST_STAMPED](_header(stamp_ns, frame_id), _twist(v, omega)),
-                  TWIST_STAMPED)
+    """
+    CDR of a TwistStamped command: linear.x = v [m/s], angular.z = omega [rad/s].
+
+    Packed directly (same bytes as the typestore's, see the tests): replay writes one a tick.
+    """
+    out = bytearray(_CDR_LE)
+    out += struct.pack('<iI', int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000))
+    _align(_cdr_string(out, frame_id), 8)
+    out += struct.pack('<6d', float(v), 0.0, 0.0, 0.0, 0.0, float(omega))
+    return bytes(out)
 
 
 def read_command(data, msgtype):
@@ -185,11 +205,14 @@ _F64 = struct.Struct('<d')
 
 
 def scalar(value, msgtype=FLOAT64):
-    """CDR of a std_msgs Float64 / Int8 / String (Float64 packed directly: the common one)."""
+    """CDR of a std_msgs Float64 / Int8 / String, packed directly (the typestore's bytes)."""
     if msgtype == FLOAT64:
         return _CDR_LE + _F64.pack(float(value))
-    cast = {INT8: int, STRING: str}[msgtype]
-    return encode(_T[msgtype](cast(value)), msgtype)
+    if msgtype == INT8:
+        return _CDR_LE + struct.pack('<b', int(value))
+    if msgtype == STRING:
+        return bytes(_cdr_string(bytearray(_CDR_LE), str(value)))
+    raise ValueError(f'scalar(): {msgtype} is not Float64, Int8 or String')
 
 
 def read_scalar(data, msgtype):
@@ -198,12 +221,17 @@ def read_scalar(data, msgtype):
 
 
 def float_array(values, label=''):
-    """CDR of a one-dimensional Float64MultiArray whose dimension's label is `label`."""
-    import numpy as np
-    dim = _T['std_msgs/msg/MultiArrayDimension'](label, len(values), len(values))
-    layout = _T['std_msgs/msg/MultiArrayLayout']([dim], 0)
-    return encode(_T[FLOAT64_ARRAY](layout, np.asarray(values, dtype=np.float64)),
-                  FLOAT64_ARRAY)
+    """CDR of a one-dimensional Float64MultiArray whose dimension's label is `label` (packed)."""
+    n = len(values)
+    out = bytearray(_CDR_LE) + struct.pack('<I', 1)
+    _cdr_string(out, label)
+    _align(out, 4)
+    out += struct.pack('<III', n, n, 0)
+    out += struct.pack('<I', n)
+    if n:
+        _align(out, 8)
+        out += struct.pack(f'<{n}d', *(float(v) for v in values))
+    return bytes(out)
 
 
 def read_float_array(data):
