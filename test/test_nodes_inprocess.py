@@ -20,12 +20,12 @@ def _params(**kw):
     return [Parameter(k, value=v) for k, v in kw.items()]
 
 
-def _run_scenario(name, timeout=30.0):
+def _run_scenario(name, timeout=30.0, **sim_params):
     """Run simulator + planner (sim time) on one executor until the simulator is done."""
     sf = scenario_files.load(name)
     with RosContext() as ros:
         sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
-            scenario=name, real_time_factor=RTF)))
+            scenario=name, real_time_factor=RTF, **sim_params)))
         planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
             use_sim_time=True, human_bodies=sf.human_bodies + (
                 [sf.agent_body] if sf.agent_body else []))))
@@ -216,3 +216,23 @@ def test_goal_from_goal_pose_and_wrong_frame_refused():
         pub.publish(pose(1.0, 2.0, 0.0, _now(probe)))
         assert ros.spin_until(lambda: planner.goal is not None, 5.0)
         assert planner.goal == (1.0, 2.0)
+
+
+def test_simulator_records_bag_through_hook(tmp_path):
+    import yaml
+    bag = tmp_path / 'run'
+    result, _, _ = _run_scenario('crossing', bag_path=str(bag))
+    assert result['done'] == 'goal reached'
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    for topic in (topics.mocap_topic('friwalk'), topics.mocap_topic('human1'), '/cmd_vel',
+                  '/planner/opinion', '/clock'):
+        assert counts.get(topic, 0) > 0, (topic, counts)
+
+
+def test_simulator_refuses_existing_bag_path(tmp_path):
+    with RosContext() as ros:
+        with pytest.raises(ValueError, match="'bag_path'"):
+            SimulatorNode(context=ros.context, parameter_overrides=_params(
+                scenario='head_on', bag_path=str(tmp_path)))

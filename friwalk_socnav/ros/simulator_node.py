@@ -240,7 +240,10 @@ class SimulatorNode(Node):
         except ImportError as exc:
             self.get_logger().error(f"bag_path '{path}' set, but no bag recorder ({exc})")
             return None
-        return recorder.open_recorder(self, path)
+        try:
+            return recorder.open_recorder(self, path)
+        except (RuntimeError, ValueError, OSError) as exc:
+            raise ValueError(f"parameter 'bag_path' = {path!r}: {exc}") from None
 
     # --- inputs -----------------------------------------------------------------------------
     def _on_cmd(self, msg):
