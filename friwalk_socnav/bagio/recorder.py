@@ -185,9 +185,10 @@ class NodeRecorder:
     node passes itself. Each topic gets a raw subscription (CDR bytes, nothing decoded);
     its log time is the latest /clock time when the node publishes or hears /clock (as
     ``ros2 bag record --use-sim-time``), else the node clock at arrival; its offered QoS
-    is the first publisher's, as discovered when the first message arrives. Subscriptions are
-    best effort + volatile (compatible with any publisher), transient local for latched topics
-    (the goal) so a message published before discovery is still received.
+    is the first publisher's, as discovered when the first message arrives. Each recording
+    subscription copies the reliability and durability of the node's own endpoint on that
+    topic (a reliable publisher is recorded reliably, a latched goal is still received when
+    published before discovery), with a queue of at least 100.
     """
 
     SKIP = ('/rosout', '/parameter_events')
@@ -216,11 +217,9 @@ class NodeRecorder:
 
     @staticmethod
     def _listen_qos(qos):
-        rel, dur = type(qos.reliability), type(qos.durability)
-        latched = qos.durability == dur.TRANSIENT_LOCAL
-        return type(qos)(history=qos.history, depth=max(int(qos.depth), 10),
-                         reliability=rel.RELIABLE if latched else rel.BEST_EFFORT,
-                         durability=dur.TRANSIENT_LOCAL if latched else dur.VOLATILE)
+        """Copy the endpoint's reliability and durability (so compatible); deep queue."""
+        return type(qos)(history=qos.history, depth=max(int(qos.depth), 100),
+                         reliability=qos.reliability, durability=qos.durability)
 
     def _offered(self, topic):
         try:
