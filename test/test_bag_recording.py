@@ -2,13 +2,8 @@
 import json
 
 import pytest
-import yaml
-
-from test_nodes_support import RosContext
 
 rclpy = pytest.importorskip('rclpy')
-
-from rclpy.parameter import Parameter  # noqa: E402
 
 from friwalk_socnav import scenario_files  # noqa: E402
 from friwalk_socnav.bagio import messages as m  # noqa: E402
@@ -16,6 +11,8 @@ from friwalk_socnav.bagio.reader import Bag  # noqa: E402
 from friwalk_socnav.cli.replay import main as replay_main  # noqa: E402
 from friwalk_socnav.ros.planner_node import PlannerNode  # noqa: E402
 from friwalk_socnav.ros.simulator_node import SimulatorNode  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+import yaml  # noqa: E402
 
 
 def _params(**kw):
@@ -24,6 +21,7 @@ def _params(**kw):
 
 def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0):
     """Run simulator + planner (sim time) until done, recording into `path`; returns result."""
+    from test_nodes_support import RosContext
     sf = scenario_files.load(name)
     with RosContext() as ros:
         sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
