@@ -108,3 +108,22 @@ def test_parse_lost_tracking():
         parse_lost_tracking(['friwalk:2.0'])
     with pytest.raises(ValueError, match='t_start <= t_end'):
         parse_lost_tracking(['friwalk:2.0:1.0'])
+
+
+@pytest.mark.parametrize('frame', ['', 'w', 'world', 'abcdefg', 'abcdefgh', 'mocap_world_1'])
+def test_parse_pose_cdr_matches_deserialised_message(frame):
+    from rclpy.serialization import serialize_message
+    msg = _pose(1.25, -3.5, 2.0, 1234.000000789, frame)
+    msg.pose.position.z = 0.7
+    data = serialize_message(msg)
+    t, f, p, q = cv.parse_pose_cdr(data)
+    assert (t, f, p, q) == cv.pose_values(msg)
+    assert cv.parse_pose_cdr(bytearray(data)) == cv.pose_values(msg)
+
+
+def test_parse_pose_cdr_refuses_other_bytes():
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.serialization import serialize_message
+    for data in (b'', b'\x00\x01\x00\x00' + b'\x00' * 8, serialize_message(TwistStamped())):
+        with pytest.raises(ValueError, match='PoseStamped'):
+            cv.parse_pose_cdr(data)

@@ -5,6 +5,7 @@ Pure functions on message objects (no node, no rclpy.init): world frame ENU, met
 seconds. A pose that fails validation never reaches the controller; the reason string says why.
 """
 import math
+import struct
 
 from .. import pose_filter
 from ..core.types import BodyState
@@ -33,30 +34,75 @@ def quaternion_from_yaw(yaw):
     return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)
 
 
-def check_pose(msg, frame_id, last_stamp=None):
+def check_values(t, frame, position, quaternion, frame_id, last_stamp=None):
     """
-    Reason a PoseStamped must be ignored, or None when it is valid.
+    Return why a pose must be ignored, or None when it is valid.
 
-    Checks: finite position and orientation, a unit quaternion (within QUATERNION_TOLERANCE),
-    header.frame_id == frame_id (skipped when frame_id is ''), and a stamp later than
-    last_stamp [s] (time going backwards, or a repeated message). The rules themselves are
-    friwalk_socnav.pose_filter's, shared with `replay`.
+    t: stamp [s]; frame: its frame_id; position (x, y, z) [m]; quaternion (x, y, z, w).
+    Checks: all finite, a unit quaternion (within QUATERNION_TOLERANCE), frame == frame_id
+    (skipped when frame_id is ''), and t later than last_stamp [s] (time going backwards, or
+    a repeated message). The rules themselves are friwalk_socnav.pose_filter's, shared with
+    `replay`.
     """
-    p, q = msg.pose.position, msg.pose.orientation
-    t = stamp_to_sec(msg.header.stamp)
-    quat = (q.x, q.y, q.z, q.w)
-    reason = pose_filter.check_pose(t, (p.x, p.y, p.z), quat, msg.header.frame_id, frame_id,
-                                    last_stamp, QUATERNION_TOLERANCE)
+    reason = pose_filter.check_pose(t, position, quaternion, frame, frame_id, last_stamp,
+                                    QUATERNION_TOLERANCE)
     if reason is None:
         return None
-    return pose_filter.explain(reason, t, quat, msg.header.frame_id, frame_id, last_stamp)
+    return pose_filter.explain(reason, t, quaternion, frame, frame_id, last_stamp)
+
+
+def pose_values(msg):
+    """Return (t [s], frame_id, (x, y, z), (qx, qy, qz, qw)) of a PoseStamped."""
+    p, q = msg.pose.position, msg.pose.orientation
+    return (stamp_to_sec(msg.header.stamp), msg.header.frame_id, (p.x, p.y, p.z),
+            (q.x, q.y, q.z, q.w))
+
+
+def check_pose(msg, frame_id, last_stamp=None):
+    """Return why a PoseStamped must be ignored, or None when it is valid (check_values)."""
+    return check_values(*pose_values(msg), frame_id, last_stamp)
+
+
+_CDR_HEAD = {True: struct.Struct('<iII'), False: struct.Struct('>iII')}
+_CDR_7D = {True: struct.Struct('<7d'), False: struct.Struct('>7d')}
+
+
+def parse_pose_cdr(data):
+    """
+    Return pose_values() of a CDR-serialised PoseStamped (a raw subscription's bytes).
+
+    Layout: 4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian), int32 sec,
+    uint32 nanosec, uint32 length of frame_id including its NUL, the characters, padding to
+    8 bytes (counted after the header), 7 float64 (position x y z, orientation x y z w).
+    Several times faster than deserialising into message objects. Raises ValueError when the
+    bytes are not laid out like that.
+    """
+    data = memoryview(data)
+    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
+        raise ValueError('not a CDR PoseStamped')
+    little = data[1] == 1
+    sec, nsec, n = _CDR_HEAD[little].unpack_from(data, 4)
+    end = 16 + n
+    off = 4 + ((end - 4 + 7) & ~7)
+    if n < 1 or off + 56 != len(data) or data[end - 1] != 0:
+        raise ValueError('not a CDR PoseStamped')
+    try:
+        frame = bytes(data[16:end - 1]).decode('utf-8')
+    except UnicodeDecodeError:
+        raise ValueError('frame_id is not UTF-8') from None
+    v = _CDR_7D[little].unpack_from(data, off)
+    return sec + nsec * 1e-9, frame, v[0:3], v[3:7]
 
 
 def pose_to_state(msg, vx=0.0, vy=0.0):
     """Convert a validated PoseStamped to a BodyState (x, y, yaw, vx, vy, stamp)."""
-    p, q = msg.pose.position, msg.pose.orientation
-    return BodyState(p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), vx, vy,
-                     stamp_to_sec(msg.header.stamp))
+    t, _frame, position, quaternion = pose_values(msg)
+    return values_to_state(t, position, quaternion, vx, vy)
+
+
+def values_to_state(t, position, quaternion, vx=0.0, vy=0.0):
+    """Return the BodyState (x, y, yaw, vx, vy, stamp) of validated pose values."""
+    return BodyState(position[0], position[1], yaw_from_quaternion(*quaternion), vx, vy, t)
 
 
 def fill_pose(msg, x, y, yaw, t, frame_id):

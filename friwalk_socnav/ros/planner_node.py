@@ -22,12 +22,14 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Float64MultiArray, Int8, MultiArrayDimension, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import topics
 from .common import string_list, Throttle
-from .conversions import check_pose, fill_twist, pose_to_state, stamp_to_sec, VelocityEstimator
+from .conversions import check_pose, check_values, fill_twist, parse_pose_cdr, pose_values
+from .conversions import values_to_state, VelocityEstimator
 from .parameters import CoreParameters, declare_checked
 from ..core.controller import make_controller
 from ..core.oval import boundary, OvalShape
@@ -142,11 +144,12 @@ class PlannerNode(Node):
             raise ValueError('parameter human_bodies/human_topics: a body is listed twice '
                              f'({names})')
         qos = topics.mocap_qos(mocap_qos)
+        # raw: the CDR bytes are parsed here, several times cheaper than message objects
         self.create_subscription(PoseStamped, self.robot.topic,
-                                 lambda m: self._on_pose(self.robot, m), qos)
+                                 lambda m: self._on_pose(self.robot, m), qos, raw=True)
         for h in self.humans:
             self.create_subscription(PoseStamped, h.topic,
-                                     lambda m, h=h: self._on_pose(h, m), qos)
+                                     lambda m, h=h: self._on_pose(h, m), qos, raw=True)
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.latched_qos())
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
@@ -217,17 +220,24 @@ class PlannerNode(Node):
 
     # --- inputs -----------------------------------------------------------------------------
     def _on_pose(self, track, msg):
+        """Take a pose (PoseStamped, or its CDR bytes from a raw subscription)."""
         arrival = time.perf_counter()
-        reason = check_pose(msg, self.frame_id, track.last_stamp)
+        if isinstance(msg, PoseStamped):
+            values = pose_values(msg)
+        else:
+            try:
+                values = parse_pose_cdr(msg)
+            except ValueError:
+                values = pose_values(deserialize_message(msg, PoseStamped))
+        t, frame, position, quaternion = values
+        reason = check_values(t, frame, position, quaternion, self.frame_id, track.last_stamp)
         if reason is not None:
             track.rejected += 1
             self.throttle.warn(f'pose:{track.name}',
                                f"ignoring pose of '{track.name}' on {track.topic}: {reason}")
             return
-        p = msg.pose.position
-        t = stamp_to_sec(msg.header.stamp)
-        vx, vy = track.estimator.update(p.x, p.y, t)
-        track.state = pose_to_state(msg, vx, vy)
+        vx, vy = track.estimator.update(position[0], position[1], t)
+        track.state = values_to_state(t, position, quaternion, vx, vy)
         track.last_stamp, track.arrival = t, arrival
         if self.trigger == 'pose' and track is self.robot:
             self._step(arrival)
