@@ -236,3 +236,63 @@ def test_simulator_refuses_existing_bag_path(tmp_path):
         with pytest.raises(ValueError, match="'bag_path'"):
             SimulatorNode(context=ros.context, parameter_overrides=_params(
                 scenario='head_on', bag_path=str(tmp_path)))
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_lost_robot_tracking_stops_walker_then_resumes():
+    rate, stale = 50.0, 0.1
+    lost = (3.0, 4.5)
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario='head_on', real_time_factor=RTF,
+            lost_tracking=[f'friwalk:{lost[0]}:{lost[1]}'])))
+        ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            use_sim_time=True, human_bodies=['human1'], rate_hz=rate, stale_timeout=stale)))
+        probe = ros.add(probe_node(ros.context))
+        cmds = []
+        probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                  topics.reliable_qos())
+        assert ros.spin_until(lambda: sim.t > lost[1] + 1.0, 30.0)
+    before = [c for c in cmds if 1.0 < _stamp(c) < lost[0]]
+    during = [c for c in cmds if lost[0] + stale + 2.0 / rate <= _stamp(c) <= lost[1]]
+    after = [c for c in cmds if lost[1] + 0.1 < _stamp(c) < lost[1] + 1.0]
+    assert before and all(not is_zero(c.twist) for c in before)
+    assert during and all(is_zero(c.twist) for c in during)
+    assert after and all(not is_zero(c.twist) for c in after)
+
+
+def test_noisy_mocap_with_dropouts_and_latency_still_reaches_goal():
+    result, _, planner = _run_scenario('head_on', noise_std=0.01, yaw_noise_std=0.01,
+                                       dropout_prob=0.2, latency=0.05)
+    assert result['done'] == 'goal reached'
+    assert not result['metrics']['collision']
+
+
+def test_simulator_pose_latency_and_noise():
+    latency = 0.1
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario='head_on', real_time_factor=RTF, latency=latency, noise_std=0.02,
+            wait_for_planner=False)))
+        probe = ros.add(probe_node(ros.context))
+        got = []
+        probe.create_subscription(
+            PoseStamped, topics.mocap_topic('human1'),
+            lambda m: got.append((sim.t, _stamp(m), m.pose.position.y)), topics.sensor_qos())
+        assert ros.spin_until(lambda: len(got) > 100, 20.0)
+    lag = [t_sim - stamp for t_sim, stamp, _ in got]
+    assert min(lag) >= latency - 1e-6
+    assert sorted(lag)[len(lag) // 2] == pytest.approx(latency, abs=2 * sim.dt)
+    ys = [y for _, _, y in got]    # the human walks along y = 0: the spread is the noise
+    assert 0.01 < (sum(y * y for y in ys) / len(ys)) ** 0.5 < 0.04
+
+
+@pytest.mark.parametrize('name', ['indecisive', 'two_agents'])
+def test_other_paper_scenarios_over_topics(name):
+    result, _, _ = _run_scenario(name)
+    assert result['done'] == 'goal reached'
+    assert not result['metrics']['collision']
+    assert math.isfinite(result['metrics']['min_distance'])
