@@ -1,26 +1,25 @@
 """Recording a live run: the simulator's bag_path (bagio.recorder.NodeRecorder) over DDS."""
 import json
 
+from friwalk_socnav import scenario_files
+from friwalk_socnav.bagio import messages as m
+from friwalk_socnav.bagio.reader import Bag
+from friwalk_socnav.cli.replay import main as replay_main
 import pytest
+import yaml
 
 rclpy = pytest.importorskip('rclpy')
 
-from friwalk_socnav import scenario_files  # noqa: E402
-from friwalk_socnav.bagio import messages as m  # noqa: E402
-from friwalk_socnav.bagio.reader import Bag  # noqa: E402
-from friwalk_socnav.cli.replay import main as replay_main  # noqa: E402
-from friwalk_socnav.ros.planner_node import PlannerNode  # noqa: E402
-from friwalk_socnav.ros.simulator_node import SimulatorNode  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-import yaml  # noqa: E402
-
 
 def _params(**kw):
+    from rclpy.parameter import Parameter
     return [Parameter(k, value=v) for k, v in kw.items()]
 
 
 def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0):
     """Run simulator + planner (sim time) until done, recording into `path`; returns result."""
+    from friwalk_socnav.ros.planner_node import PlannerNode
+    from friwalk_socnav.ros.simulator_node import SimulatorNode
     from test_nodes_support import RosContext
     sf = scenario_files.load(name)
     with RosContext() as ros:
