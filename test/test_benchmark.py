@@ -25,7 +25,7 @@ def positive(value):
 @pytest.fixture(scope='module')
 def result(tmp_path_factory):
     path = tmp_path_factory.mktemp('bench') / 'bench.json'
-    assert run_cli(['--quick', '--json', path, '--jobs', 1, '--compare-scenarios', 2]) == 0
+    assert run_cli(['--quick', '--json', path, '--jobs', 2, '--compare-scenarios', 2]) == 0
     return json.loads(path.read_text())
 
 
@@ -41,12 +41,16 @@ def test_json_has_the_documented_keys_with_positive_numbers(result):
     assert result['sim_robot_steps_per_s'] == result['sim_robot_steps_per_s_by_method'][
         'proposed']
     compare = result['compare']
-    assert compare['scenarios_measured'] == 2 and compare['jobs'] == 1
+    assert compare['scenarios_measured'] == 2 and compare['jobs'] == 2
     assert positive(compare['scenarios_per_s'])
-    # with --jobs 1 there is no worker start: the extrapolation is the serial rate's
-    assert compare['worker_startup_s'] == 0.0
+    assert positive(compare['scenarios_per_s_serial'])
+    assert positive(compare['scenarios_per_s_steady'])
+    # the worker start is measured and the extrapolation is the better of the two estimates
+    assert positive(compare['worker_startup_s'])
+    serial_estimate = 1000.0 / compare['scenarios_per_s_serial']
+    parallel_estimate = compare['worker_startup_s'] + 1000.0 / compare['scenarios_per_s_steady']
     assert math.isclose(compare['extrapolated_1000_scenarios_s'],
-                        1000.0 / compare['scenarios_per_s_serial'])
+                        min(serial_estimate, parallel_estimate))
     assert result['quick'] is True
 
 
@@ -79,14 +83,3 @@ def test_bad_arguments_exit_2(capsys, argv, needle):
     assert run_cli(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and 'Traceback' not in err
-
-
-def test_parallel_compare_throughput_counts_the_worker_start(tmp_path):
-    path = tmp_path / 'b.json'
-    assert run_cli(['--quick', '--json', path, '--jobs', 2, '--compare-scenarios', 2]) == 0
-    compare = json.loads(path.read_text())['compare']
-    assert compare['jobs'] == 2
-    assert positive(compare['worker_startup_s'])
-    assert positive(compare['scenarios_per_s_steady'])
-    assert compare['extrapolated_1000_scenarios_s'] <= 1000.0 / compare[
-        'scenarios_per_s_serial'] + 1e-9
