@@ -257,10 +257,13 @@ def test_lost_robot_tracking_stops_walker_then_resumes():
                                   topics.reliable_qos())
         assert ros.spin_until(lambda: sim.t > lost[1] + 1.0, 30.0)
     before = [c for c in cmds if 1.0 < _stamp(c) < lost[0]]
-    during = [c for c in cmds if lost[0] + stale + 2.0 / rate <= _stamp(c) <= lost[1]]
+    # stamps are the planner's clock, which may lag the simulator's by a few mocap periods
+    # when the poses come back: the window ends 0.1 s early
+    during = [c for c in cmds if lost[0] + stale + 2.0 / rate <= _stamp(c) <= lost[1] - 0.1]
     after = [c for c in cmds if lost[1] + 0.1 < _stamp(c) < lost[1] + 1.0]
     assert before and all(not is_zero(c.twist) for c in before)
-    assert during and all(is_zero(c.twist) for c in during)
+    assert during and all(is_zero(c.twist) for c in during), \
+        [(_stamp(c), c.twist.linear.x) for c in during if not is_zero(c.twist)]
     assert after and all(not is_zero(c.twist) for c in after)
 
 
@@ -275,19 +278,18 @@ def test_simulator_pose_latency_and_noise():
     latency = 0.1
     with RosContext() as ros:
         sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
-            scenario='head_on', real_time_factor=RTF, latency=latency, noise_std=0.02,
-            wait_for_planner=False)))
-        probe = ros.add(probe_node(ros.context))
+            scenario='head_on', latency=latency, noise_std=0.02, wait_for_planner=False)))
         got = []
-        probe.create_subscription(
-            PoseStamped, topics.mocap_topic('human1'),
-            lambda m: got.append((sim.t, _stamp(m), m.pose.position.y)), topics.sensor_qos())
-        assert ros.spin_until(lambda: len(got) > 100, 20.0)
+        human = sim.humans[0]
+        human.publisher.publish = lambda m: got.append((sim.t, _stamp(m), m.pose.position.y))
+        for _ in range(300):        # stepped by hand: what is published, and when
+            sim._step()
     lag = [t_sim - stamp for t_sim, stamp, _ in got]
-    assert min(lag) >= latency - 1e-6
-    assert sorted(lag)[len(lag) // 2] == pytest.approx(latency, abs=2 * sim.dt)
+    assert len(got) >= 300 - int(latency / sim.dt) - 1
+    assert min(lag) >= latency - 1e-9
+    assert max(lag) < latency + sim.dt
     ys = [y for _, _, y in got]    # the human walks along y = 0: the spread is the noise
-    assert 0.01 < (sum(y * y for y in ys) / len(ys)) ** 0.5 < 0.04
+    assert 0.015 < (sum(y * y for y in ys) / len(ys)) ** 0.5 < 0.025
 
 
 @pytest.mark.parametrize('name', ['indecisive', 'two_agents'])
