@@ -7,6 +7,7 @@ a core number; expected values come from the core itself.
 """
 from dataclasses import fields
 import importlib.metadata
+import io
 import json
 import math
 import os
@@ -366,7 +367,7 @@ def test_peer_step_times_cover_1_10_100_neighbours_on_the_same_states():
     assert table.count('\n') == 5 and '| 100 |' in table
 
 
-def test_benchmark_json_has_peers_step_us(tmp_path, capsys):
+def test_benchmark_json_has_peers_step_us(tmp_path):
     _navground()
     from friwalk_socnav.cli import benchmark
     path = tmp_path / 'bench.json'
@@ -376,7 +377,9 @@ def test_benchmark_json_has_peers_step_us(tmp_path, capsys):
     assert sorted(peers['neighbours'], key=int) == ['1', '10', '100']
     for row in peers['neighbours'].values():
         assert row['ratio_proposed_over_orca'] == pytest.approx(row['proposed'] / row['orca'])
-    assert 'proposed / ORCA' in capsys.readouterr().out
+    buf = io.StringIO()   # run() binds sys.stdout at import: check the printing directly
+    assert benchmark._peers_step_us(True, buf)['states'] > 0
+    assert 'proposed / ORCA' in buf.getvalue()
 
 
 def test_evaluate_peers_without_navground_exits_2_and_says_how_to_install(
