@@ -1,5 +1,6 @@
 """Recording a live run: the simulator's bag_path (bagio.recorder.NodeRecorder) over DDS."""
 import json
+from pathlib import Path
 
 from friwalk_socnav import scenario_files
 from friwalk_socnav.bagio import messages as m
@@ -21,6 +22,7 @@ def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0)
     from friwalk_socnav.ros.planner_node import PlannerNode
     from friwalk_socnav.ros.simulator_node import SimulatorNode
     from test_nodes_support import RosContext
+    path = Path(path)
     sf = scenario_files.load(name)
     with RosContext() as ros:
         sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
@@ -29,6 +31,8 @@ def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0)
         ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
             use_sim_time=True, human_bodies=sf.human_bodies)))
         assert ros.spin_until(lambda: sim.result is not None, timeout), 'simulator not done'
+        # the bag is finished shortly after the run, once the last messages have arrived
+        assert ros.spin_until(lambda: (path / 'metadata.yaml').exists(), 5.0), 'bag not closed'
         return sim.result, sf
 
 
@@ -46,8 +50,9 @@ def test_live_run_is_recorded_and_replays(tmp_path):
     assert qos['reliability'] == 'best_effort'          # the simulator's mocap QoS
     goal_qos = topics[m.GOAL_TOPIC]['topic_metadata']['offered_qos_profiles'][0]
     assert goal_qos['durability'] == 'transient_local'
-    # bag time is simulated time: the recording spans the simulated run
-    assert info['duration']['nanoseconds'] * 1e-9 == pytest.approx(result['sim_time'], abs=0.5)
+    # bag time is simulated time, from 0: the recording spans the whole simulated run
+    assert info['starting_time']['nanoseconds_since_epoch'] < 100_000_000
+    assert info['duration']['nanoseconds'] * 1e-9 == pytest.approx(result['sim_time'], abs=0.1)
     with Bag(bag) as b:
         assert b.topics[m.CMD_TOPIC][0] == m.TWIST_STAMPED
     out = tmp_path / 'out'

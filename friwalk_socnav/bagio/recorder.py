@@ -7,6 +7,7 @@ sample generator use the same writer. The bag is written into a hidden sibling d
 moved to its final name on `close()`: a run that dies half-way leaves no bag that looks
 complete (the partial one stays in ``.<name>.partial/`` for inspection).
 """
+import atexit
 import os
 from pathlib import Path
 import shutil
@@ -193,8 +194,12 @@ class NodeRecorder:
 
     SKIP = ('/rosout', '/parameter_events')
 
-    def __init__(self, node, path, custom_data=None):
+    def __init__(self, node, path, custom_data=None, linger=0.3):
         self.node = node
+        self.linger = linger         # s of node clock to keep recording after close()
+        self._linger_timer = None
+        # a process that exits before the linger timer fires still gets a complete bag
+        atexit.register(self._finish)
         data = {'node': node.get_name()}
         data.update(custom_data or {})
         self.bag = BagRecorder(path, custom_data=data)
@@ -248,7 +253,30 @@ class NodeRecorder:
         return on_message
 
     def close(self):
-        """Stop recording and finish the bag (metadata.yaml, final name)."""
+        """
+        Finish the bag (metadata.yaml, final name), after `linger` seconds of the node clock.
+
+        The first call comes from inside the node's own callback (the simulator's last step):
+        messages it just published are still on their way to the recording subscriptions,
+        so recording goes on for `linger` seconds (a one-shot node timer; the node's process
+        spins 0.5 s after the run). A second call or linger = 0 finishes at once; a process
+        that exits first finishes the bag at exit.
+        """
+        if self.bag.closed:
+            return
+        if self.linger > 0 and self._linger_timer is None:
+            self._linger_timer = self.node.create_timer(self.linger, self._finish)
+            return
+        self._finish()
+
+    def _finish(self):
+        if self.bag.closed:
+            return
+        if self._linger_timer is not None:
+            try:
+                self.node.destroy_timer(self._linger_timer)
+            except Exception:  # noqa: B902 - the node may already be shutting down
+                pass
         for sub in self._subs:
             try:
                 self.node.destroy_subscription(sub)
