@@ -298,3 +298,86 @@ def test_other_paper_scenarios_over_topics(name):
     assert result['done'] == 'goal reached'
     assert not result['metrics']['collision']
     assert math.isfinite(result['metrics']['min_distance'])
+
+
+def test_outputs_markers_steering_diagnostics_and_plain_twist():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from geometry_msgs.msg import Twist
+    from std_msgs.msg import Int8
+    from visualization_msgs.msg import Marker, MarkerArray
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            goal_x=3.0, goal_y=0.0, stamped=False, human_bodies=['h1', 'h2'],
+            marker_rate_hz=20.0)))
+        probe = ros.add(probe_node(ros.context))
+        qos = topics.sensor_qos()
+        pubs = {b: probe.create_publisher(PoseStamped, topics.mocap_topic(b), qos)
+                for b in ('friwalk', 'h1', 'h2')}
+        got = {k: [] for k in ('twist', 'steer', 'markers', 'diag', 'gamma', 'attended')}
+        rel = topics.reliable_qos()
+        probe.create_subscription(Twist, topics.CMD_VEL, got['twist'].append, rel)
+        probe.create_subscription(Float64, topics.STEERING, got['steer'].append, rel)
+        probe.create_subscription(MarkerArray, '/planner/ovals', got['markers'].append, rel)
+        probe.create_subscription(DiagnosticArray, '/diagnostics', got['diag'].append, rel)
+        probe.create_subscription(Int8, '/planner/rotation_sense', got['gamma'].append, rel)
+        probe.create_subscription(String, '/planner/attended', got['attended'].append, rel)
+        assert ros.spin_until(lambda: got['diag'], 3.0)
+        idle = got['diag'][-1].status[0]
+        assert idle.level == DiagnosticStatus.WARN and 'no valid robot pose' in idle.message
+        end = time.monotonic() + 1.5
+        while time.monotonic() < end:
+            t = _now(probe)
+            pubs['friwalk'].publish(pose(-1.0, 0.0, 0.0, t))
+            pubs['h1'].publish(pose(0.5, 0.2, math.pi, t))      # ahead, close: attended
+            pubs['h2'].publish(pose(-1.0, 4.0, 0.0, t))         # far to the left
+            ros.spin_for(0.01)
+        assert ros.spin_until(lambda: got['diag'][-1].status[0].message == 'driving', 2.0)
+    values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
+    assert values['humans_tracked'] == 'h1,h2' and values['method'] == 'proposed'
+    assert any(not is_zero(m) for m in got['twist'])
+    assert all(math.isfinite(m.data) and abs(m.data) <= planner.core.params.controller
+               .steering_max for m in got['steer'])
+    assert got['attended'][-1].data == 'h1' and got['gamma'][-1].data in (-1, 1)
+    last = got['markers'][-1].markers
+    assert last[0].action == Marker.DELETEALL
+    ovals = last[1:]
+    assert [m.text for m in ovals] == ['h1', 'h2']
+    assert all(m.header.frame_id == 'world' and m.type == Marker.LINE_STRIP and
+               len(m.points) > 10 for m in ovals)
+    # the limit cycle surrounds its human: h1 lies inside the span of its own oval's points
+    xs = [p.x for p in ovals[0].points]
+    ys = [p.y for p in ovals[0].points]
+    assert min(xs) < 0.5 < max(xs) and min(ys) < 0.2 < max(ys)
+
+
+def test_clock_going_back_forgets_poses():
+    from rosgraph_msgs.msg import Clock
+    from friwalk_socnav.ros.conversions import sec_to_stamp
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            use_sim_time=True, goal_x=3.0, goal_y=0.0)))
+        rec = LogRecorder(planner.throttle.logger)
+        planner.throttle.logger = rec
+        probe = ros.add(probe_node(ros.context))
+        clock = probe.create_publisher(Clock, '/clock', 10)
+        pub = probe.create_publisher(PoseStamped, topics.mocap_topic('friwalk'),
+                                     topics.sensor_qos())
+        cmds = []
+        probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                  topics.reliable_qos())
+
+        def run(t0, seconds):
+            for k in range(int(seconds * 100)):
+                t = t0 + k * 0.01
+                msg = Clock()
+                sec_to_stamp(t, msg.clock)
+                clock.publish(msg)
+                pub.publish(pose(-1.0, 0.0, 0.0, t))
+                ros.spin_for(0.005)
+        run(10.0, 0.5)
+        assert planner.robot.state is not None and any(not is_zero(c.twist) for c in cmds)
+        run(1.0, 0.5)     # the simulation restarted: stamps from 1 s again
+    assert any('clock went back' in t for t in rec.texts())
+    # the new stream is accepted (not refused as going backwards) and drives again
+    assert planner.robot.rejected == 0
+    assert not is_zero(cmds[-1].twist) and _stamp(cmds[-1]) < 2.0

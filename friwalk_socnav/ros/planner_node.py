@@ -230,6 +230,8 @@ class PlannerNode(Node):
             except ValueError:
                 values = pose_values(deserialize_message(msg, PoseStamped))
         t, frame, position, quaternion = values
+        if track.last_stamp is not None and t <= track.last_stamp:
+            self._check_clock(self.get_clock().now().nanoseconds * 1e-9)
         reason = check_values(t, frame, position, quaternion, self.frame_id, track.last_stamp)
         if reason is not None:
             track.rejected += 1
@@ -283,11 +285,8 @@ class PlannerNode(Node):
         self.throttle.warn(key, f'zero command: {reason}')
         self._publish_command(Command(0.0, 0.0, self.controller.steering))
 
-    def _step(self, arrival):
-        if self._stopped:
-            return
-        start = time.perf_counter()
-        now = self.get_clock().now().nanoseconds * 1e-9
+    def _check_clock(self, now):
+        """Forget every pose and the controller's state when the clock went back."""
         if self._last_now is not None and now < self._last_now:
             self.throttle.warn('clock', f'clock went back from {self._last_now:.3f} s to '
                                f'{now:.3f} s: forgetting all poses')
@@ -295,6 +294,13 @@ class PlannerNode(Node):
                 tr.reset()
             self.controller.reset()
             self._last_now = None
+
+    def _step(self, arrival):
+        if self._stopped:
+            return
+        start = time.perf_counter()
+        now = self.get_clock().now().nanoseconds * 1e-9
+        self._check_clock(now)
         if self._last_now is not None and now == self._last_now and self.trigger == 'timer':
             return   # simulated time has not advanced: nothing new to compute
         dt = (1.0 / self._p('rate_hz')) if self._last_now is None else now - self._last_now
