@@ -76,6 +76,9 @@ def test_open_loop_commands_are_the_cores(sim, tmp_path):
     diff = result.metrics['command_difference']
     assert diff['compared'] >= n - 1
     assert diff['v']['max_abs'] < 1e-9 and diff['omega']['max_abs'] < 1e-9
+    opinion = result.metrics['opinion_difference']
+    assert opinion['compared'] >= n - 1 and opinion['max_abs'] < 1e-9
+    np.testing.assert_allclose(result.z[:n], run.z[:n], atol=1e-9)
     assert result.metrics['skipped_total'] == {r: 0 for r in result.metrics['skipped_total']}
 
 

@@ -145,6 +145,8 @@ def _load(bag, topics):
         try:
             if topic in poses:
                 payload = read_pose_fast(data)
+            elif types[topic] == messages.FLOAT64:
+                payload = messages.read_scalar(data, messages.FLOAT64)
             else:
                 payload = messages.read_command(data, types[topic])
         except Exception:  # noqa: B902 - any malformed payload is skipped and counted
@@ -203,8 +205,11 @@ def replay(bag_path, options=ReplayOptions()):
     """Replay the bag at bag_path; returns a ReplayResult. Raises BagError / ValueError."""
     with Bag(bag_path) as bag:
         robot_topic, human_topics, goal_topic, cmd_topic = _resolve_topics(bag, options)
+        z_topic = bag.find(messages.INTERNAL_TOPICS['z'][0])
+        if z_topic is not None and bag.topics[z_topic][0] != messages.FLOAT64:
+            z_topic = None
         bodies = ([robot_topic] if robot_topic else []) + human_topics
-        wanted = bodies + [t for t in (goal_topic, cmd_topic) if t]
+        wanted = bodies + [t for t in (goal_topic, cmd_topic, z_topic) if t]
         msgs, corrupt = _load(bag, wanted)
         frame = _common_frame(bag, msgs, set(bodies)) if not options.rules.frame_id else \
             options.rules.frame_id
@@ -215,7 +220,7 @@ def replay(bag_path, options=ReplayOptions()):
         raise BagError(f'bag {path} has no {messages.GOAL_TOPIC}: pass --goal X,Y')
     rules = replace(options.rules, frame_id=frame)
     return _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
-                corrupt)
+                corrupt, z_topic)
 
 
 def _restamp(s, stamp):
@@ -235,7 +240,7 @@ def _tick_start(msgs, options, robot_topic, human_topics, cmd_topic):
 
 
 def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
-         corrupt):
+         corrupt, z_topic=None):
     period_ns = int(round(1e9 / options.rate_hz))
     dt_nominal = period_ns * 1e-9
     t0 = _tick_start(msgs, options, robot_topic, human_topics, cmd_topic)
@@ -255,7 +260,7 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
     closed = options.mode == 'closed-loop'
     goal = tuple(options.goal) if options.goal is not None else None
     goal_skipped = 0
-    recorded = []
+    recorded, recorded_z = [], []
     raw_xyz = {}
 
     rob = np.full((ticks, 4), np.nan)
@@ -283,6 +288,8 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
             k_msg += 1
             if topic == cmd_topic:
                 recorded.append((_ns, payload))
+            elif topic == z_topic:
+                recorded_z.append((_ns, payload))
             elif topic == goal_topic:
                 if options.goal is not None:
                     continue
@@ -377,6 +384,8 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
     result.metrics = _metrics(result, options, path, robot_topic, human_topics, skipped,
                               goal_skipped, holds, gaps, recorded, t0, period_ns, reached,
                               t_goal)
+    result.metrics['opinion_difference'] = _compare_opinion(recorded_z, result, t0, period_ns) \
+        if options.mode == 'open-loop' else None
     return result
 
 
@@ -399,6 +408,22 @@ def _compare(recorded, result, t0, period_ns):
         return {'max_abs': float(d.max()), 'mean_abs': float(d.mean()),
                 'rms': float(np.sqrt(np.mean(d * d)))}
     return {'compared': int(len(dv)), 'v': stats(dv), 'omega': stats(dw)}
+
+
+def _compare_opinion(recorded, result, t0, period_ns):
+    """Compare each recorded opinion z with the recomputed one of the last stepped tick."""
+    if not recorded:
+        return None
+    d = []
+    for ns, z in recorded:
+        k = (ns - t0) // period_ns
+        if 0 <= k < len(result.t) and result.stepped[k] and math.isfinite(z):
+            d.append(abs(z - result.z[k]))
+    if not d:
+        return {'compared': 0}
+    d = np.array(d)
+    return {'compared': int(len(d)), 'max_abs': float(d.max()), 'mean_abs': float(d.mean()),
+            'rms': float(np.sqrt(np.mean(d * d)))}
 
 
 def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_skipped, holds,
