@@ -59,7 +59,10 @@ def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal
     min_distance is NaN (reported as null) when no human was ever present.
     """
     d = distances(robot_xy, humans_xy)
-    closest = np.nanmin(d, axis=1) if d.shape[1] else np.full(len(t), np.nan)
+    # closest human per step; NaN at steps where nobody is present (no all-NaN warning)
+    closest = np.min(np.where(np.isnan(d), np.inf, d), axis=1) if d.shape[1] else \
+        np.full(len(t), np.inf)
+    closest[np.isinf(closest)] = np.nan
     finite = np.isfinite(closest)
     min_distance = float(np.min(closest[finite])) if np.any(finite) else float('nan')
     collision = bool(np.any(closest[finite] < collision_radius))
