@@ -157,3 +157,13 @@ def test_steering_angle_holds_at_standstill_and_saturates():
     assert steering_angle(0.0, 1.0, 0.6, 1.0, previous=0.3) == 0.3
     assert steering_angle(0.5, 1.0, 0.6, 1.0) == pytest.approx(math.atan(1.2))
     assert steering_angle(0.01, 1.0, 0.6, 1.0) == 1.0
+
+
+def test_check_value_coerces_and_names_the_parameter():
+    from friwalk_socnav.core.params import check_value, ParameterError
+    assert check_value('n', 7) == 7.0 and isinstance(check_value('n', 7), float)
+    for name, bad in (('b1', -1.0), ('u_max', float('inf')), ('cue', 'cos'), ('nope', 1.0)):
+        with pytest.raises(ParameterError, match=f"'{name}'"):
+            check_value(name, bad)
+    with pytest.raises(ParameterError, match="'x_t'"):
+        Params().with_values({'x_t': 3.0})

@@ -219,6 +219,22 @@ def _coerce(f, name, value):
     return value
 
 
+def check_value(name, value):
+    """
+    Return `value` as parameter `name` takes it (an int for a float), or raise.
+
+    Checks the type and range of one value alone (ParameterError naming the parameter);
+    constraints between parameters (x_t < b1, ...) are checked when a Params is built.
+    """
+    index = parameter_index()
+    if name not in index:
+        raise ParameterError(name, value, 'unknown parameter')
+    f = index[name][1]
+    value = _coerce(f, name, value)
+    _check_field(f, value)
+    return value
+
+
 def parameter_index():
     """{name: (group, dataclass field)} for every parameter."""
     index = {}

@@ -24,7 +24,7 @@ import types
 import navground.core as nav
 
 from ..core.controller import make_controller
-from ..core.params import _check_field, parameter_index, ParameterError, Params
+from ..core.params import check_value, parameter_index, ParameterError, Params
 from ..core.types import BodyState
 
 HEADING_SPEED = 0.05   # m/s: slower neighbours keep their last heading
@@ -52,11 +52,8 @@ def _make_property(name, f):
     getter = nav.register(f.default, _description(f))(getter)
 
     def setter(self, value):
-        if isinstance(f.default, float) and isinstance(value, int) \
-                and not isinstance(value, bool):
-            value = float(value)
-        _check_field(f, value)          # raises ParameterError naming the parameter
-        self._values[name] = value
+        # raises ParameterError naming the parameter
+        self._values[name] = check_value(name, value)
         self._controller = None         # rebuilt, fully validated, at the next step
 
     return property(getter, setter, doc=_description(f))
