@@ -35,6 +35,9 @@ def _run_scenario(name, timeout=30.0, **sim_params):
                                   topics.latched_qos())
         assert ros.spin_until(lambda: sim.result is not None and got, timeout), \
             f'{name}: simulator not done after {timeout} s wall (sim t = {sim.t:.1f} s)'
+        sim.shutdown()    # as the process does on exit: spin a little, finish a bag
+        ros.spin_for(0.4)
+        sim.finalize()
         return sim.result, got[0], planner
 
 

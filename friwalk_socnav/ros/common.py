@@ -93,6 +93,8 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
         end = time.monotonic() + flush
         while time.monotonic() < end and rclpy.ok():
             executor.spin_once(timeout_sec=0.02)
+        if hasattr(node, 'finalize'):
+            node.finalize()
     finally:
         if node is not None:
             node.destroy_node()

@@ -422,15 +422,22 @@ class SimulatorNode(Node):
                 self.get_logger().error(f'cannot write metrics_file {path}: {exc.strerror}')
                 self.exit_code = 1
         if self.recorder is not None:
-            self.recorder.close()
-            self.recorder = None
+            self.recorder.close()      # finishes the bag soon; shutdown() at once
         self.timer.cancel()
         if self._p('exit_on_done'):
             self.done = True
 
     def shutdown(self):
-        """Stop stepping; close the bag if one is being recorded."""
+        """
+        Stop stepping.
+
+        The process then spins a little, so that a bag gets the last messages, and calls
+        finalize().
+        """
         self.timer.cancel()
+
+    def finalize(self):
+        """Finish the bag being recorded, if any (metadata.yaml, final name), at once."""
         if self.recorder is not None:
             self.recorder.close()
             self.recorder = None
