@@ -198,11 +198,11 @@ class NodeRecorder:
         self.node = node
         self.linger = linger         # s of node clock to keep recording after close()
         self._linger_timer = None
-        # a process that exits before the linger timer fires still gets a complete bag
-        atexit.register(self._finish)
         data = {'node': node.get_name()}
         data.update(custom_data or {})
         self.bag = BagRecorder(path, custom_data=data)
+        # a process that exits before the linger timer fires still gets a complete bag
+        atexit.register(self._finish_at_exit)
         self.path = self.bag.path
         self._subs = []
         self._types = {}
@@ -268,6 +268,12 @@ class NodeRecorder:
             self._linger_timer = self.node.create_timer(self.linger, self._finish)
             return
         self._finish()
+
+    def _finish_at_exit(self):
+        try:
+            self._finish()
+        except (OSError, RecorderError, WriterError):
+            pass     # the bag's folder is gone (a test's temporary directory): nothing to save
 
     def _finish(self):
         if self.bag.closed:
