@@ -1,11 +1,12 @@
 # Parameters of the `planner` node (ros2 run friwalk_socnav planner --ros-args
 #   --params-file config/planner.yaml). Core values: the paper's where it gives them
-# (SPEC 1-3), the package defaults otherwise; units in brackets.
+# (SPEC 1-3), the package defaults otherwise; units in brackets. The core section is
+# written by `python -m friwalk_socnav.ros.planner_yaml` from friwalk_socnav/core/params.py.
 planner:
   ros__parameters:
     # --- mocap input (vrpn_mocap: /vrpn_mocap/<body>/pose, frame world, best effort)
     robot_body: friwalk
-    robot_topic: ''             # '' = <mocap_prefix>/<robot_body>/pose
+    robot_topic: ''              # '' = <mocap_prefix>/<robot_body>/pose
     mocap_prefix: /vrpn_mocap
     # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
     # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)

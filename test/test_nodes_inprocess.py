@@ -384,3 +384,24 @@ def test_clock_going_back_forgets_poses():
     # the new stream is accepted (not refused as going backwards) and drives again
     assert planner.robot.rejected == 0
     assert not is_zero(cmds[-1].twist) and _stamp(cmds[-1]) < 2.0
+
+
+def test_planner_yaml_loads_in_the_node_and_node_section_is_current():
+    import os
+    import yaml
+    from friwalk_socnav.ros import planner_yaml
+    path = os.path.join(os.path.dirname(__file__), '..', 'config', 'planner.yaml')
+    values = yaml.safe_load(open(path))['planner']['ros__parameters']
+    with RosContext() as ros:
+        defaults = ros.add(PlannerNode(context=ros.context))
+        loaded = ros.add(PlannerNode(context=ros.context,
+                                     cli_args=['--ros-args', '--params-file', path]))
+        index = parameter_index()
+        for name, value in values.items():
+            assert loaded.get_parameter(name).value == value, name
+            if name not in index:   # node section: the node's own defaults
+                assert defaults.get_parameter(name).value == value, name
+        assert loaded.core.params == Params().with_values(
+            {k: v for k, v in values.items() if k in index})
+    assert yaml.safe_load(planner_yaml.text()) == {'planner': {'ros__parameters': {
+        **{k: v for k, v in values.items() if k not in index}, **Params().flat()}}}

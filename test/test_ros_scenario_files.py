@@ -62,5 +62,6 @@ def test_planner_yaml_has_every_core_parameter_and_loads():
     values = doc['planner']['ros__parameters']
     index = parameter_index()
     missing = set(index) - set(values)
-    assert not missing, f'config/planner.yaml lacks core parameters {sorted(missing)}'
+    assert not missing, (f'config/planner.yaml lacks core parameters {sorted(missing)}: '
+                         'python -m friwalk_socnav.ros.planner_yaml rewrites it')
     load_params_yaml(path)   # raises on a value the core refuses
