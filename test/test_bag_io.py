@@ -220,3 +220,30 @@ def test_pose_track_counts_and_estimates_velocity():
         pf.PoseRules(stale_timeout=0.0)
     with pytest.raises(ValueError, match='up_axis'):
         pf.PoseRules(up_axis='x')
+
+
+def test_bags_read_with_the_reference_mcap_reader(tmp_path):
+    """The mcap package (Foxglove's reader) agrees with metadata.yaml on every sample bag."""
+    from pathlib import Path
+    from mcap.reader import make_reader
+    bags = sorted(p for p in (Path(__file__).resolve().parent.parent / 'bags').iterdir()
+                  if (p / 'metadata.yaml').exists())
+    bags.append(_write_small(tmp_path / 'small'))
+    for bag in bags:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())[
+            'rosbag2_bagfile_information']
+        (name,) = info['relative_file_paths']
+        with open(bag / name, 'rb') as fh:
+            reader = make_reader(fh)
+            summary = reader.get_summary()
+            assert reader.get_header().profile == 'ros2'
+            per_topic = {}
+            for _schema, channel, _msg in reader.iter_messages():
+                per_topic[channel.topic] = per_topic.get(channel.topic, 0) + 1
+        expected = {t['topic_metadata']['name']: t['message_count']
+                    for t in info['topics_with_message_count']}
+        assert per_topic == {k: v for k, v in expected.items() if v}, bag.name
+        assert summary.statistics.message_count == info['message_count'], bag.name
+        for channel in summary.channels.values():
+            assert channel.message_encoding == 'cdr'
+            assert yaml.safe_load(channel.metadata['offered_qos_profiles']), bag.name
