@@ -65,3 +65,39 @@ def test_live_run_is_recorded_and_replays(tmp_path):
     assert diff['compared'] > 100
     # the live planner ran on the same poses: recomputed commands agree on average
     assert diff['v']['mean_abs'] < 0.02 and diff['omega']['mean_abs'] < 0.05
+
+
+def test_node_recorder_records_extra_topics_with_the_offered_qos(tmp_path):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64, Int8
+    from test_nodes_support import RosContext
+    from friwalk_socnav.bagio.recorder import NodeRecorder
+    best_effort = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    with RosContext() as ros:
+        node = ros.add(rclpy.create_node('recorded', context=ros.context))
+        other = ros.add(rclpy.create_node('other', context=ros.context))
+        own = node.create_publisher(Float64, '/own', best_effort)
+        theirs = other.create_publisher(Int8, '/planner/rotation_sense', reliable)
+        rec = NodeRecorder(node, tmp_path / 'rec', linger=0.0,
+                           extra=[('/planner/rotation_sense', Int8, reliable)])
+        ros.spin_until(lambda: theirs.get_subscription_count() > 0
+                       and own.get_subscription_count() > 0, 5.0)
+        for k in range(5):
+            own.publish(Float64(data=float(k)))
+            theirs.publish(Int8(data=-1))
+            ros.spin_for(0.05)
+        ros.spin_until(lambda: sum(rec.bag.counts.values()) >= 10, 5.0)
+        rec.close()
+    info = yaml.safe_load((tmp_path / 'rec' / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    assert topics['/own']['message_count'] == 5
+    assert topics['/planner/rotation_sense']['message_count'] == 5
+    assert topics['/planner/rotation_sense']['topic_metadata']['type'] == m.INT8
+    own_qos = topics['/own']['topic_metadata']['offered_qos_profiles'][0]
+    their_qos = topics['/planner/rotation_sense']['topic_metadata']['offered_qos_profiles'][0]
+    assert own_qos['reliability'] == 'best_effort' and their_qos['reliability'] == 'reliable'
+    with Bag(tmp_path / 'rec') as b:
+        values = [m.read_scalar(d, m.FLOAT64) for _t, _ns, d in b.messages(['/own'])]
+    assert values == [0.0, 1.0, 2.0, 3.0, 4.0]

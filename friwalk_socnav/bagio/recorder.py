@@ -194,7 +194,7 @@ class NodeRecorder:
 
     SKIP = ('/rosout', '/parameter_events')
 
-    def __init__(self, node, path, custom_data=None, linger=0.3):
+    def __init__(self, node, path, custom_data=None, linger=0.3, extra=()):
         self.node = node
         self.linger = linger         # s of node clock to keep recording after close()
         self._linger_timer = None
@@ -210,6 +210,7 @@ class NodeRecorder:
         self._sim_ns = None          # latest /clock time [ns], when there is a /clock
         endpoints = [(p.topic_name, p.msg_type, p.qos_profile) for p in node.publishers]
         endpoints += [(s.topic_name, s.msg_type, s.qos_profile) for s in node.subscriptions]
+        endpoints += list(extra)     # (topic, message class, QoS) the node does not use itself
         for topic, msg_type, qos in endpoints:
             if topic in self.SKIP or topic in self._types:
                 continue
@@ -293,6 +294,12 @@ class NodeRecorder:
             self.bag.close()
 
 
-def open_recorder(node, path):
-    """Record the node's topics into a new bag at `path` (the simulator's `bag_path`)."""
-    return NodeRecorder(node, path)
+def open_recorder(node, path, extra=()):
+    """
+    Record the node's topics into a new bag at `path` (the simulator's `bag_path`).
+
+    extra: further (topic, message class, QoS profile) to record, e.g. the planner's
+    /steering_angle, /planner/rotation_sense, /planner/attended, /planner/k_rep, which the
+    simulator does not subscribe to itself.
+    """
+    return NodeRecorder(node, path, extra=extra)
