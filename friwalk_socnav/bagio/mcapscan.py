@@ -42,13 +42,19 @@ def _decompress(kind, data, size):
     if kind == '':
         return data
     if kind == 'zstd':
-        import zstandard
+        try:
+            import zstandard   # installed with mcap; without it, rosbags reads the bag
+        except ImportError:
+            raise Unsupported('zstd chunks without the zstandard module') from None
         try:
             return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
         except zstandard.ZstdError as exc:
             raise McapError(f'zstd chunk cannot be decompressed: {exc}') from None
     if kind == 'lz4':
-        import lz4.frame
+        try:
+            import lz4.frame
+        except ImportError:
+            raise Unsupported('lz4 chunks without the lz4 module') from None
         try:
             return lz4.frame.decompress(bytes(data))
         except RuntimeError as exc:
