@@ -4,6 +4,7 @@ import math
 from friwalk_socnav.core.baselines import boldrer_side, OvalsOnlyController
 from friwalk_socnav.core.controller import make_controller, ProposedController
 from friwalk_socnav.core.kinematics import KinematicLimits, steering_angle, unicycle_step
+from friwalk_socnav.core.oval import OvalShape
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.simulation import with_method
 from friwalk_socnav.core.types import BodyState
@@ -42,7 +43,8 @@ def test_stops_at_goal():
 
 def test_human_outside_oval_is_ignored():
     c = ProposedController()
-    far = BodyState(4.9, 0.0, math.pi)       # 4.9 m > x_t + b1
+    reach = OvalShape.from_params(Params().oval).reach
+    far = BodyState(reach + 0.1, 0.0, math.pi)       # beyond x_t + b1
     cmd, internals = c.step(BodyState(0.0, 0.0, 0.0), [far], (10.0, 0.0), 0.02)
     assert internals.attended == -1 and internals.rho[0] < 0
     assert cmd.omega == pytest.approx(0.0)
@@ -51,7 +53,8 @@ def test_human_outside_oval_is_ignored():
 def run_encounter(human_yaw, steps=60, method='proposed'):
     c = make_controller(with_method(Params(), method))
     robot = BodyState(0.0, 0.0, 0.0)
-    human = BodyState(3.0, 0.0, human_yaw)
+    reach = OvalShape.from_params(Params().oval).reach
+    human = BodyState(0.8 * reach, 0.0, human_yaw)     # inside the oval, straight ahead
     out = None
     for _ in range(steps):
         out = c.step(robot, [human], (10.0, 0.0), 0.02)

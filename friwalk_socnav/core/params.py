@@ -112,8 +112,8 @@ class OvalParams(_Validated):
                    0.0)
     alpha1: float = _p(0.5, 'feedback gain alpha1 along the major axis', '-', 0.0)
     alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
-    x_t: float = _p(1.25, "shift x_t of the oval's centre from the human toward the robot "
-                    '(0.5 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
+    x_t: float = _p(0.5, "shift x_t of the oval's centre from the human toward the robot "
+                    '(0.2 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
                     0.0)
     scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
                       "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
@@ -145,10 +145,10 @@ class ControllerParams(_Validated):
     k_att: float = _p(1.0, 'attraction gain k_att (constant pull of the cone potential)', '-',
                       0.0, low_open=True)
     k_u: float = _p(3.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
-    k_0: float = _p(0.5, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
-    k_rep_ovals: float = _p(5.0, 'ovals-only baseline: constant repulsion gain k_rep (default: '
+    k_0: float = _p(0.0, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
+    k_rep_ovals: float = _p(4.5, 'ovals-only baseline: constant repulsion gain k_rep (default: '
                             'the proposed k_0 + k_u u_max, always on)', '-', 0.0)
-    k_theta: float = _p(3.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
+    k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
     hold_in_oval: bool = _p(True, 'keep attending a human who leaves the field of view while '
                             'the robot is still inside their oval (false: reset as soon as '
