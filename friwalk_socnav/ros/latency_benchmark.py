@@ -47,7 +47,7 @@ def _quantiles(values):
     return {'median': v[len(v) // 2], 'p99': v[k99], 'n': len(v)}
 
 
-def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, executor='single'):
+def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, executor='events'):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -168,10 +168,16 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     return out
 
 
-def measure(duration=10.0, rate_hz=100.0, humans=10, mocap_hz=120.0, warmup=2.0, domain=None):
-    """Measure both triggers; returns {'timer': {...}, 'pose': {...}} (times in ms)."""
+def measure(duration=10.0, rate_hz=100.0, humans=10, mocap_hz=120.0, warmup=2.0, domain=None,
+            executor='events'):
+    """
+    Measure both triggers; returns {'timer': {...}, 'pose': {...}} (times in ms).
+
+    executor: the planner's `executor` parameter ('events', its default, or 'single').
+    """
     domain = domain if domain is not None else 100 + os.getpid() % 2
-    return {trigger: _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain)
+    return {trigger: _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain,
+                              executor)
             for trigger in ('timer', 'pose')}
 
 
@@ -179,7 +185,8 @@ def format_result(result):
     """Text summary of `measure()` for the benchmark's output."""
     t, p = result['timer'], result['pose']
     return (
-        f"planner at {t['rate_hz']:g} Hz, {t['humans']} humans at {t['mocap_hz']:g} Hz:\n"
+        f"planner at {t['rate_hz']:g} Hz, {t['humans']} humans at {t['mocap_hz']:g} Hz, "
+        f"{t['executor']} executor:\n"
         f"  timer: step {t['step_ms_median']:.3f} ms median, {t['step_ms_p99']:.3f} ms p99; "
         f"newest pose age at publish {t['pose_to_cmd_ms_median']:.2f} ms median, "
         f"{t['pose_to_cmd_ms_p99']:.2f} ms p99; CPU {100 * t['cpu_share_of_one_core']:.1f} % "
