@@ -32,7 +32,7 @@ def sim(tmp_path_factory):
     sc = replace(sc, duration=12.0)
     run = simulate(sc, Params())
     path = tmp_path_factory.mktemp('sim') / 'head_on'
-    make_samples.write_run_bag(run, path, compress=False)
+    make_samples.write_run_bag(run, path, compress=False, params=Params())
     return run, path
 
 
@@ -79,6 +79,15 @@ def test_open_loop_commands_are_the_cores(sim, tmp_path):
     opinion = result.metrics['opinion_difference']
     assert opinion['compared'] >= n - 1 and opinion['max_abs'] < 1e-9
     np.testing.assert_allclose(result.z[:n], run.z[:n], atol=1e-9)
+    # the recorded oval levels (written by a controller stepped alongside) are replay's
+    with Bag(bag) as b:
+        rho_topic, k_rep_topic = m.INTERNAL_TOPICS['rho'][0], m.INTERNAL_TOPICS['k_rep'][0]
+        rho = [m.read_float_array(d)[0] for _t, _ns, d in b.messages([rho_topic])]
+        k_rep = [m.read_scalar(d, m.FLOAT64) for _t, _ns, d in b.messages([k_rep_topic])]
+    assert len(rho) == len(run.t) and len(k_rep) == len(run.t)
+    for k in range(n):
+        np.testing.assert_allclose(rho[k], result.rho[k][np.isfinite(result.rho[k])], atol=1e-9)
+    np.testing.assert_allclose(k_rep[:n], result.k_rep[:n], atol=1e-9)
     assert result.metrics['skipped_total'] == {r: 0 for r in result.metrics['skipped_total']}
 
 

@@ -29,15 +29,25 @@ PAPER_SAMPLES = ('head_on_straight', 'head_on_drift_right', 'crossing', 'several
 
 
 def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
-                  human_names=None):
+                  human_names=None, params=None):
     """
     Write a core simulation.Run as the live system would have recorded it.
 
     mocap_every: write the mocap poses every n-th control step (1: at the control rate);
     human_names: mocap body name per human (default human_1..N). Command and internals at
     every step, logged 1 us after the poses of the same step (the planner answers a pose).
+    params: the Params the run was simulated with; when given, the oval levels
+    (/planner/rho) and k_rep, which a Run does not keep, come from a controller stepped
+    alongside on the same states (the Run's own z, u, gamma, attended and commands are
+    written as they are).
     """
     names = human_names or [f'human_{i + 1}' for i in range(run.humans.shape[1])]
+    shadow = None
+    if params is not None and run.scenario.second_agent is None:
+        from ..core.controller import make_controller
+        from ..core.simulation import with_method
+        from ..core.types import BodyState
+        shadow = make_controller(with_method(params, run.method))
     goal = run.scenario.goal
     with BagRecorder(path, custom_data={'scenario': run.scenario.name,
                                         'method': run.method,
@@ -71,6 +81,16 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
             a = int(run.attended[k])
             rec.write(it['attended'][0], m.STRING,
                       m.scalar(names[a] if 0 <= a < len(names) else '', m.STRING), c)
+            if shadow is not None:
+                present = [i for i in range(len(names)) if np.isfinite(run.humans[k, i, 0])]
+                x, y, yaw, _v = run.robot[k]
+                _cmd, internals = shadow.step(
+                    BodyState(x, y, yaw), [BodyState(*run.humans[k, i]) for i in present],
+                    goal, float(run.t[1] - run.t[0]) if len(run.t) > 1 else 0.02, ids=present)
+                rec.write(it['rho'][0], m.FLOAT64_ARRAY,
+                          m.float_array(list(internals.rho),
+                                        ','.join(names[i] for i in present)), c)
+                rec.write(it['k_rep'][0], m.FLOAT64, m.scalar(internals.k_rep), c)
     return Path(path)
 
 
@@ -160,13 +180,13 @@ def main(argv=None):
         return target
     for name in PAPER_SAMPLES:
         run = simulate(scenarios[name], params)
-        done.append(write_run_bag(run, fresh(f'sim_{name}')))
+        done.append(write_run_bag(run, fresh(f'sim_{name}'), params=params))
     run = simulate(scenarios['head_on_drift_right'], params)
     done.append(write_untidy_bag(run, fresh('untidy_yup_head_on')))
     if args.pedestrians:
         run, names, start = crowd_run(args.pedestrians, params, args.crowd_t0)
         done.append(write_run_bag(run, fresh(f'real_{Path(args.pedestrians).stem}'),
-                                  human_names=names))
+                                  human_names=names, params=params))
         print(f'crowd window from t0 = {start:.1f} s, {len(names)} pedestrians')
     for path in done:
         size = sum(f.stat().st_size for f in path.iterdir())
