@@ -24,6 +24,7 @@ def test_demo_runs_two_processes_and_writes_plot(tmp_path):
     assert (tmp_path / 'demo.png').stat().st_size > 10_000
     assert 'planner connected' in (tmp_path / 'simulator.log').read_text()
     assert 'published a zero command' in (tmp_path / 'planner.log').read_text()
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()
 
 
 def test_demo_unknown_scenario_exits_2(tmp_path):

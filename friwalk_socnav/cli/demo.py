@@ -4,7 +4,8 @@
 Starts `simulator` (a paper scenario, stand-in for OptiTrack and the FriWalk, on simulated
 time) and `planner` (the installed executables next to this interpreter, else `python -m`)
 in a ROS domain of their own, waits for the simulator to finish, prints the metrics and writes
-a plot of what happened (friwalk_socnav.plots) with the two nodes' logs.
+a plot of what happened (friwalk_socnav.plots) with the two nodes' logs and a rosbag2 bag
+of the run (recorded by the simulator, friwalk_socnav.bagio).
 
     python -m friwalk_socnav.cli.demo [--scenario head_on] [--method proposed] [--out DIR]
 
@@ -16,6 +17,7 @@ import json
 import math
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
@@ -52,6 +54,8 @@ def build_parser():
     p.add_argument('--out', default='out/demo', help='output folder (default out/demo)')
     p.add_argument('--real-time-factor', type=float, default=1.0,
                    help='simulated seconds per wall second (default 1: real time)')
+    p.add_argument('--no-bag', dest='bag', action='store_false',
+                   help='do not record the run as a rosbag2 bag (default: OUT/bag)')
     p.add_argument('--domain', type=int, default=None,
                    help='ROS_DOMAIN_ID (default: from the process id, 20-39)')
     return p
@@ -73,6 +77,9 @@ def run(args):
     metrics_file = out / 'metrics.json'
     if metrics_file.exists():
         metrics_file.unlink()
+    bag = out / 'bag'
+    if args.bag and bag.exists():
+        shutil.rmtree(bag)      # the previous demo's
     domain = args.domain if args.domain is not None else 20 + os.getpid() % 20
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -86,6 +93,8 @@ def run(args):
     sim_args = ['--ros-args', '-p', f'scenario:={sf.path}', '-p',
                 f'real_time_factor:={args.real_time_factor:g}', '-p', 'exit_on_done:=true',
                 '-p', f'metrics_file:={metrics_file.resolve()}']
+    if args.bag:
+        sim_args += ['-p', f'bag_path:={bag.resolve()}']
     print(f"demo: scenario '{sf.scenario.name}' ({sf.path}), method '{args.method}', "
           f'ROS_DOMAIN_ID={domain}, simulated time x{args.real_time_factor:g}')
     logs = {n: open(out / f'{n}.log', 'w') for n in ('planner', 'simulator')}
@@ -125,7 +134,7 @@ def run(args):
         print(f'  {key:22s} {text}')
     plot = _plot(result, sf, args.method, out / 'demo.png')
     print(f'demo: plot {plot}, metrics {metrics_file}, logs {out}/planner.log, '
-          f'{out}/simulator.log')
+          f'{out}/simulator.log' + (f', bag {bag}' if args.bag and bag.is_dir() else ''))
     return 0 if m['success'] else 1
 
 
