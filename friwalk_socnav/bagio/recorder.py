@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 import shutil
 import struct
+import threading
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
@@ -198,6 +199,9 @@ class NodeRecorder:
         self.node = node
         self.linger = linger         # s of node clock to keep recording after close()
         self._linger_timer = None
+        # executors may run timers on their own thread (rclpy's EventsExecutor): writes and
+        # the finish are serialised so the bag is closed exactly once, with nothing after
+        self._lock = threading.Lock()
         data = {'node': node.get_name()}
         data.update(custom_data or {})
         self.bag = BagRecorder(path, custom_data=data)
@@ -236,22 +240,26 @@ class NodeRecorder:
 
     def _callback(self, topic):
         def on_message(data):
-            if self.bag.closed:
-                return
-            try:
-                if topic not in self.bag.counts:
-                    self.bag.add_topic(topic, self._types[topic], self._offered(topic))
-                if topic == '/clock':
-                    sec, nsec = _CLOCK.unpack_from(data, 4)
-                    self._sim_ns = sec * 1_000_000_000 + nsec
-                stamp = self._sim_ns if self._sim_ns is not None else \
-                    self.node.get_clock().now().nanoseconds
-                self.bag.write(topic, self._types[topic], data, stamp)
-            except (RecorderError, ValueError, OSError) as exc:
-                if not self._failed:
-                    self._failed = True
-                    self.node.get_logger().error(f'bag {self.path}: {exc}')
+            with self._lock:
+                self._record(topic, data)
         return on_message
+
+    def _record(self, topic, data):
+        if self.bag.closed:
+            return
+        try:
+            if topic not in self.bag.counts:
+                self.bag.add_topic(topic, self._types[topic], self._offered(topic))
+            if topic == '/clock':
+                sec, nsec = _CLOCK.unpack_from(data, 4)
+                self._sim_ns = sec * 1_000_000_000 + nsec
+            stamp = self._sim_ns if self._sim_ns is not None else \
+                self.node.get_clock().now().nanoseconds
+            self.bag.write(topic, self._types[topic], data, stamp)
+        except (RecorderError, ValueError, OSError, struct.error) as exc:
+            if not self._failed:
+                self._failed = True
+                self.node.get_logger().error(f'bag {self.path}: {exc}')
 
     def close(self):
         """
@@ -263,12 +271,13 @@ class NodeRecorder:
         spins 0.5 s after the run). A second call or linger = 0 finishes at once; a process
         that exits first finishes the bag at exit.
         """
-        if self.bag.closed:
-            return
-        if self.linger > 0 and self._linger_timer is None:
-            self._linger_timer = self.node.create_timer(self.linger, self._finish)
-            return
-        self._finish()
+        with self._lock:
+            if self.bag.closed:
+                return
+            if self.linger > 0 and self._linger_timer is None:
+                self._linger_timer = self.node.create_timer(self.linger, self._finish)
+                return
+            self._finish_locked()
 
     def _finish_at_exit(self):
         try:
@@ -277,6 +286,10 @@ class NodeRecorder:
             pass     # the bag's folder is gone (a test's temporary directory): nothing to save
 
     def _finish(self):
+        with self._lock:
+            self._finish_locked()
+
+    def _finish_locked(self):
         if self.bag.closed:
             return
         if self._linger_timer is not None:
