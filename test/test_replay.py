@@ -286,7 +286,7 @@ def test_params_yaml_and_bad_values(sim, tmp_path, capsys):
 
 
 def test_evaluate_scenario_leaves_a_bag_next_to_its_plot(tmp_path):
-    """`make demo` runs `evaluate scenario`: its bag replays to the same commands."""
+    """`evaluate scenario` writes its run as a bag that replays to the same commands."""
     from friwalk_socnav.cli.evaluate import main as evaluate_main
     out = tmp_path / 'demo'
     assert evaluate_main(['scenario', 'head_on_drift_left', '--out', str(out)]) == 0
