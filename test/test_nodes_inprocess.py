@@ -405,3 +405,18 @@ def test_planner_yaml_loads_in_the_node_and_node_section_is_current():
             {k: v for k, v in values.items() if k in index})
     assert yaml.safe_load(planner_yaml.text()) == {'planner': {'ros__parameters': {
         **{k: v for k, v in values.items() if k not in index}, **Params().flat()}}}
+
+
+def test_discover_humans_tracks_new_mocap_bodies():
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros, discover_humans=True)
+        other = probe.create_publisher(PoseStamped, topics.mocap_topic('visitor'),
+                                       topics.sensor_qos())
+        probe.create_publisher(PoseStamped, '/elsewhere/thing/pose', topics.sensor_qos())
+
+        def feed():
+            t = _now(probe)
+            pub.publish(pose(-1.0, 0.0, 0.0, t))
+            other.publish(pose(0.5, 0.0, math.pi, t))
+            return [h.name for h in planner.humans] == ['visitor'] and planner.humans[0].present
+        assert ros.spin_until(feed, 5.0), [h.name for h in planner.humans]

@@ -90,6 +90,8 @@ class PlannerNode(Node):
         self.declare_parameter('human_topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
             description='further human PoseStamped topics (body name = the topic)',
             read_only=True))
+        self._declare('discover_humans', False, 'also track every other body that appears as '
+                      '<mocap_prefix>/<body>/pose (checked once a second)', **ro)
         self._declare('frame_id', topics.MOCAP_FRAME, "frame of the poses and the goal ('' "
                       'accepts any)', **ro)
         self._declare('base_frame', 'base_link', 'frame_id of the TwistStamped command', **ro)
@@ -143,13 +145,13 @@ class PlannerNode(Node):
         if len(set(names)) != len(names):
             raise ValueError('parameter human_bodies/human_topics: a body is listed twice '
                              f'({names})')
-        qos = topics.mocap_qos(mocap_qos)
+        self.mocap_prefix = prefix.rstrip('/')
+        self.pose_qos = topics.mocap_qos(mocap_qos)
         # raw: the CDR bytes are parsed here, several times cheaper than message objects
         self.create_subscription(PoseStamped, self.robot.topic,
-                                 lambda m: self._on_pose(self.robot, m), qos, raw=True)
+                                 lambda m: self._on_pose(self.robot, m), self.pose_qos, raw=True)
         for h in self.humans:
-            self.create_subscription(PoseStamped, h.topic,
-                                     lambda m, h=h: self._on_pose(h, m), qos, raw=True)
+            self._subscribe_human(h)
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.latched_qos())
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
@@ -181,6 +183,8 @@ class PlannerNode(Node):
         self.step_time = deque(maxlen=2000)   # step start -> command out [s]
         self.timer = self.create_timer(1.0 / self._p('rate_hz'), self._on_timer)
         self.diag_timer = self.create_timer(1.0, self._publish_diagnostics)
+        if self._p('discover_humans'):
+            self.discover_timer = self.create_timer(1.0, self._discover_humans)
         self.get_logger().info(
             f"planner: method '{self.core.params.controller.method}', robot '{self.robot.name}'"
             f' on {self.robot.topic}, {len(self.humans)} human(s) '
@@ -219,6 +223,26 @@ class PlannerNode(Node):
         self.at_goal = False
 
     # --- inputs -----------------------------------------------------------------------------
+    def _subscribe_human(self, track):
+        self.create_subscription(PoseStamped, track.topic,
+                                 lambda m, h=track: self._on_pose(h, m), self.pose_qos,
+                                 raw=True)
+
+    def _discover_humans(self):
+        """Track bodies that appeared on the mocap topics (discover_humans)."""
+        known = {self.robot.topic} | {h.topic for h in self.humans}
+        head = self.mocap_prefix + '/'
+        for name, types in self.get_topic_names_and_types():
+            if name in known or not name.startswith(head) or not name.endswith('/pose'):
+                continue
+            body = name[len(head):-len('/pose')]
+            if '/' in body or 'geometry_msgs/msg/PoseStamped' not in types:
+                continue
+            track = Track(body, name)
+            self.humans.append(track)
+            self._subscribe_human(track)
+            self.get_logger().info(f"discovered human '{body}' on {name}")
+
     def _on_pose(self, track, msg):
         """Take a pose (PoseStamped, or its CDR bytes from a raw subscription)."""
         arrival = time.perf_counter()

@@ -25,6 +25,7 @@ planner:
     mocap_prefix: /vrpn_mocap
     # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
     # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)
+    discover_humans: false       # also track any other <mocap_prefix>/<body>/pose
     frame_id: world
     mocap_qos: sensor_data       # or reliable
     # --- control
