@@ -295,7 +295,7 @@ def test_simulator_pose_latency_and_noise():
     assert 0.015 < (sum(y * y for y in ys) / len(ys)) ** 0.5 < 0.025
 
 
-@pytest.mark.parametrize('name', ['indecisive', 'two_agents'])
+@pytest.mark.parametrize('name', ['indecisive'])
 def test_other_paper_scenarios_over_topics(name):
     result, _, _ = _run_scenario(name)
     assert result['done'] == 'goal reached'
@@ -420,3 +420,27 @@ def test_discover_humans_tracks_new_mocap_bodies():
             other.publish(pose(0.5, 0.0, math.pi, t))
             return [h.name for h in planner.humans] == ['visitor'] and planner.humans[0].present
         assert ros.spin_until(feed, 5.0), [h.name for h in planner.humans]
+
+
+def test_two_agents_share_opinions_over_topics():
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario='two_agents', real_time_factor=RTF)))
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
+            use_sim_time=True, human_bodies=['agent'], agent_bodies=['agent'],
+            size_from_attention=True)))
+        probe = ros.add(probe_node(ros.context))
+        z_robot, z_agent = [], []
+        probe.create_subscription(Float64, '/planner/opinion',
+                                  lambda m: z_robot.append((sim.t, m.data)), 10)
+        probe.create_subscription(Float64, '/agent/opinion',
+                                  lambda m: z_agent.append((sim.t, m.data)), 10)
+        assert ros.spin_until(lambda: sim.result is not None, 30.0)
+        assert 'agent' in planner.agent_opinions
+    m = sim.result['metrics']
+    assert sim.result['done'] == 'goal reached' and not m['collision']
+    # SPEC 5: coupled opinions agree in sign, so the two vortices turn the same way
+    pairs = [(zr, min(z_agent, key=lambda a: abs(a[0] - t))[1]) for t, zr in z_robot]
+    committed = [(a, b) for a, b in pairs if abs(a) > 0.05 and abs(b) > 0.05]
+    assert committed, 'the two agents never committed to a side'
+    assert all((a > 0) == (b > 0) for a, b in committed)

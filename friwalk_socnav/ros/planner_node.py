@@ -90,6 +90,11 @@ class PlannerNode(Node):
         self.declare_parameter('human_topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
             description='further human PoseStamped topics (body name = the topic)',
             read_only=True))
+        self.declare_parameter('agent_bodies', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+            description='tracked bodies that are agents sharing their opinion z on '
+                        'agent_opinion_topic (two-agent mode, SPEC 5)', read_only=True))
+        self._declare('agent_opinion_topic', '/{body}/opinion', 'std_msgs/Float64 topic of an '
+                      "agent's opinion ({body}: its body name)", **ro)
         self._declare('discover_humans', False, 'also track every other body that appears as '
                       '<mocap_prefix>/<body>/pose (checked once a second)', **ro)
         self._declare('frame_id', topics.MOCAP_FRAME, "frame of the poses and the goal ('' "
@@ -152,6 +157,15 @@ class PlannerNode(Node):
                                  lambda m: self._on_pose(self.robot, m), self.pose_qos, raw=True)
         for h in self.humans:
             self._subscribe_human(h)
+        self.agent_opinions = {}       # body -> (z, receipt time on the node clock [s])
+        tracked = {h.name for h in self.humans}
+        for body in string_list(self, 'agent_bodies'):
+            if body not in tracked:
+                raise ValueError(f"parameter 'agent_bodies': '{body}' is not a tracked human "
+                                 '(list it in human_bodies too)')
+            topic = self._p('agent_opinion_topic').replace('{body}', body)
+            self.create_subscription(Float64, topic, lambda m, b=body: self._on_opinion(b, m),
+                                     topics.reliable_qos())
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.latched_qos())
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
@@ -268,6 +282,23 @@ class PlannerNode(Node):
         if self.trigger == 'pose' and track is self.robot:
             self._step(arrival)
 
+    def _on_opinion(self, body, msg):
+        if not math.isfinite(msg.data):
+            self.throttle.warn(f'opinion:{body}', f"ignoring opinion of '{body}': {msg.data}")
+            return
+        self.agent_opinions[body] = (msg.data, self.get_clock().now().nanoseconds * 1e-9)
+
+    def _opinions(self, names, now):
+        """Return the agents' recent opinions aligned with `names` (None: no agent), or None."""
+        if not self.agent_opinions:
+            return None
+        timeout = self._p('human_timeout')
+        out = []
+        for n in names:
+            z = self.agent_opinions.get(n)
+            out.append(z[0] if z is not None and now - z[1] <= timeout else None)
+        return out if any(v is not None for v in out) else None
+
     def _on_goal(self, msg):
         reason = check_pose(msg, self.frame_id)
         if reason is not None:
@@ -317,6 +348,7 @@ class PlannerNode(Node):
             for tr in [self.robot] + self.humans:
                 tr.reset()
             self.controller.reset()
+            self.agent_opinions.clear()
             self._last_now = None
 
     def _step(self, arrival):
@@ -353,7 +385,8 @@ class PlannerNode(Node):
                 names.append(h.name)
         try:
             command, internals = self.controller.step(self.robot.state, humans, self.goal, dt,
-                                                      ids=names)
+                                                      ids=names,
+                                                      opinions=self._opinions(names, now))
         except Exception as exc:  # noqa: B902 - never let a core fault move the motors
             self.throttle.warn('controller', f'controller failed ({type(exc).__name__}: '
                                f'{exc}); zero command')

@@ -26,6 +26,8 @@ planner:
     # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
     # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)
     discover_humans: false       # also track any other <mocap_prefix>/<body>/pose
+    # agent_bodies: [agent]      # two-agent mode (SPEC 5): bodies sharing their opinion z
+    agent_opinion_topic: /{body}/opinion
     frame_id: world
     mocap_qos: sensor_data       # or reliable
     # --- control

@@ -177,6 +177,8 @@ class SimulatorNode(Node):
             self.agent_goal = tuple(sc.second_agent['goal'])
             self.agent_ctrl = make_controller(_two_agent_params(Params()))
             self.agent_v = 0.0
+            self.pub_agent_z = self.create_publisher(Float64, f'/{self.agent.name}/opinion',
+                                                     topics.reliable_qos())
         # the planner's internals, recorded with the trajectory (and the agent's coupling)
         self.planner_opinion, self.planner_attention, self.planner_inside = None, None, False
         rel = topics.reliable_qos()
@@ -313,6 +315,9 @@ class SimulatorNode(Node):
             self.agent.state = unicycle_step(self.agent.state, c2.v, c2.omega, dt, self.limits,
                                              self.agent_v)
             self.agent_v = self.agent.state.speed
+            z = getattr(getattr(self.agent_ctrl, 'opinion', None), 'z', None)
+            if z is not None:
+                self.pub_agent_z.publish(Float64(data=float(z)))
         v_cmd, w_cmd = self.cmd if t - self.cmd_t <= self._p('cmd_timeout') else (0.0, 0.0)
         v_next = min(self.limits.v_max, max(self.limits.v_min, v_cmd))
         v_next = self.v + max(-self.limits.accel_max * dt,
