@@ -90,6 +90,9 @@ def run(args):
         planner_args[1:1] = ['--params-file', str(params_file)]
     if bodies:
         planner_args += ['-p', f"human_bodies:=[{','.join(bodies)}]"]
+    if sf.agent_body:   # two-agent mode (SPEC 5): coupled opinions, oval sized by attention
+        planner_args += ['-p', f'agent_bodies:=[{sf.agent_body}]', '-p',
+                         'size_from_attention:=true']
     sim_args = ['--ros-args', '-p', f'scenario:={sf.path}', '-p',
                 f'real_time_factor:={args.real_time_factor:g}', '-p', 'exit_on_done:=true',
                 '-p', f'metrics_file:={metrics_file.resolve()}']
