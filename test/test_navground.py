@@ -377,7 +377,7 @@ def test_benchmark_json_has_peers_step_us(tmp_path):
     assert sorted(peers['neighbours'], key=int) == ['1', '10', '100']
     for row in peers['neighbours'].values():
         assert row['ratio_proposed_over_orca'] == pytest.approx(row['proposed'] / row['orca'])
-    buf = io.StringIO()   # run() binds sys.stdout at import: check the printing directly
+    buf = io.StringIO()   # the printed ratios
     assert benchmark._peers_step_us(True, buf)['states'] > 0
     assert 'proposed / ORCA' in buf.getvalue()
 

@@ -128,13 +128,11 @@ def time_pool_startup(jobs):
     return time.perf_counter() - t0
 
 
-def run(quick=False, jobs=None, compare_scenarios=None, out=sys.stdout):
+def run(quick=False, jobs=None, compare_scenarios=None, out=None):
     """Measure everything; return the JSON-ready dict (and print a summary to `out`)."""
-    import warnings
     from friwalk_socnav.core.params import Params
     from friwalk_socnav.core.scenarios import random_scenarios
-    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
-                            category=RuntimeWarning)
+    out = sys.stdout if out is None else out     # the stream at call time, not at import
     params = Params()
     steps = QUICK_STEPS if quick else FULL_STEPS
     jobs = jobs or os.cpu_count() or 1

@@ -19,7 +19,6 @@ import math
 import multiprocessing
 import os
 import sys
-import warnings
 
 from friwalk_socnav.cli.progress import Progress
 
@@ -121,12 +120,6 @@ def load_params(path):
 
 # Batch simulation, optionally on worker processes -------------------------------------------
 
-def _quiet_warnings():
-    """Silence numpy's warning on NaN rows (nobody present at a step) in the core metrics."""
-    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
-                            category=RuntimeWarning)
-
-
 def _simulate_metrics(task):
     """Worker: metrics of one (scenario, params, dt) run. Top level, so spawn can pickle it."""
     from friwalk_socnav.core.simulation import simulate
@@ -161,7 +154,7 @@ def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evalua
     else:
         ctx = multiprocessing.get_context('spawn')
         chunk = max(1, len(tasks) // (jobs * 8))
-        with ctx.Pool(jobs, initializer=_quiet_warnings) as pool:
+        with ctx.Pool(jobs) as pool:
             for metrics in pool.imap(_simulate_metrics, tasks, chunksize=chunk):
                 results.append(metrics)
                 progress.update(len(results))
@@ -438,7 +431,6 @@ def _one_line(text):
 
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
-    _quiet_warnings()
     parser = build_parser()
     args = parser.parse_args(argv)
     from friwalk_socnav.datasets import DatasetError

@@ -80,9 +80,6 @@ def simulate_method(scenario, params, method, dt):
 
 def _metrics_task(task):
     """Worker: metrics of one (scenario, params, method, dt). Top level, so spawn can pickle it."""
-    import warnings
-    warnings.filterwarnings('ignore', message='All-NaN slice encountered',
-                            category=RuntimeWarning)
     scenario, params, method, dt = task
     return simulate_method(scenario, params, method, dt).metrics
 

@@ -41,13 +41,19 @@ def distances(robot_xy, humans_xy):
 
 
 def mean_abs_curvature(xy, yaw):
-    """Mean |d(theta)/ds| over the moving samples [1/m]."""
+    """
+    Path-averaged |curvature| = sum |d theta| / sum ds over the moving steps [1/m].
+
+    Weighted by distance, so turning while almost stopped (which a per-sample mean of
+    d theta / ds blows up) counts by the path it bends, not by how slowly it was driven.
+    Steps shorter than 0.1 mm are standing still and left out.
+    """
     ds = np.hypot(*np.diff(xy, axis=0).T)
     dth = np.abs(np.angle(np.exp(1j * np.diff(yaw))))
     moving = ds > 1e-4
     if not np.any(moving):
         return 0.0
-    return float(np.mean(dth[moving] / ds[moving]))
+    return float(np.sum(dth[moving]) / np.sum(ds[moving]))
 
 
 def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
