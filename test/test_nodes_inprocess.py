@@ -230,7 +230,9 @@ def test_simulator_records_bag_through_hook(tmp_path):
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in meta['topics_with_message_count']}
     for topic in (topics.mocap_topic('friwalk'), topics.mocap_topic('human1'), '/cmd_vel',
-                  '/planner/opinion', '/clock'):
+                  '/planner/opinion', '/planner/attention', '/planner/rho', '/clock',
+                  '/steering_angle', '/planner/rotation_sense', '/planner/attended',
+                  '/planner/k_rep', '/goal_pose'):
         assert counts.get(topic, 0) > 0, (topic, counts)
 
 

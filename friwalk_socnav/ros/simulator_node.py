@@ -242,8 +242,15 @@ class SimulatorNode(Node):
         except ImportError as exc:
             self.get_logger().error(f"bag_path '{path}' set, but no bag recorder ({exc})")
             return None
+        from diagnostic_msgs.msg import DiagnosticArray
+        from std_msgs.msg import Int8
+        rel = topics.reliable_qos()
+        planner = [(topics.resolved(t, 'planner'), cls, rel) for t, cls in (
+            (topics.STEERING, Float64), (topics.ROTATION_SENSE, Int8),
+            (topics.ATTENDED, String), (topics.K_REP, Float64),
+            (topics.DIAGNOSTICS, DiagnosticArray))]
         try:
-            return recorder.open_recorder(self, path)
+            return recorder.open_recorder(self, path, extra=planner)
         except (RuntimeError, ValueError, OSError) as exc:
             raise ValueError(f"parameter 'bag_path' = {path!r}: {exc}") from None
 
