@@ -170,3 +170,13 @@ def test_check_value_coerces_and_names_the_parameter():
             check_value(name, bad)
     with pytest.raises(ParameterError, match="'x_t'"):
         Params().with_values({'x_t': 3.0})
+
+
+def test_front_steered_walker_cannot_turn_on_the_spot():
+    lim = KinematicLimits(steering_limited=True, steering_max=1.0, wheelbase=0.6)
+    still = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.0, 1.0, 0.1, lim, 0.0)
+    assert still.yaw == 0.0
+    s = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.2, 1.0, 0.1, lim, 0.2)
+    assert s.yaw == pytest.approx(0.1 * 0.2 * math.tan(1.0) / 0.6)
+    free = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.0, 1.0, 0.1, KinematicLimits(), 0.0)
+    assert free.yaw == pytest.approx(0.1)            # the unicycle of SPEC 3 can

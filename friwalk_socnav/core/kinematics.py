@@ -21,6 +21,7 @@ class KinematicLimits:
     omega_max: float = 1.2      # |turn rate| limit [rad/s]
     steering_max: float = 1.2   # |front steering angle| limit [rad]
     wheelbase: float = 0.6      # L [m]
+    steering_limited: bool = False   # |omega| <= v tan(steering_max) / L (front-steered)
 
 
 def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=None):
@@ -28,13 +29,19 @@ def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=
     Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).
 
     The speed is rate-limited by accel_max from v_prev (the current speed; default the state's
-    speed) and clipped to [v_min, v_max]; omega is clipped to omega_max. Exact integration on an
-    arc for constant (v, omega). Returns the new BodyState (velocity filled in, stamp + dt).
+    speed) and clipped to [v_min, v_max]; omega is clipped to omega_max and, with
+    steering_limited, to what the front steering allows at the new speed,
+    v tan(steering_max) / L (a front-steered walker cannot turn on the spot). Exact
+    integration on an arc for constant (v, omega). Returns the new BodyState (velocity filled
+    in, stamp + dt).
     """
     v0 = state.speed if v_prev is None else v_prev
     dv = max(-limits.accel_max * dt, min(limits.accel_max * dt, v_cmd - v0))
     v = max(limits.v_min, min(limits.v_max, v0 + dv))
-    w = max(-limits.omega_max, min(limits.omega_max, omega_cmd))
+    w_max = limits.omega_max
+    if limits.steering_limited:
+        w_max = min(w_max, v * math.tan(limits.steering_max) / limits.wheelbase)
+    w = max(-w_max, min(w_max, omega_cmd))
     yaw0 = state.yaw
     if abs(w) < 1e-9:
         x = state.x + v * dt * math.cos(yaw0)

@@ -150,8 +150,8 @@ class SimulatorNode(Node):
                                       accel_max=self._p('accel_max'),
                                       omega_max=self._p('omega_max'),
                                       steering_max=self._p('steering_max'),
-                                      wheelbase=self._p('wheelbase'))
-        self.bicycle = self._p('bicycle_turn_limit')
+                                      wheelbase=self._p('wheelbase'),
+                                      steering_limited=self._p('bicycle_turn_limit'))
         self.dt = 1.0 / self._p('mocap_rate_hz')
         self.rtf = self._p('real_time_factor')
         self.sim_clock = self._p('publish_clock')
@@ -326,12 +326,6 @@ class SimulatorNode(Node):
             if z is not None:
                 self.pub_agent_z.publish(Float64(data=float(z)))
         v_cmd, w_cmd = self.cmd if t - self.cmd_t <= self._p('cmd_timeout') else (0.0, 0.0)
-        v_next = min(self.limits.v_max, max(self.limits.v_min, v_cmd))
-        v_next = self.v + max(-self.limits.accel_max * dt,
-                              min(self.limits.accel_max * dt, v_next - self.v))
-        if self.bicycle:
-            w_lim = abs(v_next) * math.tan(self.limits.steering_max) / self.limits.wheelbase
-            w_cmd = max(-w_lim, min(w_lim, w_cmd))
         self.robot.state = unicycle_step(robot, v_cmd, w_cmd, dt, self.limits, self.v)
         self.v = self.robot.state.speed
         self.t = t + dt
