@@ -28,11 +28,19 @@ def test_no_human_drives_straight_to_goal_at_cruise_speed():
 def test_turn_rate_saturates_and_steering_matches_bicycle_model():
     p = params()
     c = ProposedController(p)
+    c_ = p.controller
     cmd, _ = c.step(BodyState(0.0, 0.0, 0.0), [], (3.0, 3.0), 0.02)   # goal 45 deg left
-    assert cmd.omega == pytest.approx(p.controller.omega_max)
     assert cmd.v > 0.0
-    expected = math.atan(p.controller.wheelbase * cmd.omega / cmd.v)
-    assert cmd.steering == pytest.approx(min(expected, p.controller.steering_max))
+    # the turn rate is what the front steering allows at this speed, and at most omega_max
+    feasible = cmd.v * math.tan(c_.steering_max) / c_.wheelbase
+    assert cmd.omega == pytest.approx(min(c_.omega_max, feasible))
+    assert cmd.steering == pytest.approx(math.atan(c_.wheelbase * cmd.omega / cmd.v))
+    assert cmd.steering <= c_.steering_max + 1e-12
+    free = ProposedController(params(steering_turn_limit=False))
+    cmd, _ = free.step(BodyState(0.0, 0.0, 0.0), [], (3.0, 3.0), 0.02)
+    assert cmd.omega == pytest.approx(c_.omega_max)           # SPEC's unicycle
+    expected = math.atan(c_.wheelbase * cmd.omega / cmd.v)
+    assert cmd.steering == pytest.approx(min(expected, c_.steering_max))
 
 
 def test_stops_at_goal():

@@ -88,8 +88,10 @@ class ControllerBase:
 
         omega is saturated at omega_max; the speed is v_max, reduced by
         max(cos(heading error), 0)^p, by a human close ahead and within slowdown_radius of the
-        goal, never below v_min (with speed_law False: v_max, the goal ramp only); the steering
-        angle follows from the bicycle model.
+        goal, never below v_min (with speed_law False: v_max, the goal ramp only); with
+        steering_turn_limit, omega is then kept within v tan(steering_max) / L so that the
+        front-steered walker can follow it; the steering angle follows from the bicycle model,
+        delta = atan(L omega / v).
         """
         c = self.params.controller
         omega = max(-c.omega_max, min(c.omega_max, omega))
@@ -103,6 +105,9 @@ class ControllerBase:
         if c.slowdown_radius > 0.0:
             v *= min(1.0, dist / c.slowdown_radius)
         v = max(v, c.v_min)
+        if c.steering_turn_limit:
+            limit = v * math.tan(c.steering_max) / c.wheelbase
+            omega = max(-limit, min(limit, omega))
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, self.steering)
         return Command(v, omega, self.steering)
 

@@ -112,8 +112,8 @@ class OvalParams(_Validated):
                    0.0)
     alpha1: float = _p(0.5, 'feedback gain alpha1 along the major axis', '-', 0.0)
     alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
-    x_t: float = _p(0.5, "shift x_t of the oval's centre from the human toward the robot "
-                    '(0.2 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
+    x_t: float = _p(1.25, "shift x_t of the oval's centre from the human toward the robot "
+                    '(0.5 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
                     0.0)
     scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
                       "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
@@ -142,11 +142,11 @@ class ControllerParams(_Validated):
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
                      choices=('proposed', 'opinion', 'ovals'))
-    k_att: float = _p(1.0, 'attraction gain k_att (constant pull of the cone potential)', '-',
+    k_att: float = _p(0.75, 'attraction gain k_att (constant pull of the cone potential)', '-',
                       0.0, low_open=True)
-    k_u: float = _p(3.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
-    k_0: float = _p(0.0, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
-    k_rep_ovals: float = _p(4.5, 'ovals-only baseline: constant repulsion gain k_rep (default: '
+    k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
+    k_0: float = _p(0.5, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
+    k_rep_ovals: float = _p(6.5, 'ovals-only baseline: constant repulsion gain k_rep (default: '
                             'the proposed k_0 + k_u u_max, always on)', '-', 0.0)
     k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
@@ -161,10 +161,10 @@ class ControllerParams(_Validated):
     attention_range: float = _p(8.0, 'opinion-only baseline: farthest human it attends', 'm',
                                 0.0, low_open=True)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
-    v_min: float = _p(0.0, 'least forward speed while not at the goal (0: the walker may '
-                      'stop and turn when the field points behind it)', 'm/s', 0.0)
+    v_min: float = _p(0.1, 'least forward speed while not at the goal (the front-steered '
+                      'walker turns only while it moves)', 'm/s', 0.0)
     omega_max: float = _p(1.0, 'turn-rate limit', 'rad/s', 0.0, low_open=True)
-    heading_slowdown: float = _p(2.0, 'speed factor max(cos(heading error), 0)^p: exponent p '
+    heading_slowdown: float = _p(0.5, 'speed factor max(cos(heading error), 0)^p: exponent p '
                                  '(0 disables)', '-', 0.0)
     goal_tolerance: float = _p(0.15, 'distance to the goal at which the robot stops', 'm',
                                0.0, low_open=True)
@@ -173,6 +173,9 @@ class ControllerParams(_Validated):
     human_slowdown_distance: float = _p(0.0, 'slow down for a human closer than this in the '
                                         'field of view (0 disables)', 'm', 0.0)
     human_stop_distance: float = _p(0.5, 'speed reaches v_min at this human distance', 'm', 0.0)
+    steering_turn_limit: bool = _p(True, 'limit the turn rate to v tan(steering_max) / L, what '
+                                   'the front-steered FriWalk can follow (false: the unicycle '
+                                   'of SPEC 3, which may turn on the spot)')
     wheelbase: float = _p(0.6, 'FriWalk wheelbase L (front steered wheels to rear axle)', 'm',
                           0.0, low_open=True)
     steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,
