@@ -105,9 +105,9 @@ test: venv
 demo: venv
 	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.demo --scenario head_on --method proposed --out out/demo
 
-# RESULTS_ARGS='--n 100 --seed 0 --crowd FILE' is passed to tools/results.py.
+# RESULTS_ARGS='--n 100 --seed 0 --crowd FILE' is passed to friwalk_socnav/cli/results.py.
 results: venv
-	$(RUN_ENV) $(VPY) tools/results.py $(RESULTS_ARGS)
+	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.results $(RESULTS_ARGS)
 
 build: venv
 	$(VENV)/bin/colcon --log-base log build --base-paths . --build-base build --install-base install
