@@ -36,6 +36,8 @@ import statistics
 import sys
 import time
 
+from friwalk_socnav.cli.arguments import positive_int
+
 HUMAN_COUNTS = (1, 10, 100, 1000)
 METHODS = ('opinion', 'ovals', 'proposed')
 SQUARE = 20.0          # m, side of the square the humans are placed in
@@ -236,24 +238,14 @@ def _ros_planner(quick, out):
     return doc
 
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'{value} must be >= 1')
-    return value
-
-
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
     parser = _Parser(prog='benchmark', description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--quick', action='store_true', help='few iterations (for tests)')
     parser.add_argument('--json', metavar='FILE', help='also write the numbers as JSON')
-    parser.add_argument('--jobs', type=_positive_int, default=None,
+    parser.add_argument('--jobs', type=positive_int, default=None,
                         help='processes for the compare throughput (default: number of CPUs)')
-    parser.add_argument('--compare-scenarios', type=_positive_int, default=None, metavar='N',
+    parser.add_argument('--compare-scenarios', type=positive_int, default=None, metavar='N',
                         help='scenarios for the compare throughput (50; 4 with --quick)')
     parser.add_argument('--ros', action='store_true',
                         help='also measure the planner node: pose -> command latency and CPU at '

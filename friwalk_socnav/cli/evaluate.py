@@ -16,11 +16,11 @@ import argparse
 import hashlib
 import json
 import math
-import multiprocessing
 import os
 import sys
 
-from friwalk_socnav.cli.progress import Progress
+from friwalk_socnav.cli.arguments import non_negative_int, positive_int
+from friwalk_socnav.cli.progress import map_in_order
 
 METHODS = ('opinion', 'ovals', 'proposed')
 ROUND_DIGITS = 6
@@ -144,20 +144,7 @@ def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evalua
     jobs = max(1, min(int(jobs), len(tasks)))
     if min_tasks_per_job > 0:
         jobs = max(1, min(jobs, len(tasks) // min_tasks_per_job))
-    progress = Progress(len(tasks), label, unit=f'runs on {jobs} process'
-                        f"{'es' if jobs > 1 else ''}")
-    results = []
-    if jobs == 1:
-        for task in tasks:
-            results.append(_simulate_metrics(task))
-            progress.update(len(results))
-    else:
-        ctx = multiprocessing.get_context('spawn')
-        chunk = max(1, len(tasks) // (jobs * 8))
-        with ctx.Pool(jobs) as pool:
-            for metrics in pool.imap(_simulate_metrics, tasks, chunksize=chunk):
-                results.append(metrics)
-                progress.update(len(results))
+    results, progress = map_in_order(_simulate_metrics, tasks, jobs, label)
     rate = len(scenarios) / progress.elapsed() if progress.elapsed() > 0 else float('inf')
     progress.finish(f' ({rate:.1f} scenarios/s, {len(methods)} methods each)')
     out = {m: [] for m in methods}
@@ -326,26 +313,6 @@ def cmd_crowd(args):
 
 # Argument parsing ---------------------------------------------------------------------------
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'{value} must be >= 1')
-    return value
-
-
-def _seed(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'{value} must be >= 0')
-    return value
-
-
 def _step(text):
     try:
         value = float(text)
@@ -378,7 +345,7 @@ def build_parser():
     common.add_argument('--params', metavar='FILE',
                         help='planner parameter YAML (planner: ros__parameters:)')
     common.add_argument('--dt', type=_step, default=0.02, help='simulation step [s] (0.02)')
-    common.add_argument('--jobs', type=_positive_int, default=os.cpu_count() or 1,
+    common.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                         help='at most this many worker processes (default: number of CPUs; '
                         'compare uses fewer for small sets)')
     parser = _Parser(prog='evaluate', description=__doc__.strip().split('\n\n')[0])
@@ -387,9 +354,9 @@ def build_parser():
     sub.required = True
 
     p = sub.add_parser('compare', parents=[common], help="the paper's Table I protocol")
-    p.add_argument('--scenarios', type=_positive_int, default=10, metavar='N',
+    p.add_argument('--scenarios', type=positive_int, default=10, metavar='N',
                    help='number of random scenarios (10)')
-    p.add_argument('--seed', type=_seed, default=0, metavar='S', help='random seed (0)')
+    p.add_argument('--seed', type=non_negative_int, default=0, metavar='S', help='random seed (0)')
     p.add_argument('--out', default=os.path.join('out', 'compare'), metavar='DIR')
     p.set_defaults(func=cmd_compare)
 
@@ -403,9 +370,9 @@ def build_parser():
 
     p = sub.add_parser('crowd', parents=[common], help='cross a recorded ETH/UCY crowd')
     p.add_argument('file', metavar='FILE', help='pedestrian file (frame_id ped_id x y)')
-    p.add_argument('--runs', type=_positive_int, default=10, metavar='N',
+    p.add_argument('--runs', type=positive_int, default=10, metavar='N',
                    help='number of windows (10)')
-    p.add_argument('--seed', type=_seed, default=0, metavar='S', help='random seed (0)')
+    p.add_argument('--seed', type=non_negative_int, default=0, metavar='S', help='random seed (0)')
     p.add_argument('--out', default=os.path.join('out', 'crowd'), metavar='DIR')
     p.set_defaults(func=cmd_crowd)
 

@@ -17,14 +17,14 @@ first scenario, one panel per method); with --crowd the same three files in DIR/
 navground is an optional extra (`pip install friwalk_socnav[navground]`): without it this
 subcommand exits with status 2 and says so.
 """
-import multiprocessing
 import os
 import sys
 
+from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
-    _positive_int, _seed, _sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE, prepare_out,
+    _sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE, prepare_out,
     results_document, UsageError, write_json)
-from friwalk_socnav.cli.progress import Progress
+from friwalk_socnav.cli.progress import map_in_order
 
 # result key -> navground behaviour type (the same table as navground_plugin.driver, kept here
 # so that --help and the error message work without navground)
@@ -36,13 +36,13 @@ ALL_METHODS = tuple(METHODS) + PEERS
 
 def add_arguments(parser):
     """Add the options of `evaluate peers` (evaluate adds the common --params, --dt, --jobs)."""
-    parser.add_argument('--scenarios', type=_positive_int, default=10, metavar='N',
+    parser.add_argument('--scenarios', type=positive_int, default=10, metavar='N',
                         help='number of random scenarios of the Table I protocol (10)')
-    parser.add_argument('--seed', type=_seed, default=0, metavar='S',
+    parser.add_argument('--seed', type=non_negative_int, default=0, metavar='S',
                         help='random seed, for the scenarios and the crowd windows (0)')
     parser.add_argument('--crowd', metavar='FILE',
                         help='also the crowd windows of `evaluate crowd FILE` (ETH/UCY file)')
-    parser.add_argument('--runs', type=_positive_int, default=10, metavar='M',
+    parser.add_argument('--runs', type=positive_int, default=10, metavar='M',
                         help='number of crowd windows with --crowd (10)')
     parser.add_argument('--out', default=os.path.join('out', 'peers'), metavar='DIR')
 
@@ -91,21 +91,7 @@ def run_all(scenarios, params, methods=ALL_METHODS, dt=0.02, jobs=1, label='eval
     Every method gets the very same list of scenarios (the same Scenario objects).
     """
     tasks = [(sc, params, m, dt) for sc in scenarios for m in methods]
-    jobs = max(1, min(int(jobs), len(tasks)))
-    progress = Progress(len(tasks), label, unit=f'runs on {jobs} process'
-                        f"{'es' if jobs > 1 else ''}")
-    results = []
-    if jobs == 1:
-        for task in tasks:
-            results.append(_metrics_task(task))
-            progress.update(len(results))
-    else:
-        ctx = multiprocessing.get_context('spawn')
-        chunk = max(1, len(tasks) // (jobs * 8))
-        with ctx.Pool(jobs) as pool:
-            for metrics in pool.imap(_metrics_task, tasks, chunksize=chunk):
-                results.append(metrics)
-                progress.update(len(results))
+    results, progress = map_in_order(_metrics_task, tasks, jobs, label)
     progress.finish(f' ({len(scenarios)} scenarios, {len(methods)} methods each)')
     out = {m: [] for m in methods}
     for k, metrics in enumerate(results):

@@ -4,6 +4,7 @@ Progress reporting of long CLI runs on stderr.
 On a terminal: one line updated in place (at most 10 times a second). Otherwise (logs, CI,
 pipes): a start line, a line at every quarter and an end line, so logs stay short.
 """
+import multiprocessing
 import sys
 import time
 
@@ -56,3 +57,29 @@ class Progress:
             self._write('\n')
         self._write(f'{self.label}: done, {self.total} {self.unit} in {self.elapsed():.1f} s'
                     f'{extra}\n')
+
+
+def map_in_order(func, tasks, jobs, label):
+    """
+    Return ([func(task) for task in tasks], progress), on `jobs` processes when jobs > 1.
+
+    func must be a top-level function (a 'spawn' pool pickles it; spawn is safe on every
+    platform). Results come back in task order (imap), so the output does not depend on
+    scheduling. The Progress is returned unfinished, for the caller's closing words.
+    """
+    jobs = max(1, min(int(jobs), len(tasks)))
+    progress = Progress(len(tasks), label,
+                        unit=f"runs on {jobs} process{'es' if jobs > 1 else ''}")
+    results = []
+    if jobs == 1:
+        for task in tasks:
+            results.append(func(task))
+            progress.update(len(results))
+    else:
+        ctx = multiprocessing.get_context('spawn')
+        chunk = max(1, len(tasks) // (jobs * 8))
+        with ctx.Pool(jobs) as pool:
+            for result in pool.imap(func, tasks, chunksize=chunk):
+                results.append(result)
+                progress.update(len(results))
+    return results, progress
