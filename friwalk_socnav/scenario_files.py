@@ -169,16 +169,9 @@ def parse(doc, path='<scenario>'):
 
 def load(name_or_path):
     """Read and parse a scenario file (see `resolve` for the name)."""
-    import yaml
+    from .param_files import read_yaml
     path = resolve(name_or_path)
-    try:
-        with open(path, encoding='utf-8') as fh:
-            doc = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ValueError(f'cannot read scenario file {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f'scenario file {path} is not valid YAML: {exc}') from None
-    return parse(doc, path)
+    return parse(read_yaml(path, 'scenario file'), path)
 
 
 def to_document(scenario, robot_body='friwalk', agent_body='agent'):

@@ -1,7 +1,8 @@
 """Scenario files of the simulator mirror the core's paper scenarios; bad files are named."""
 from friwalk_socnav import scenario_files
-from friwalk_socnav.core.params import load_params_yaml, parameter_index
+from friwalk_socnav.core.params import parameter_index
 from friwalk_socnav.core.scenarios import paper_scenarios
+from friwalk_socnav.param_files import load_params_yaml
 import pytest
 
 
@@ -65,3 +66,21 @@ def test_planner_yaml_has_every_core_parameter_and_loads():
     assert not missing, (f'config/planner.yaml lacks core parameters {sorted(missing)}: '
                          'python -m friwalk_socnav.ros.planner_yaml rewrites it')
     load_params_yaml(path)   # raises on a value the core refuses
+
+
+def test_parameter_file_errors_name_the_file(tmp_path):
+    missing = tmp_path / 'nope.yaml'
+    with pytest.raises(ValueError, match='nope.yaml'):
+        load_params_yaml(missing)
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('planner: [unclosed\n')
+    with pytest.raises(ValueError, match='bad.yaml is not valid YAML'):
+        load_params_yaml(bad)
+    other = tmp_path / 'other.yaml'
+    other.write_text('simulator:\n  ros__parameters: {}\n')
+    with pytest.raises(ValueError, match="no 'planner: ros__parameters:'"):
+        load_params_yaml(other)
+    wrong = tmp_path / 'wrong.yaml'
+    wrong.write_text('planner:\n  ros__parameters:\n    b1: -2.0\n    rate_hz: 50.0\n')
+    with pytest.raises(ValueError, match="'b1'"):
+        load_params_yaml(wrong)

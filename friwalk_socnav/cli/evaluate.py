@@ -106,7 +106,8 @@ def prepare_out(path):
 
 def load_params(path):
     """Params from the planner YAML (`--params`), or the defaults."""
-    from friwalk_socnav.core.params import Params, load_params_yaml
+    from friwalk_socnav.core.params import Params
+    from friwalk_socnav.param_files import load_params_yaml
     if path is None:
         return Params()
     if not os.path.isfile(path):

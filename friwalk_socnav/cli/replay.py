@@ -79,10 +79,8 @@ def build_parser():
 
 def _node_values(path):
     """Read the planner node's own keys of the parameter YAML (topics, rate, timeouts)."""
-    import yaml
-    with open(path, encoding='utf-8') as fh:
-        doc = yaml.safe_load(fh) or {}
-    values = (doc.get('planner') or {}).get('ros__parameters') or {}
+    from friwalk_socnav.param_files import node_section
+    values = node_section(path)
     return {k: values[k] for k in NODE_KEYS if k in values}
 
 
@@ -90,7 +88,8 @@ def options_from_args(args):
     """Build the ReplayOptions of the parsed arguments; ValueError names the bad input."""
     from friwalk_socnav.bagio import messages
     from friwalk_socnav.bagio.replay import ReplayOptions
-    from friwalk_socnav.core.params import load_params_yaml, Params
+    from friwalk_socnav.core.params import Params
+    from friwalk_socnav.param_files import load_params_yaml
     from friwalk_socnav.core.simulation import with_method
     from friwalk_socnav.pose_filter import PoseRules
     params, node = Params(), {}

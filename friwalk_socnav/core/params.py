@@ -246,28 +246,3 @@ def parameter_index():
         for f in fields(cls):
             index[f.name] = (g, f)
     return index
-
-
-def load_params_yaml(path, node_name='planner'):
-    """
-    Read parameters from a ROS 2 parameter file (`<node>: ros__parameters: {...}`).
-
-    Only the core's parameters are taken; node-only parameters (topics, rates) are ignored.
-    Raises ParameterError / ValueError naming the file and the problem.
-    """
-    import yaml
-    try:
-        with open(path, encoding='utf-8') as fh:
-            doc = yaml.safe_load(fh)
-    except OSError as exc:
-        raise ValueError(f'cannot read parameter file {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f'parameter file {path} is not valid YAML: {exc}') from None
-    try:
-        values = doc[node_name]['ros__parameters']
-    except (KeyError, TypeError):
-        raise ValueError(f"parameter file {path} has no '{node_name}: ros__parameters:' "
-                         'section') from None
-    index = parameter_index()
-    core = {k: v for k, v in (values or {}).items() if k in index}
-    return Params().with_values(core)
