@@ -5,26 +5,16 @@ import os
 from pathlib import Path
 import signal
 import subprocess
-import sys
 import time
 
 from friwalk_socnav import scenario_files
+from friwalk_socnav.cli.demo import node_command
 from friwalk_socnav.ros import topics
 from geometry_msgs.msg import PoseStamped, TwistStamped
 import pytest
 from test_nodes_support import is_zero, new_domain, pose, probe_node, RosContext
 
 REPO = Path(__file__).resolve().parent.parent
-MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
-           'simulator': 'friwalk_socnav.ros.simulator_node'}
-
-
-def _command(name):
-    """Return the installed console script next to this interpreter, else `python -m`."""
-    exe = Path(sys.executable).parent / name
-    if exe.is_file() and os.access(exe, os.X_OK):
-        return [str(exe)]
-    return [sys.executable, '-m', MODULES[name]]
 
 
 def _env(domain):
@@ -35,7 +25,7 @@ def _env(domain):
 
 
 def _start(name, domain, *ros_args):
-    return subprocess.Popen(_command(name) + ['--ros-args', *ros_args], env=_env(domain),
+    return subprocess.Popen(node_command(name) + ['--ros-args', *ros_args], env=_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

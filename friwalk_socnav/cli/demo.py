@@ -27,7 +27,8 @@ MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
            'simulator': 'friwalk_socnav.ros.simulator_node'}
 
 
-def _command(name):
+def node_command(name):
+    """Return the command of node `name`: the console script beside this Python, else -m."""
     exe = Path(sys.executable).parent / name
     if exe.is_file() and os.access(exe, os.X_OK):
         return [str(exe)]
@@ -103,10 +104,10 @@ def run(args):
     logs = {n: open(out / f'{n}.log', 'w') for n in ('planner', 'simulator')}
     procs = {}
     try:
-        procs['planner'] = subprocess.Popen(_command('planner') + planner_args, env=env,
+        procs['planner'] = subprocess.Popen(node_command('planner') + planner_args, env=env,
                                             stdout=logs['planner'], stderr=subprocess.STDOUT)
         time.sleep(0.5)
-        procs['simulator'] = subprocess.Popen(_command('simulator') + sim_args, env=env,
+        procs['simulator'] = subprocess.Popen(node_command('simulator') + sim_args, env=env,
                                               stdout=logs['simulator'],
                                               stderr=subprocess.STDOUT)
         limit = sf.scenario.duration / args.real_time_factor + 30.0

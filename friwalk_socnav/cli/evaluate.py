@@ -19,7 +19,7 @@ import math
 import os
 import sys
 
-from friwalk_socnav.cli.arguments import non_negative_int, positive_int
+from friwalk_socnav.cli.arguments import float_in, non_negative_int, positive_int
 from friwalk_socnav.cli.progress import map_in_order
 
 METHODS = ('opinion', 'ovals', 'proposed')
@@ -314,16 +314,6 @@ def cmd_crowd(args):
 
 # Argument parsing ---------------------------------------------------------------------------
 
-def _step(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and 0.0 < value <= 0.5):
-        raise argparse.ArgumentTypeError(f'{value} must be in (0, 0.5] s')
-    return value
-
-
 def _peers_module():
     """
     Import the peers subcommand module.
@@ -345,7 +335,8 @@ def build_parser():
     common = _Parser(add_help=False)
     common.add_argument('--params', metavar='FILE',
                         help='planner parameter YAML (planner: ros__parameters:)')
-    common.add_argument('--dt', type=_step, default=0.02, help='simulation step [s] (0.02)')
+    common.add_argument('--dt', type=float_in(0.0, 0.5, 's', 'step'), default=0.02,
+                        help='simulation step [s] (0.02)')
     common.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                         help='at most this many worker processes (default: number of CPUs; '
                         'compare uses fewer for small sets)')

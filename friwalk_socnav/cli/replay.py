@@ -15,6 +15,8 @@ import argparse
 import math
 import sys
 
+from friwalk_socnav.cli.arguments import float_in
+
 EXIT_USAGE = 2
 NODE_KEYS = ('rate_hz', 'stale_timeout', 'human_timeout', 'max_dt', 'robot_body',
              'robot_topic', 'mocap_prefix', 'human_bodies', 'human_topics')
@@ -41,16 +43,6 @@ def _floats(count, what):
     return parse
 
 
-def _rate(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(value) and 0 < value <= 1000):
-        raise argparse.ArgumentTypeError(f'rate {value} must be in (0, 1000] Hz')
-    return value
-
-
 def build_parser():
     p = _Parser(prog='replay', description='Replay a rosbag2 bag through the controller '
                 '(open loop: recorded poses; closed loop: recorded humans, simulated robot).')
@@ -72,7 +64,8 @@ def build_parser():
                    'topics (default: every other PoseStamped topic but goal_pose)')
     p.add_argument('--up-axis', choices=('z', 'y'), default='z', help="'y': the mocap "
                    'streamed Y-up (Motive default): (x, y, z) -> (x, -z, y)')
-    p.add_argument('--rate', type=_rate, help='control rate [Hz] (default: rate_hz, 50)')
+    p.add_argument('--rate', type=float_in(0.0, 1000.0, 'Hz', 'rate'),
+                   help='control rate [Hz] (default: rate_hz, 50)')
     p.add_argument('--no-plot', action='store_true', help='skip replay.png')
     return p
 
