@@ -31,6 +31,7 @@ from .common import string_list, Throttle
 from .conversions import check_pose, check_values, fill_twist, parse_pose_cdr, pose_values
 from .conversions import values_to_state, VelocityEstimator
 from .parameters import CoreParameters, declare_checked
+from .. import pose_filter
 from ..core.controller import make_controller
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
@@ -320,9 +321,10 @@ class PlannerNode(Node):
             return f'no valid robot pose on {r.topic} yet'
         age = now - r.last_stamp
         timeout = self._p('stale_timeout')
-        if age > timeout:
+        problem = pose_filter.age_problem(now, r.last_stamp, timeout)   # the rule replay uses
+        if problem == 'stale':
             return f'robot pose on {r.topic} is stale ({age:.3f} s > stale_timeout {timeout:g} s)'
-        if age < -timeout:
+        if problem == 'future':
             return f'robot pose on {r.topic} is stamped {-age:.3f} s in the future'
         return None
 
