@@ -19,6 +19,7 @@ import math
 import os
 import sys
 
+from friwalk_socnav import installed_version
 from friwalk_socnav.cli.arguments import float_in, non_negative_int, positive_int
 from friwalk_socnav.cli.progress import map_in_order
 
@@ -82,15 +83,6 @@ def write_json(path, obj):
     with open(path, 'w', encoding='utf-8') as fh:
         fh.write(text)
     return path
-
-
-def package_version():
-    """Installed version of friwalk_socnav ('unknown' when run from a source tree)."""
-    from importlib import metadata
-    try:
-        return metadata.version('friwalk_socnav')
-    except metadata.PackageNotFoundError:
-        return 'unknown'
 
 
 def prepare_out(path):
@@ -158,7 +150,7 @@ def results_document(scenarios, per_method, params, extra):
     """Build the results.json content shared by compare and crowd (and peers)."""
     from friwalk_socnav.core.metrics import summarize
     doc = {
-        'package_version': package_version(),
+        'package_version': installed_version(),
         'parameters': params.flat(),
         'methods': {m: summarize(runs) for m, runs in per_method.items()},
         'scenarios': [
@@ -248,7 +240,7 @@ def cmd_scenario(args):
     run = simulate(scenario, params, args.dt)
     doc = clean({
         'command': 'scenario', 'scenario': scenario.name, 'description': scenario.description,
-        'method': args.method, 'dt': args.dt, 'package_version': package_version(),
+        'method': args.method, 'dt': args.dt, 'package_version': installed_version(),
         'parameters': params.flat(), 'metrics': run.metrics, 'steps': int(len(run.t)),
         'simulated_time': float(run.t[-1]) if len(run.t) else 0.0,
         'inside_time_share': float(run.inside.mean()) if len(run.inside) else 0.0,

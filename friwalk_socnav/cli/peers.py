@@ -20,6 +20,7 @@ subcommand exits with status 2 and says so.
 import os
 import sys
 
+from friwalk_socnav import installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
     _sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE, prepare_out,
@@ -133,21 +134,13 @@ def _evaluate_set(scenarios, params, args, out, extra, title, label):
     per_method = run_all(scenarios, params, ALL_METHODS, args.dt, args.jobs, label=label)
     doc = results_document(scenarios, per_method, params, dict(
         extra, command='peers', seed=args.seed, dt=args.dt, methods_order=list(ALL_METHODS),
-        peers={m: PEER_NAMES[m] for m in PEERS}, navground_version=_navground_version()))
+        peers={m: PEER_NAMES[m] for m in PEERS}, navground_version=installed_version('navground')))
     write_json(os.path.join(out, 'results.json'), doc)
     table = peers_table(doc, title)
     with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
         fh.write(table)
     comparison_plot(scenarios[0], params, args.dt, os.path.join(out, 'comparison.png'))
     return table
-
-
-def _navground_version():
-    from importlib import metadata
-    try:
-        return metadata.version('navground')
-    except metadata.PackageNotFoundError:
-        return 'unknown'
 
 
 def run(args):

@@ -20,6 +20,7 @@ import navground.core as nav
 import numpy as np
 
 from .driver import HUMAN_RADIUS, ROBOT_RADIUS
+from .. import installed_version
 from ..core.controller import make_controller
 from ..core.params import Params
 from ..core.simulation import with_method
@@ -94,15 +95,8 @@ def peer_step_times(counts=(1, 10, 100), states=20, repeats=20, seed=0, params=N
             row[f'ratio_{method}_over_{key}'] = row[method] / row[key] if row[key] > 0 else None
         result[str(n)] = row
     return {'neighbours': result, 'method': method, 'states': states, 'repeats': repeats,
-            'seed': seed, 'unit': 'us per step', 'navground_version': _version()}
-
-
-def _version():
-    from importlib import metadata
-    try:
-        return metadata.version('navground')
-    except metadata.PackageNotFoundError:
-        return 'unknown'
+            'seed': seed, 'unit': 'us per step',
+            'navground_version': installed_version('navground')}
 
 
 def format_peer_times(doc):
