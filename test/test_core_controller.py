@@ -49,18 +49,22 @@ def test_stops_at_goal():
     assert internals.at_goal and cmd.v == 0.0 and cmd.omega == 0.0
 
 
-def test_human_outside_oval_is_ignored():
-    c = ProposedController()
-    reach = OvalShape.from_params(Params().oval).reach
-    far = BodyState(reach + 0.1, 0.0, math.pi)       # beyond x_t + b1
-    cmd, internals = c.step(BodyState(0.0, 0.0, 0.0), [far], (10.0, 0.0), 0.02)
-    assert internals.attended == -1 and internals.rho[0] < 0
-    assert cmd.omega == pytest.approx(0.0)
+def test_human_outside_oval_exerts_no_field():
+    for p in (Params(), params(preset='paper')):
+        c = ProposedController(p)
+        reach = OvalShape.from_params(p.oval).reach
+        far = BodyState(reach + 0.1, 0.0, math.pi)       # beyond x_t + b1
+        cmd, internals = c.step(BodyState(0.0, 0.0, 0.0), [far], (10.0, 0.0), 0.02)
+        assert internals.rho[0] < 0 and not c.encounters
+        assert cmd.omega == pytest.approx(0.0)
+    # the paper attends only to a human whose oval holds the robot; the default forms its
+    # opinion about the most urgent human in view before the oval is reached
+    assert internals.attended == -1
 
 
 def run_encounter(human_yaw, steps=60, method='proposed'):
     c = make_controller(with_method(Params(), method))
-    robot = BodyState(0.0, 0.0, 0.0)
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)          # walking at the human, who stands
     reach = OvalShape.from_params(Params().oval).reach
     human = BodyState(0.8 * reach, 0.0, human_yaw)     # inside the oval, straight ahead
     out = None
@@ -89,10 +93,13 @@ def test_mirror_symmetry_of_the_whole_step():
 
 
 def test_human_behind_the_robot_is_not_attended():
-    c = ProposedController(params(hold_in_oval=False))
     behind = BodyState(-2.0, 0.0, 0.0)
+    c = ProposedController(params(hold_in_oval=False, preset='paper'))
     _, internals = c.step(BodyState(0.0, 0.0, 0.0), [behind], GOAL, 0.02)
     assert internals.rho[0] > 0 and internals.attended == -1
+    c = ProposedController(params(hold_in_oval=False))
+    _, internals = c.step(BodyState(0.0, 0.0, 0.0), [behind], GOAL, 0.02)
+    assert internals.attended == -1
 
 
 def test_attended_is_the_closest_in_view():
@@ -177,7 +184,7 @@ def test_check_value_coerces_and_names_the_parameter():
         with pytest.raises(ParameterError, match=f"'{name}'"):
             check_value(name, bad)
     with pytest.raises(ParameterError, match="'x_t'"):
-        Params().with_values({'x_t': 3.0})
+        Params().with_values({'x_t': 4.0})
 
 
 def test_front_steered_walker_cannot_turn_on_the_spot():

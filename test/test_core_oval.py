@@ -4,10 +4,11 @@ import math
 from friwalk_socnav.core.oval import (
     boundary, feedforward, field_in_frame, nested_oval, OvalShape, rho, robot_level,
     to_oval_frame, vortex_field)
-from friwalk_socnav.core.params import OvalParams
+from friwalk_socnav.core.params import Params
 import pytest
 
-SHAPE = OvalShape.from_params(OvalParams())
+# the paper's published oval (the default oval is larger, see the README)
+SHAPE = OvalShape.from_params(Params().with_values({'preset': 'paper'}).oval)
 
 
 def on_cycle(x1, shape=SHAPE, sign=1.0):

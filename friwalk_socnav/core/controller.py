@@ -9,11 +9,13 @@ State (z, u, the steering angle held at standstill, the baselines' frozen sides)
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
 """
 import copy
+from dataclasses import replace
 import math
 
 from .kinematics import steering_angle
-from .opinion import OpinionState, wrap
-from .oval import OvalShape, robot_level, vortex_field
+from .opinion import closing_speed, OpinionState, wrap
+from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, to_frame,
+                   vortex_field_along)
 from .params import Params
 from .types import Command, Internals
 
@@ -82,7 +84,8 @@ class ControllerBase:
     def _stop(self, internals):
         return Command(0.0, 0.0, self.steering), internals
 
-    def _drive(self, robot, goal, omega, heading_error, humans, speed_law=True):
+    def _drive(self, robot, goal, omega, heading_error, humans, speed_law=True,
+               speed_cap=math.inf):
         """
         Command from a turn rate [rad/s] and the heading error [rad] it corrects.
 
@@ -104,7 +107,7 @@ class ControllerBase:
                 v *= self._human_slowdown(robot, humans)
         if c.slowdown_radius > 0.0:
             v *= min(1.0, dist / c.slowdown_radius)
-        v = max(v, c.v_min)
+        v = max(min(v, speed_cap), c.v_min)
         if c.steering_turn_limit:
             limit = v * math.tan(c.steering_max) / c.wheelbase
             omega = max(-limit, min(limit, omega))
@@ -124,8 +127,113 @@ class ControllerBase:
         return min(1.0, max(0.0, (d - c.human_stop_distance) / span))
 
 
+class Encounter:
+    """
+    The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
+
+    gamma is None until the opinion commits (|z| >= z_commit); the frame translates with the
+    human and keeps its orientation and shape until the encounter ends.
+    """
+
+    __slots__ = ('ex', 'ey', 'shape', 'gamma')
+
+    def __init__(self, ex, ey, shape, gamma=None):
+        self.ex, self.ey, self.shape, self.gamma = ex, ey, shape, gamma
+
+    def __deepcopy__(self, memo):
+        return Encounter(self.ex, self.ey, self.shape, self.gamma)
+
+
+def stretched(shape, relative_speed, lookahead_time):
+    """
+    Return the oval lengthened to look lookahead_time [s] of relative motion ahead.
+
+    Its tip then lies at least that far ahead of the human: x_t + b1 >= T |v_i - v_r|, with b1
+    and x_t scaled alike and b2 kept [m].
+    """
+    reach = lookahead_time * relative_speed
+    if reach <= shape.reach:
+        return shape
+    s = reach / shape.reach
+    return replace(shape, b1=shape.b1 * s, x_t=shape.x_t * s)
+
+
+def urgency(robot, human):
+    """
+    Sort key of how urgent a human is: (not closing, time to contact [s]) or (True, distance).
+
+    A human closing in along the line of sight (closing speed > 0) comes before any other, the
+    sooner the contact chi / closing speed the more urgent; the others by distance [m].
+    """
+    chi = math.hypot(human.x - robot.x, human.y - robot.y)
+    closing = closing_speed(robot, human)
+    if closing > 1e-6:
+        return (False, chi / closing)
+    return (True, chi)
+
+
+def bounded(fx, fy, limit):
+    """Scale (fx, fy) down to norm `limit` when it is longer (limit <= 0: unchanged)."""
+    if limit <= 0.0:
+        return fx, fy
+    norm = math.hypot(fx, fy)
+    if norm <= limit:
+        return fx, fy
+    return fx * limit / norm, fy * limit / norm
+
+
+def toward_robot_part(human, robot):
+    """
+    Return the human's velocity (vx, vy) [m/s] less any part pointing from the robot to it.
+
+    Following a human's velocity keeps the robot's path relative to that human; a part that
+    would carry the robot toward the human (against the human->robot line) is never followed.
+    """
+    nx, ny = line_of_sight(robot.x, robot.y, human.x, human.y)
+    along = human.vx * nx + human.vy * ny
+    if along >= 0.0:
+        return human.vx, human.vy
+    return human.vx - along * nx, human.vy - along * ny
+
+
+def compensated(heading, v_max, hvx, hvy, gx, gy):
+    """
+    Desired (heading [rad], speed [m/s]) of v_d = v_max (cos, sin)(heading) + (hvx, hvy).
+
+    (hvx, hvy) [m/s] is the share of the humans' velocity the robot adds so that the vortex,
+    defined in each human's moving frame, shapes the path relative to that human. The oncoming
+    part of it (against the goal direction (gx, gy)) is left out: for a human coming head-on the
+    robot keeps walking forward and moves sideways, which is the short way past; a backward
+    component of v_d along the goal direction is removed: the robot never backs away.
+    """
+    g = math.hypot(gx, gy)
+    if g > 1e-9:
+        ux, uy = gx / g, gy / g
+        oncoming = hvx * ux + hvy * uy
+        if oncoming < 0.0:
+            hvx, hvy = hvx - oncoming * ux, hvy - oncoming * uy
+    vx = v_max * math.cos(heading) + hvx
+    vy = v_max * math.sin(heading) + hvy
+    if g > 1e-9:
+        along = vx * ux + vy * uy
+        if along < 0.0:
+            vx, vy = vx - along * ux, vy - along * uy
+    speed = math.hypot(vx, vy)
+    if speed < 1e-6:
+        return heading, 0.0
+    return math.atan2(vy, vx), min(speed, v_max)
+
+
 class ProposedController(ControllerBase):
-    """Opinion dynamics choose the side, oval vortex fields make the path (Algorithm 1)."""
+    """
+    Opinion dynamics choose the side, oval vortex fields make the path (Algorithm 1).
+
+    With oval.frame 'held' (default) each human's oval is oriented once, when the robot enters
+    it (oval.axis), and keeps that orientation and its rotation sense for the encounter; the
+    summed vortex is bounded below the attraction (vortex_bound), so the desired heading stays
+    within 90 deg of the goal. 'per_step' is the paper's reading: the oval re-oriented along the
+    human-robot line every step, the sense following z every step.
+    """
 
     method = 'proposed'
 
@@ -134,6 +242,30 @@ class ProposedController(ControllerBase):
         self.opinion = OpinionState(self.params.opinion)
         self._base_shape = OvalShape.from_params(self.params.oval)
         self._attended_id = None
+        self.encounters = {}
+        self._velocity = {}
+
+    def _filtered(self, humans, keys, dt):
+        """
+        Humans with low-pass filtered velocities: v <- v + dt / (tau + dt) (v_meas - v) [m/s].
+
+        A human seen for the first time starts at the measured velocity; tau = 0 passes it on.
+        """
+        tau = self.params.controller.velocity_filter_tau
+        if tau <= 0.0:
+            return humans
+        a = dt / (tau + dt)
+        out, seen = [], {}
+        for key, h in zip(keys, humans):
+            old = self._velocity.get(key)
+            if old is None:
+                v = (h.vx, h.vy)
+            else:
+                v = (old[0] + a * (h.vx - old[0]), old[1] + a * (h.vy - old[1]))
+            seen[key] = v
+            out.append(h._replace(vx=v[0], vy=v[1]))
+        self._velocity = seen
+        return out
 
     def shape(self):
         """Return the oval used this step: fixed, or sized by attention in the two-agent mode."""
@@ -145,52 +277,152 @@ class ProposedController(ControllerBase):
         frac = min(max(frac, 0.0), 1.0)
         return OvalShape.from_params(p, p.b1_min + (p.b1_max - p.b1_min) * frac)
 
+    def _levels(self, robot, humans, goal, keys, shape):
+        """
+        Level rho_i of the robot in each human's oval and the unit axis used [-, (ex, ey)].
+
+        Held frames: an encounter starts when the robot enters the oval of the axis chosen now
+        (oval.axis) while the human is closing in, and ends once the robot is outside its held
+        oval while the human is no longer closing in (or is out of reach); a human who is not
+        in an encounter has level -1 or the candidate frame's level and no axis.
+        """
+        held = self.params.oval.frame == 'held'
+        lookahead = self.params.oval.lookahead_time
+        levels, axes, shapes = [], [], []
+        seen = set()
+        for key, h in zip(keys, humans):
+            seen.add(key)
+            d2 = (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2
+            if not held:
+                ex, ey = line_of_sight(robot.x, robot.y, h.x, h.y)
+                reach2 = (shape.reach + shape.b2) ** 2
+                levels.append(robot_level(robot.x, robot.y, h.x, h.y, shape)
+                              if d2 < reach2 else -1.0)
+                axes.append((ex, ey))
+                shapes.append(shape)
+                continue
+            enc = self.encounters.get(key)
+            if enc is None:
+                own = shape
+                if lookahead > 0.0:
+                    own = stretched(shape, math.hypot(h.vx - robot.vx, h.vy - robot.vy),
+                                    lookahead)
+                reach2 = (own.reach + own.b2) ** 2
+                if d2 >= reach2:
+                    levels.append(-1.0)
+                    axes.append(None)
+                    shapes.append(own)
+                    continue
+                ex, ey = encounter_axis(self.params.oval.axis, robot, h, goal)
+            else:
+                ex, ey, own = enc.ex, enc.ey, enc.shape
+                reach2 = (own.reach + own.b2) ** 2
+            x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, own.x_t)
+            level = rho(x1, x2, own)
+            if enc is None and level > 0.0 and closing_speed(robot, h) > 0.0:
+                enc = self.encounters[key] = Encounter(ex, ey, own)
+            elif enc is not None and level <= 0.0 and (
+                    d2 >= reach2 or closing_speed(robot, h) <= 0.0):
+                del self.encounters[key]
+                enc = None
+            # no held oval, no field: a receding human's candidate level is capped at 0
+            levels.append(level if enc is not None else min(level, 0.0))
+            axes.append((ex, ey) if enc is not None else None)
+            shapes.append(own)
+        for key in [k for k in self.encounters if k not in seen]:
+            del self.encounters[key]
+        return levels, axes, shapes
+
+    def _attend(self, robot, humans, keys, inside):
+        """Index of the attended human (SPEC 3 step 1, or the most urgent in view), or -1."""
+        c = self.params.controller
+        if c.attend == 'in_oval':
+            attended = closest_in_view(robot, humans, c.fov_half_angle, inside)
+        else:
+            r2 = c.attention_range ** 2
+            near = [i for i, h in enumerate(humans)
+                    if (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2 < r2
+                    and abs(bearing(robot, h)) < c.fov_half_angle]
+            attended = min(near, key=lambda i: urgency(robot, humans[i]), default=-1)
+            if self._attended_id in keys:
+                held = keys.index(self._attended_id)
+                if held in inside or held in near:
+                    # keep the opinion about the human it is passing: no mid-pass switch
+                    attended = held
+        if attended < 0 and c.hold_in_oval and self._attended_id in keys:
+            held = keys.index(self._attended_id)
+            if held in inside:
+                attended = held
+        return attended
+
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         c = self.params.controller
         shape = self.shape()
-        reach2 = shape.reach ** 2
-        levels = []
-        inside = []
-        for i, h in enumerate(humans):
-            dx, dy = h.x - robot.x, h.y - robot.y
-            if dx * dx + dy * dy >= reach2:
-                levels.append(-1.0)
-                continue
-            level = robot_level(robot.x, robot.y, h.x, h.y, shape)
-            levels.append(level)
-            if level > 0.0:
-                inside.append(i)
-        attended = closest_in_view(robot, humans, c.fov_half_angle, inside)
-        if attended < 0 and c.hold_in_oval and self._attended_id is not None:
-            keys = list(range(len(humans))) if ids is None else list(ids)
-            if self._attended_id in keys and keys.index(self._attended_id) in inside:
-                attended = keys.index(self._attended_id)
-        self._attended_id = None if attended < 0 else (attended if ids is None else ids[attended])
+        keys = list(range(len(humans))) if ids is None else list(ids)
+        measured = humans
+        humans = self._filtered(humans, keys, dt)
+        levels, axes, shapes = self._levels(robot, humans, goal, keys, shape)
+        inside = [i for i, level in enumerate(levels) if level > 0.0]
+        attended = self._attend(robot, humans, keys, inside)
+        if c.vortex_while_closing:
+            inside = [i for i in inside if closing_speed(robot, humans[i]) > 0.0]
+        self._attended_id = None if attended < 0 else keys[attended]
         if attended < 0:
             self.opinion.reset()
         else:
             social = 0.0
             if opinions is not None and opinions[attended] is not None:
                 social = self.params.opinion.gamma_c * opinions[attended]
-            self.opinion.update(robot, humans[attended], dt, social)
+            self.opinion.update(robot, measured[attended], dt, social)
         z, u = self.opinion.z, self.opinion.u
-        gamma = rotation_sense(z) if attended >= 0 else 0
         k_rep = c.k_0 + c.k_u * u
-        fx, fy = goal_attraction(robot, goal, c.k_att)
         sense = rotation_sense(z)
+        rx, ry = 0.0, 0.0
+        cx, cy = 0.0, 0.0
         for i in inside:
+            gamma = sense
+            enc = self.encounters.get(keys[i]) if self.params.oval.frame == 'held' else None
+            if enc is not None and c.hold_sense:
+                if enc.gamma is None and abs(z) >= c.z_commit:
+                    enc.gamma = sense
+                if enc.gamma is not None:
+                    gamma = enc.gamma
+                else:
+                    # not committed yet: the circulation grows with the opinion, so a
+                    # hesitating robot does not swerve on the sign of a tiny z
+                    # (a quarter of it at least: z = 0 exactly, head-on with no cue, still
+                    # breaks the tie to the left, the paper's gamma = -1 for z >= 0)
+                    gamma = sense * max(abs(z) / c.z_commit, 0.25)
+            ex, ey = axes[i]
             h = humans[i]
-            rx, ry, _ = vortex_field(robot.x, robot.y, robot.x, robot.y, h.x, h.y, sense, k_rep,
-                                     shape)
-            fx += rx
-            fy += ry
-        heading = math.atan2(fy, fx)
-        internals = Internals(z=z, u=u, gamma=gamma, attended=attended, rho=tuple(levels),
-                              k_rep=k_rep, heading_desired=heading)
+            fx, fy, _ = vortex_field_along(robot.x, robot.y, h.x, h.y, ex, ey, gamma, k_rep,
+                                           shapes[i])
+            rx += fx
+            ry += fy
+            cx_i, cy_i = toward_robot_part(h, robot)
+            share = min(1.0, math.hypot(fx, fy) / c.k_att)
+            cx += share * cx_i
+            cy += share * cy_i
+        rx, ry = bounded(rx, ry, c.vortex_bound * c.k_att)
+        ax, ay = goal_attraction(robot, goal, c.k_att)
+        heading = math.atan2(ay + ry, ax + rx)
+        speed_cap = math.inf
+        if c.velocity_compensation > 0.0 and (cx or cy):
+            heading, speed_cap = compensated(heading, c.v_max, c.velocity_compensation * cx,
+                                             c.velocity_compensation * cy, ax, ay)
+        gamma_out = 0
+        if attended >= 0:
+            enc = self.encounters.get(keys[attended])
+            gamma_out = enc.gamma if enc is not None and enc.gamma is not None else sense
+        internals = Internals(z=z, u=u, gamma=gamma_out, attended=attended, rho=tuple(levels),
+                              k_rep=k_rep, heading_desired=heading,
+                              axes=tuple(math.nan if a is None else math.atan2(a[1], a[0])
+                                         for a in axes))
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
-        return self._drive(robot, goal, c.k_theta * err, err, humans), internals
+        return (self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap),
+                internals)
 
 
 def make_controller(params=None):

@@ -1,8 +1,11 @@
 """
 Oval limit cycle and vortex field around one human (SPEC 2, after Boldrer et al. 2020).
 
-Oval frame: e = (p_r - p_i)/|p_r - p_i|, centre c = p_i + x_t e, axis x1 along e, x2 = e turned
-+90 deg; a point maps to x = R^T (p - c), so the human sits at (x1, x2) = (-x_t, 0).
+Oval frame: a unit axis e (world frame), centre c = p_i + x_t e, axis x1 along e, x2 = e turned
++90 deg; a point maps to x = R^T (p - c), so the human sits at (x1, x2) = (-x_t, 0) and the
+narrow tip points along e. The paper re-orients e = (p_r - p_i)/|p_r - p_i| every step
+(`to_oval_frame`, `vortex_field`); the default controller holds an axis chosen when the robot
+enters the oval (`to_frame`, `vortex_field_along`, and `encounter_axis` for the choices).
 
     rho(x) = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1)      > 0 inside, 0 on the limit cycle
 
@@ -43,27 +46,62 @@ class OvalShape:
         """
         Farthest distance [m] from the human to the limit cycle (along the axis, to the tip).
 
-        The robot is always on the axis of its re-oriented oval, so rho > 0 exactly when the
-        human-robot distance is below x_t + b1.
+        In the per-step frame the robot is on the axis, so rho > 0 exactly when the human-robot
+        distance is below x_t + b1; in any frame no point farther than this is inside.
         """
         return self.x_t + self.b1
 
 
-def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
-    """
-    Coordinates (x1, x2) [m] of point p in the oval frame of this human-robot pair.
+def to_frame(px, py, human_x, human_y, ex, ey, x_t):
+    """Coordinates (x1, x2) [m] of point p in the oval frame with unit axis (ex, ey)."""
+    dx, dy = px - human_x - x_t * ex, py - human_y - x_t * ey
+    return ex * dx + ey * dy, -ey * dx + ex * dy
 
-    Also returns the frame's unit axis (cos, sin) = e. Degenerate (robot on the human):
-    the axis defaults to +x.
-    """
+
+def line_of_sight(robot_x, robot_y, human_x, human_y):
+    """Return the unit human->robot vector (ex, ey); +x when the robot stands on the human."""
     ex, ey = robot_x - human_x, robot_y - human_y
     dist = math.hypot(ex, ey)
     if dist < 1e-9:
-        ex, ey = 1.0, 0.0
-    else:
-        ex, ey = ex / dist, ey / dist
-    dx, dy = px - human_x - x_t * ex, py - human_y - x_t * ey
-    return ex * dx + ey * dy, -ey * dx + ex * dy, ex, ey
+        return 1.0, 0.0
+    return ex / dist, ey / dist
+
+
+def encounter_axis(mode, robot, human, goal, min_speed=0.05):
+    """
+    Unit axis e (world frame) of an oval frame about to be held, by `mode`.
+
+    'line_of_sight': e = (p_r - p_i)/|p_r - p_i| (the paper's axis, frozen);
+    'path': e = -(p_g - p_r)/|p_g - p_r|, back along the robot's path (Boldrer's code orients
+    the oval along the planned path near the obstacle);
+    'relative_velocity': e = (v_i - v_r)/|v_i - v_r|, the direction from which the robot comes in
+    the human's moving frame, so the oval stretches along the predicted relative track (falls
+    back to the line of sight when |v_i - v_r| < min_speed [m/s]).
+    robot, human: BodyState [m, m/s]; goal (x, y) [m].
+    """
+    if mode == 'path':
+        gx, gy = goal[0] - robot.x, goal[1] - robot.y
+        d = math.hypot(gx, gy)
+        if d > 1e-9:
+            return -gx / d, -gy / d
+    elif mode == 'relative_velocity':
+        rx, ry = human.vx - robot.vx, human.vy - robot.vy
+        s = math.hypot(rx, ry)
+        if s >= min_speed:
+            return rx / s, ry / s
+    return line_of_sight(robot.x, robot.y, human.x, human.y)
+
+
+def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
+    """
+    Coordinates (x1, x2) [m] of point p in the per-step (paper) frame of this human-robot pair.
+
+    Also returns the frame's unit axis (cos, sin) = e = (p_r - p_i)/|p_r - p_i|. Degenerate
+    (robot on the human): the axis defaults to +x.
+    """
+    ex, ey = line_of_sight(robot_x, robot_y, human_x, human_y)
+    x1, x2 = to_frame(px, py, human_x, human_y, ex, ey, x_t)
+    return x1, x2, ex, ey
 
 
 def rho(x1, x2, shape):
@@ -132,21 +170,27 @@ def field_in_frame(x1, x2, gamma, k_rep, shape):
     return scale * f1, scale * f2, level
 
 
-def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
+def vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape):
     """
-    Vortex field (Fx, Fy) in the world frame at point p, and rho there.
+    Vortex field (Fx, Fy) in the world frame at point p for the oval with unit axis (ex, ey).
 
-    The oval is oriented along the human->robot axis; the field is rotated back to the world
-    with R (which the authors' code forgot). gamma = -1 makes the robot circle the human
-    clockwise seen from above, i.e. move to its own left when approaching (z >= 0).
+    The field is computed in the oval frame and rotated back to the world with R = [e, e_perp]
+    (which the authors' code forgot); also returns rho at p. gamma = -1 makes the robot circle
+    the human clockwise seen from above, i.e. move to its own left when approaching (z >= 0).
     """
-    x1, x2, ex, ey = to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, shape.x_t)
+    x1, x2 = to_frame(px, py, human_x, human_y, ex, ey, shape.x_t)
     f1, f2, level = field_in_frame(x1, x2, gamma, k_rep, shape)
     return ex * f1 - ey * f2, ey * f1 + ex * f2, level
 
 
+def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
+    """Vortex field (Fx, Fy) and rho at p with the paper's per-step human->robot axis."""
+    ex, ey = line_of_sight(robot_x, robot_y, human_x, human_y)
+    return vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape)
+
+
 def robot_level(robot_x, robot_y, human_x, human_y, shape):
-    """Return rho of the robot in this human's oval (robot on the axis: x1 = chi - x_t, x2 = 0)."""
+    """Return rho of the robot in the per-step oval (robot on its axis: x1 = chi - x_t, x2 = 0)."""
     chi = math.hypot(robot_x - human_x, robot_y - human_y)
     return 1.0 - ((chi - shape.x_t) / shape.b1) ** 2
 

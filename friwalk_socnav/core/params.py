@@ -105,23 +105,37 @@ class OpinionParams(_Validated):
 class OvalParams(_Validated):
     """Oval limit cycle and vortex field around each human (SPEC 2, Boldrer et al. 2020)."""
 
-    b1: float = _p(2.5, 'major semi-axis b1 of the oval, along the human-robot axis', 'm',
+    b1: float = _p(3.5, 'major semi-axis b1 of the oval, along its axis (the paper: 2.5)', 'm',
                    0.0, low_open=True)
     epsilon: float = _p(0.5, 'axis ratio epsilon = b2 / b1', '-', 0.0, low_open=True)
     nu: float = _p(0.5, 'oval deformation nu (0: ellipse; > 0: wide end at the human)', '1/m',
                    0.0)
-    alpha1: float = _p(0.5, 'feedback gain alpha1 along the major axis', '-', 0.0)
+    alpha1: float = _p(0.3, 'feedback gain alpha1 along the major axis (the paper: 0.5)', '-',
+                       0.0)
     alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
-    x_t: float = _p(1.25, "shift x_t of the oval's centre from the human toward the robot "
-                    '(0.5 b1, chosen by the sweep in the README; the authors use 0.75 b1)', 'm',
+    x_t: float = _p(1.75, "shift x_t of the oval's centre from the human along the axis, toward "
+                    "the robot's side (0.5 b1, chosen on the frontier, see the README; the "
+                    "authors' code uses 0.75 b1)", 'm',
                     0.0)
     scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
                       "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
                       choices=('boldrer', 'unscaled'))
     size_from_attention: bool = _p(False, 'two-agent mode: b1 = b1_min + (b1_max - b1_min) '
                                    'u / u_max (x_t and b2 scale with it)')
-    b1_min: float = _p(1.5, 'two-agent mode: b1 at zero attention', 'm', 0.0, low_open=True)
-    b1_max: float = _p(2.5, 'two-agent mode: b1 at full attention', 'm', 0.0, low_open=True)
+    b1_min: float = _p(2.1, 'two-agent mode: b1 at zero attention', 'm', 0.0, low_open=True)
+    b1_max: float = _p(3.5, 'two-agent mode: b1 at full attention', 'm', 0.0, low_open=True)
+    frame: str = _p('held', "'held': the oval's axis and rotation sense are fixed when the robot "
+                    "enters the oval and kept for the encounter (Boldrer's code); 'per_step': "
+                    "re-oriented along the human-robot line every step (the paper's text)", '',
+                    choices=('held', 'per_step'))
+    lookahead_time: float = _p(4.5, 'a held oval is lengthened (b1 and x_t alike, b2 kept) '
+                               'until its tip lies this much relative motion ahead of the '
+                               'human, x_t + b1 >= T |v_i - v_r|, so a fast encounter starts '
+                               'early (0: the fixed size)', 's', 0.0)
+    axis: str = _p('relative_velocity', "held axis chosen at entry: 'relative_velocity' (the "
+                   "robot's approach direction seen from the moving human), 'path' (back along "
+                   "the robot's path to its goal) or 'line_of_sight' (human to robot)", '',
+                   choices=('relative_velocity', 'path', 'line_of_sight'))
 
     def _check(self):
         if self.x_t >= self.b1:
@@ -139,13 +153,18 @@ class OvalParams(_Validated):
 class ControllerParams(_Validated):
     """Gains and limits of the combined controller (SPEC 3) and of the FriWalk."""
 
+    preset: str = _p('default', "starting point of the other values: 'default' (this package's "
+                     "tuned method) or 'paper' (the paper's reading: oval re-oriented along the "
+                     'human-robot line every step, repulsion k_u u, no bound, no velocity '
+                     "compensation); values given beside it override it", '',
+                     choices=('default', 'paper'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
                      choices=('proposed', 'opinion', 'ovals'))
     k_att: float = _p(0.75, 'attraction gain k_att (constant pull of the cone potential)', '-',
                       0.0, low_open=True)
     k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
-    k_0: float = _p(0.5, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
+    k_0: float = _p(8.0, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
     k_rep_ovals: float = _p(3.0, 'ovals-only baseline: constant repulsion gain k_rep (about half '
                             'the proposed peak k_0 + k_u u_max, always on)', '-', 0.0)
     k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
@@ -158,8 +177,34 @@ class ControllerParams(_Validated):
     k_r: float = _p(1.5, 'opinion-only baseline: heading gain k_r', '1/s', 0.0, low_open=True)
     beta_r: float = _p(math.pi / 4, 'opinion-only baseline: deviation angle beta_r', 'rad',
                        0.0, math.pi / 2)
-    attention_range: float = _p(8.0, 'opinion-only baseline: farthest human it attends', 'm',
+    attention_range: float = _p(8.0, 'farthest human attended by the opinion-only baseline, and '
+                                "by the proposed method with attend: 'in_view'", 'm',
                                 0.0, low_open=True)
+    attend: str = _p('in_view', "which human the opinion is about: 'in_view' (the most urgent "
+                     'human in the field of view within attention_range, so the side is chosen '
+                     "before the robot enters the oval) or 'in_oval' (the closest in view whose "
+                     "oval holds the robot, the paper's Algorithm 1)", '',
+                     choices=('in_view', 'in_oval'))
+    vortex_bound: float = _p(0.99, 'bound on the summed vortex fields |sum F_rep| <= '
+                             'vortex_bound k_att, so the desired heading never points away from '
+                             "the goal (Boldrer's code clips at 0.99 k_a; 0 disables: the paper)",
+                             '-', 0.0, 1.0, high_open=True)
+    hold_sense: bool = _p(True, 'keep the rotation sense of each held oval once the opinion has '
+                          'committed (|z| >= z_commit) for the rest of the encounter')
+    vortex_while_closing: bool = _p(True, 'a vortex acts only while its human is closing in '
+                                    '(the distance shrinks): once past the closest approach the '
+                                    'robot turns back to its goal instead of circling on')
+    velocity_compensation: float = _p(0.5, "share lambda of a moving human's velocity added to "
+                                      'the desired velocity where its vortex acts: the vortex '
+                                      "then shapes the robot's path relative to the human "
+                                      '(0: the paper, the vortex acts on the heading alone)',
+                                      '-', 0.0, 1.0)
+    velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
+                                    'velocity used for the held axis, the closing test and the '
+                                    'compensation (a swaying gait is not a course change; 0: '
+                                    'raw)', 's', 0.0)
+    z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
+                         0.0)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
     v_min: float = _p(0.1, 'least forward speed while not at the goal (the front-steered '
                       'walker turns only while it moves)', 'm/s', 0.0)
@@ -204,7 +249,18 @@ class Params:
         return out
 
     def with_values(self, values):
-        """Return a validated copy with the given flat {name: value}; unknown names raise."""
+        """
+        Return a validated copy with the given flat {name: value}; unknown names raise.
+
+        A `preset` among the values is applied first (PRESETS), the other values over it.
+        """
+        preset = values.get('preset')
+        if preset is not None and preset in PRESETS:
+            rest = {k: v for k, v in values.items() if k != 'preset'}
+            return self._with({**PRESETS[preset], 'preset': preset})._with(rest)
+        return self._with(values)
+
+    def _with(self, values):
         groups = {g: {} for g in self.GROUPS}
         index = parameter_index()
         for name, value in values.items():
@@ -213,6 +269,22 @@ class Params:
             group, f = index[name]
             groups[group][name] = _coerce(f, name, value)
         return Params(**{g: replace(getattr(self, g), **groups[g]) for g in self.GROUPS})
+
+
+# The paper's reading of the method (its text and Algorithm 1, SPEC 2-3), for reproduction:
+# the oval re-oriented along the human-robot line every step, the sense following z every step,
+# the repulsion proportional to attention with no floor and no bound, the opinion only about a
+# human whose oval holds the robot, the human's velocity unused; x_t = 0.75 b1 as in the
+# authors' code. The walker physics (front steering) and hold_in_oval stay as configured.
+PRESETS = {
+    'default': {},
+    'paper': {
+        'frame': 'per_step', 'attend': 'in_oval', 'vortex_bound': 0.0, 'hold_sense': False,
+        'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
+        'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
+        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5,
+    },
+}
 
 
 def _coerce(f, name, value):

@@ -52,7 +52,9 @@ class Internals(NamedTuple):
     attended: index of the attended human in the input list, -1 when none;
     rho: oval level rho_i of the robot for each human (> 0 inside the limit cycle);
     k_rep: repulsion gain used [-]; heading_desired: atan2 of the total field [rad];
-    at_goal: robot within the goal tolerance.
+    at_goal: robot within the goal tolerance;
+    axes: per human, the direction [rad] of the oval's axis e (world frame) used this step, NaN
+    where the human has no oval frame (held frames exist only during an encounter).
     """
 
     z: float = 0.0
@@ -63,3 +65,4 @@ class Internals(NamedTuple):
     k_rep: float = 0.0
     heading_desired: float = 0.0
     at_goal: bool = False
+    axes: tuple = ()

@@ -1,0 +1,190 @@
+"""The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
+import math
+
+from friwalk_socnav.core.controller import compensated, ProposedController
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.metrics import summarize
+from friwalk_socnav.core.opinion import wrap
+from friwalk_socnav.core.oval import encounter_axis, OvalShape, to_frame
+from friwalk_socnav.core.params import Params, PRESETS
+from friwalk_socnav.core.scenarios import paper_scenarios, random_scenarios
+from friwalk_socnav.core.simulation import simulate, with_method
+from friwalk_socnav.core.types import BodyState
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+LAB = ('head_on_straight', 'head_on_drift_right', 'head_on_drift_left', 'head_on_cooperative',
+       'crossing', 'indecisive')
+PAPER = Params().with_values({'preset': 'paper'})
+
+
+def longest_backing(run, threshold=0.02):
+    """Longest stretch [s] during which the distance to the goal grows faster than threshold."""
+    d = np.hypot(*(run.robot[:, :2] - np.asarray(run.scenario.goal)).T)
+    dt = run.t[1] - run.t[0]
+    longest = current = 0.0
+    for rate in np.diff(d) / dt:
+        current = current + dt if rate > threshold else 0.0
+        longest = max(longest, current)
+    return longest
+
+
+@pytest.mark.parametrize('name', LAB)
+def test_no_backing_off_in_the_papers_scenarios(name):
+    run = simulate(paper_scenarios()[name], Params(), limits=FRIWALK_LIMITS)
+    assert run.metrics['success']
+    assert longest_backing(run) <= 0.2
+
+
+@pytest.mark.parametrize('name', LAB)
+def test_paper_preset_backs_off_where_the_default_does_not(name):
+    # the reason for the redesign, kept visible: the per-step oval pushes the walker back
+    run = simulate(paper_scenarios()[name], PAPER, limits=FRIWALK_LIMITS)
+    assert longest_backing(run) > 0.2
+
+
+def encounter_log(scenario, params=None):
+    """Step the controller along a run and log each held encounter's (axis, gamma) per step."""
+    params = params or Params()
+    run = simulate(scenario, params, limits=FRIWALK_LIMITS)
+    c = ProposedController(params)
+    log = []
+    for k in range(len(run.t)):
+        robot = BodyState(run.robot[k, 0], run.robot[k, 1], run.robot[k, 2],
+                          run.robot[k, 3] * math.cos(run.robot[k, 2]),
+                          run.robot[k, 3] * math.sin(run.robot[k, 2]))
+        humans = []
+        for j in range(run.humans.shape[1]):
+            nxt = run.humans[min(k + 1, len(run.t) - 1), j]
+            cur = run.humans[k, j]
+            dt = run.t[1] - run.t[0]
+            humans.append(BodyState(cur[0], cur[1], cur[2], (nxt[0] - cur[0]) / dt,
+                                    (nxt[1] - cur[1]) / dt))
+        c.step(robot, humans, scenario.goal, run.t[1] - run.t[0])
+        log.append({key: (e.ex, e.ey, e.gamma) for key, e in c.encounters.items()})
+    return log
+
+
+@pytest.mark.parametrize('name', ('indecisive', 'head_on_straight', 'crossing'))
+def test_held_frame_and_sense_do_not_flip_mid_encounter(name):
+    log = encounter_log(paper_scenarios()[name])
+    held = [entry[0] for entry in log if 0 in entry]
+    assert held, 'the robot never entered the oval'
+    ex, ey, gamma = held[0]
+    assert gamma in (-1, 1)
+    for axis_x, axis_y, g in held:
+        assert (axis_x, axis_y) == (ex, ey) and g == gamma
+
+
+def test_sense_follows_the_opinion_human_drifting_to_the_robots_right():
+    # z > 0 (the human drifts toward the robot's right): the robot passes moving to its left
+    for name, side in (('head_on_drift_right', 1.0), ('head_on_drift_left', -1.0)):
+        run = simulate(paper_scenarios()[name], Params(), limits=FRIWALK_LIMITS)
+        committed = run.z[np.abs(run.z) > 0.05]
+        assert np.sign(committed[0]) == side
+        passing = np.argmin(np.hypot(*(run.robot[:, :2] - run.humans[:, 0, :2]).T))
+        assert side * run.robot[passing, 1] > 0.3
+
+
+@settings(max_examples=300, deadline=None)
+@given(hx=st.floats(-4.0, 6.0), hy=st.floats(-4.0, 4.0), hvx=st.floats(-1.5, 1.5),
+       hvy=st.floats(-1.5, 1.5), yaw=st.floats(-math.pi, math.pi), steps=st.integers(1, 30),
+       n=st.integers(1, 4), compensation=st.sampled_from((0.0, 0.5, 1.0)))
+def test_vortex_never_turns_the_desired_heading_away_from_the_goal(hx, hy, hvx, hvy, yaw,
+                                                                     steps, n, compensation):
+    c = ProposedController(Params().with_values({'velocity_compensation': compensation}))
+    goal = (8.0, 0.0)
+    robot = BodyState(0.0, 0.0, yaw, 0.5 * math.cos(yaw), 0.5 * math.sin(yaw))
+    humans = [BodyState(hx + 0.7 * k, hy - 0.5 * k, math.atan2(hvy, hvx), hvx, hvy)
+              for k in range(n)]
+    for _ in range(steps):
+        cmd, internals = c.step(robot, humans, goal, 0.05)
+    off_goal = abs(wrap(internals.heading_desired - math.atan2(goal[1], goal[0])))
+    if compensation == 0.0:
+        # |sum F_rep| <= bound k_att < k_att: the heading stays within asin(bound) of the goal
+        assert off_goal <= math.asin(c.params.controller.vortex_bound) + 1e-9
+    else:
+        # the humans' velocity added on top never has the robot head back
+        assert off_goal <= math.pi / 2 + 1e-9
+    assert math.isfinite(cmd.v) and math.isfinite(cmd.omega) and cmd.v >= 0.0
+
+
+@given(heading=st.floats(-1.5, 1.5), hvx=st.floats(-1.5, 1.5), hvy=st.floats(-1.5, 1.5))
+def test_compensated_velocity_never_points_back_and_ignores_oncoming_speed(heading, hvx, hvy):
+    h, v = compensated(heading, 0.5, hvx, hvy, 1.0, 0.0)
+    assert 0.0 <= v <= 0.5
+    if v > 1e-6:
+        assert math.cos(h) >= -1e-9
+    # an oncoming human (walking against the goal direction) changes nothing
+    assert compensated(0.3, 0.5, -abs(hvx), 0.0, 1.0, 0.0) == pytest.approx((0.3, 0.5))
+
+
+def test_encounter_axis_choices():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    human = BodyState(3.0, 1.0, math.pi, -0.5, 0.0)
+    assert encounter_axis('path', robot, human, (5.0, 0.0)) == pytest.approx((-1.0, 0.0))
+    los = encounter_axis('line_of_sight', robot, human, (5.0, 0.0))
+    assert los == pytest.approx((-3.0 / math.sqrt(10.0), -1.0 / math.sqrt(10.0)))
+    # seen from the human, the robot comes along -x at 1 m/s: the tip points along -x
+    assert encounter_axis('relative_velocity', robot, human, (5.0, 0.0)) == \
+        pytest.approx((-1.0, 0.0))
+    # nobody moving: falls back to the line of sight
+    still = BodyState(3.0, 1.0, math.pi)
+    assert encounter_axis('relative_velocity', BodyState(0.0, 0.0, 0.0), still, (5.0, 0.0)) \
+        == pytest.approx(los)
+
+
+def test_human_passing_well_to_the_side_does_not_trigger_an_oval():
+    # relative-velocity axis: a human whose track misses the robot by 3 m is no encounter
+    c = ProposedController()
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    human = BodyState(4.0, 3.0, math.pi, -0.8, 0.0)
+    cmd, internals = c.step(robot, [human], (10.0, 0.0), 0.02)
+    assert not c.encounters and internals.rho[0] <= 0.0
+    assert cmd.omega == pytest.approx(0.0)
+
+
+def test_held_frame_translates_with_the_human():
+    c = ProposedController()
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    human = BodyState(3.0, 0.0, math.pi, -0.5, 0.0)
+    c.step(robot, [human], (10.0, 0.0), 0.02)
+    e = c.encounters[0]
+    shape = OvalShape.from_params(c.params.oval)
+    x1, x2 = to_frame(human.x, human.y, human.x, human.y, e.ex, e.ey, shape.x_t)
+    assert (x1, x2) == pytest.approx((-shape.x_t, 0.0))
+    moved = human._replace(y=0.4)       # the human steps sideways: the axis keeps its direction
+    c.step(robot, [moved], (10.0, 0.0), 0.02)
+    assert (c.encounters[0].ex, c.encounters[0].ey) == (e.ex, e.ey)
+
+
+def test_paper_preset_reorients_the_oval_along_the_human_robot_line_every_step():
+    c = ProposedController(PAPER)
+    robot = BodyState(0.0, 0.0, 0.0)
+    for y in (0.0, 0.5, -0.7):
+        human = BodyState(2.5, y, math.pi)
+        _, internals = c.step(robot, [human], (10.0, 0.0), 0.02)
+        assert wrap(internals.axes[0] - math.atan2(-y, -2.5)) == pytest.approx(0.0)
+    assert not c.encounters
+
+
+def test_paper_preset_values():
+    assert PAPER.oval.frame == 'per_step' and PAPER.controller.vortex_bound == 0.0
+    assert PAPER.controller.k_0 == 0.0 and PAPER.oval.x_t == pytest.approx(0.75 * PAPER.oval.b1)
+    assert set(PRESETS['paper']) <= set(PAPER.flat())
+    # values given beside the preset override it
+    assert Params().with_values({'preset': 'paper', 'k_u': 3.0}).controller.k_u == 3.0
+
+
+def test_paper_preset_keeps_the_table_one_ordering():
+    scenarios = random_scenarios(20, 3)
+    means = {}
+    for method in ('opinion', 'ovals', 'proposed'):
+        runs = [simulate(s, with_method(PAPER, method), limits=FRIWALK_LIMITS).metrics
+                for s in scenarios]
+        means[method] = summarize(runs)
+    path = {m: s['path_increase_pct_mean'] for m, s in means.items()}
+    dist = {m: s['min_distance_mean'] for m, s in means.items()}
+    assert path['opinion'] < path['proposed'] < path['ovals']
+    assert dist['opinion'] < dist['proposed'] < dist['ovals']
