@@ -91,8 +91,8 @@ def test_sense_follows_the_opinion_human_drifting_to_the_robots_right():
 @given(hx=st.floats(-4.0, 6.0), hy=st.floats(-4.0, 4.0), hvx=st.floats(-1.5, 1.5),
        hvy=st.floats(-1.5, 1.5), yaw=st.floats(-math.pi, math.pi), steps=st.integers(1, 30),
        n=st.integers(1, 4), compensation=st.sampled_from((0.0, 0.5, 1.0)))
-def test_vortex_never_turns_the_desired_heading_away_from_the_goal(hx, hy, hvx, hvy, yaw,
-                                                                     steps, n, compensation):
+def test_vortex_never_turns_the_desired_heading_away_from_the_goal(
+        hx, hy, hvx, hvy, yaw, steps, n, compensation):
     c = ProposedController(Params().with_values({'velocity_compensation': compensation}))
     goal = (8.0, 0.0)
     robot = BodyState(0.0, 0.0, yaw, 0.5 * math.cos(yaw), 0.5 * math.sin(yaw))

@@ -69,7 +69,7 @@ def line_of_sight(robot_x, robot_y, human_x, human_y):
 
 def encounter_axis(mode, robot, human, goal, min_speed=0.05):
     """
-    Unit axis e (world frame) of an oval frame about to be held, by `mode`.
+    Return the unit axis e (world frame) of an oval frame about to be held, by `mode`.
 
     'line_of_sight': e = (p_r - p_i)/|p_r - p_i| (the paper's axis, frozen);
     'path': e = -(p_g - p_r)/|p_g - p_r|, back along the robot's path (Boldrer's code orients

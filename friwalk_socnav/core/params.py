@@ -156,7 +156,7 @@ class ControllerParams(_Validated):
     preset: str = _p('default', "starting point of the other values: 'default' (this package's "
                      "tuned method) or 'paper' (the paper's reading: oval re-oriented along the "
                      'human-robot line every step, repulsion k_u u, no bound, no velocity '
-                     "compensation); values given beside it override it", '',
+                     'compensation); values given beside it override it', '',
                      choices=('default', 'paper'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
