@@ -399,6 +399,8 @@ class ProposedController(ControllerBase):
                                            shapes[i])
             rx += fx
             ry += fy
+            if c.compensate_in_view and abs(bearing(robot, h)) >= c.fov_half_angle:
+                continue
             cx_i, cy_i = toward_robot_part(h, robot)
             share = min(1.0, math.hypot(fx, fy) / c.k_att)
             cx += share * cx_i

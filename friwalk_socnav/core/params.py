@@ -203,6 +203,10 @@ class ControllerParams(_Validated):
                                     'velocity used for the held axis, the closing test and the '
                                     'compensation (a swaying gait is not a course change; 0: '
                                     'raw)', 's', 0.0)
+    compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of '
+                                  'view (a human coming from behind or beside is avoided, not '
+                                  'followed; 19 against 16 of 50 zara01 windows, but 10.8 % '
+                                  'head-on in the lab)')
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
