@@ -2,16 +2,17 @@
 Read rosbag2 bags (MCAP or SQLite3 directories, metadata v4-v9, or a bare .mcap file).
 
 Everything that can go wrong with a bag file ends in `BagError` (a ValueError) with a message
-naming the bag and what is wrong with it: missing, not a bag, truncated, corrupt. Topic names
-are matched with or without their leading slash (some recorders drop it).
+naming the bag and what is wrong with it: missing, not a bag, truncated, corrupt, a CRC that
+fails, metadata.yaml that is malformed or whose message counts are not those of the storage
+(bagio.validate). Topic names are matched with or without their leading slash (some
+recorders drop it).
 """
 from pathlib import Path
 import struct
 
 from rosbags.rosbag2 import Reader
-from rosbags.rosbag2.errors import ReaderError
 
-from . import mcapscan, messages
+from . import mcapscan, messages, validate
 
 
 class BagError(ValueError):
@@ -35,29 +36,32 @@ def _bag_path(path):
     return path
 
 
-def _metadata(path):
-    """Storage id and file paths of a rosbag2 directory, from metadata.yaml (v1-v9)."""
-    import yaml
-    meta = path / 'metadata.yaml'
+def _decompressed(path):
+    """
+    Bytes of a zstd-compressed storage file (rosbag2 compression_mode 'file'), checked whole.
+
+    Raises mcapscan.McapError when the zstd stream is corrupt or ends early (a truncated
+    file), mcapscan.Unsupported without the zstandard module.
+    """
     try:
-        doc = yaml.load(meta.read_text(encoding='utf-8'), Loader=getattr(
-            yaml, 'CSafeLoader', yaml.SafeLoader))
-        info = doc['rosbag2_bagfile_information']
-        version = int(info['version'])
-        storage = str(info['storage_identifier'])
-        files = [path / Path(f).name for f in info['relative_file_paths']]
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
-        raise BagError(f'bag {path}: metadata.yaml is not valid rosbag2 metadata '
-                       f'({_short(exc)})') from None
-    if not 1 <= version <= 9:
-        raise BagError(f'bag {path}: metadata version {version} is not supported (1-9)')
-    missing = [str(f.name) for f in files if not f.exists()]
-    if missing:
-        raise BagError(f"bag {path}: storage file(s) {', '.join(missing)} listed in "
-                       'metadata.yaml are missing')
-    if info.get('compression_mode') not in (None, '', 'none', 'NONE'):
-        storage = 'compressed'
-    return storage, files
+        import zstandard   # installed with mcap; without it, rosbags reads the bag
+    except ImportError:
+        raise mcapscan.Unsupported('zstd files without the zstandard module') from None
+    data = Path(path).read_bytes()
+    parts = []
+    try:
+        while True:
+            frame = zstandard.ZstdDecompressor().decompressobj()
+            parts.append(frame.decompress(data))
+            if not frame.eof:
+                raise mcapscan.McapError(f'{Path(path).name} is a truncated zstd stream '
+                                         '(it ends inside a frame)')
+            data = frame.unused_data
+            if not data:
+                return b''.join(parts)
+    except zstandard.ZstdError as exc:
+        raise mcapscan.McapError(f'{Path(path).name} is not a valid zstd stream '
+                                 f'({_short(exc)})') from None
 
 
 class Bag:
@@ -74,26 +78,35 @@ class Bag:
         target = _bag_path(path)
         self._reader = None
         self._scanned = None
-        files = [target] if target.suffix == '.mcap' else None
+        self._declared = None
+        files, packed = ([target], False) if target.suffix == '.mcap' else (None, False)
         if target.is_dir():
-            storage, found = _metadata(target)
-            files = found if storage == 'mcap' else None
+            try:
+                meta = validate.read_metadata(target)
+            except validate.MetadataError as exc:
+                raise BagError(str(exc)) from None
+            self._declared = meta.topics
+            if meta.storage == 'mcap' and meta.compression_mode in ('', 'file'):
+                files, packed = meta.files, meta.compression_mode == 'file'
         if files is not None:
             try:
-                self._scan(files)
+                self._scan(files, packed)
             except mcapscan.Unsupported:
                 self._scanned = None
             except mcapscan.McapError as exc:
                 raise BagError(f'bag {self.path} is truncated or corrupt: {exc}') from None
             except OSError as exc:
                 raise BagError(f'bag {self.path} cannot be read: {exc.strerror}') from None
+            except validate.MetadataError as exc:
+                raise BagError(str(exc)) from None
         if self._scanned is None:
             self._open_rosbags(target)
 
-    def _scan(self, files):
+    def _scan(self, files, packed):
         topics, msgs = {}, []
         for f in files:
-            channels, found = mcapscan.scan(f)
+            channels, found = (mcapscan.scan_buffer(_decompressed(f)) if packed
+                               else mcapscan.scan(f))
             names = {cid: t for cid, (t, _ty) in channels.items()}
             for cid, (topic, msgtype) in channels.items():
                 old = topics.get(topic, (msgtype, 0))
@@ -103,6 +116,10 @@ class Bag:
                 msgs.append((ns, topic, data))
                 ty, n = topics[topic]
                 topics[topic] = (ty, n + 1)
+        if self._declared is not None:
+            counts = {t: n for t, (_ty, n) in topics.items()}
+            counts.update({t: counts.get(t, 0) for t in self._declared})
+            validate.check_counts(self.path, self._declared, counts)
         self.topics = topics
         self._scanned = msgs
 
@@ -110,7 +127,7 @@ class Bag:
         self._reader = Reader(target)
         try:
             self._reader.open()
-        except (ReaderError, OSError, KeyError, ValueError, TypeError, struct.error) as exc:
+        except Exception as exc:  # noqa: B902 - rosbags parses untrusted files: any failure
             raise BagError(f'bag {self.path} cannot be read (missing, truncated or corrupt): '
                            f'{_short(exc)}') from None
         self.topics = {}
@@ -160,11 +177,18 @@ class Bag:
         conns = [c for c in self._reader.connections if c.topic in wanted]
         if not conns:
             return
+        found = {c.topic: 0 for c in conns}
         try:
             for conn, stamp, data in self._reader.messages(connections=conns):
+                found[conn.topic] += 1
                 yield conn.topic, stamp, data
-        except (ReaderError, OSError, KeyError, ValueError, TypeError, struct.error) as exc:
+        except Exception as exc:  # noqa: B902 - rosbags parses untrusted files: any failure
             raise BagError(f'bag {self.path} is truncated or corrupt: {_short(exc)}') from None
+        if self._declared is not None:
+            try:
+                validate.check_counts(self.path, self._declared, found)
+            except validate.MetadataError as exc:
+                raise BagError(str(exc)) from None
 
 
 def _short(exc):
