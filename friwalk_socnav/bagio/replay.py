@@ -214,13 +214,44 @@ def replay(bag_path, options=ReplayOptions()):
         frame = _common_frame(bag, msgs, set(bodies)) if not options.rules.frame_id else \
             options.rules.frame_id
         path = bag.path
-    if not any(topic in bodies for _ns, topic, _p in msgs):
-        raise BagError(f'bag {path} has no message on {", ".join(bodies)}')
+    _require_poses(path, options, robot_topic, bodies, msgs, corrupt)
     if options.goal is None and goal_topic is None:
         raise BagError(f'bag {path} has no {messages.GOAL_TOPIC}: pass --goal X,Y')
     rules = replace(options.rules, frame_id=frame)
-    return _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
-                corrupt, z_topic)
+    result = _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
+                  corrupt, z_topic)
+    _warn_corrupt(result, corrupt)
+    return result
+
+
+def _require_poses(path, options, robot_topic, bodies, msgs, corrupt):
+    """
+    Raise BagError unless the bodies have poses to replay.
+
+    Open loop, and closed loop without --start, need at least one decodable robot pose; any
+    mode needs one pose of some body. msgs: the decoded messages; corrupt: {topic: count of
+    undecodable messages}.
+    """
+    have = {topic for _ns, topic, _p in msgs}
+    if robot_topic is not None and robot_topic not in have and (
+            options.mode == 'open-loop' or options.start is None):
+        why = (f'all {corrupt[robot_topic]} cannot be decoded' if corrupt.get(robot_topic)
+               else 'it is in the bag but holds no message')
+        need = '' if options.mode == 'open-loop' else ' (or pass --start X,Y,YAW)'
+        raise BagError(f"bag {path}: robot topic '{robot_topic}' has no pose to replay "
+                       f'({why}){need}')
+    if not have & set(bodies):
+        listing = ', '.join(bodies) if bodies else 'no PoseStamped body topic'
+        raise BagError(f'bag {path} has no message on {listing}')
+
+
+def _warn_corrupt(result, corrupt):
+    """Add a warning per topic with undecodable messages (counted in metrics 'skipped')."""
+    for topic, count in sorted(corrupt.items()):
+        text = (f"{count} message(s) on '{topic}' cannot be decoded (malformed CDR) and were "
+                'skipped')
+        result.warnings.append(text)
+        result.metrics['warnings'].append(text)
 
 
 def _restamp(s, stamp):
