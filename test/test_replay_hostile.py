@@ -269,3 +269,114 @@ def test_counts_are_checked_on_the_rosbags_path_too(tmp_path, capsys):
     hb.write_metadata(bag, doc)
     line = _refused(capsys, bag, tmp_path / 'out')
     assert 'has 1 messages, the storage holds 0' in line
+
+
+# --- outputs: replaced only on success, never over what replay did not write -----------------
+
+def _replay_ok(bag, out, *extra):
+    assert main([str(bag), '--out', str(out), *extra]) == 0
+    return json.loads((out / 'metrics.json').read_text())
+
+
+def test_a_failed_replay_leaves_no_older_outputs(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    out = tmp_path / 'out'
+    _replay_ok(good, out)
+    (out / 'notes.txt').write_text('mine')
+    assert sorted(p.name for p in out.iterdir()) == [
+        '.replay-outputs.json', 'metrics.json', 'notes.txt', 'replay.png', 'replay_bag']
+    bad = hb.write_bag(tmp_path / 'bad', [m for m in hb.head_on() if m[0] != hb.ROBOT])
+    assert main([str(bad), '--out', str(out)]) == 2
+    assert sorted(p.name for p in out.iterdir()) == ['notes.txt']   # the user's file stays
+    capsys.readouterr()
+
+
+def test_outputs_named_like_replays_but_not_written_by_it_are_never_deleted(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    for name, make in (('replay_bag', 'dir'), ('replay.png', 'dir'), ('metrics.json', 'file'),
+                       ('replay_bag', 'file')):
+        out = tmp_path / f'out_{name}_{make}'
+        out.mkdir()
+        target = out / name
+        if make == 'dir':
+            target.mkdir()
+            (target / 'precious.txt').write_text('keep me')
+        else:
+            target.write_text('keep me')
+        assert main([str(good), '--out', str(out)]) == 2
+        line = capsys.readouterr().err.strip()
+        assert line.count('\n') == 0 and f'{name} exists' in line and 'did not write' in line
+        kept = target / 'precious.txt' if make == 'dir' else target
+        assert kept.read_text() == 'keep me'
+        assert sorted(p.name for p in out.iterdir()) == [name]
+
+
+def test_a_directory_replay_wrote_earlier_is_replaced_but_a_swapped_one_is_not(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    out = tmp_path / 'out'
+    _replay_ok(good, out, '--no-plot')
+    _replay_ok(good, out, '--no-plot')          # its own outputs: replaced
+    shutil.rmtree(out / 'replay_bag')
+    (out / 'replay_bag').write_text('the user put a file here since')
+    assert main([str(good), '--out', str(out), '--no-plot']) == 2
+    assert (out / 'replay_bag').read_text() == 'the user put a file here since'
+    assert not (out / 'metrics.json').exists()   # replay's own metrics.json: removed
+    capsys.readouterr()
+
+
+def test_no_plot_after_a_plot_removes_replays_old_plot_only(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    out = tmp_path / 'out'
+    _replay_ok(good, out)
+    assert (out / 'replay.png').exists()
+    _replay_ok(good, out, '--no-plot')
+    assert not (out / 'replay.png').exists()     # an old plot next to new metrics would lie
+    assert json.loads((out / '.replay-outputs.json').read_text())['outputs'] == [
+        'metrics.json', 'replay_bag']
+
+
+def test_a_hostile_marker_cannot_make_replay_delete_other_paths(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    out = tmp_path / 'out'
+    out.mkdir()
+    victim = tmp_path / 'victim'
+    victim.mkdir()
+    (victim / 'data').write_text('keep me')
+    (out / '.replay-outputs.json').write_text(json.dumps(
+        {'written_by': 'friwalk_socnav replay', 'outputs': ['../victim', str(victim)]}))
+    bad = hb.write_bag(tmp_path / 'bad', [m for m in hb.head_on() if m[0] != hb.ROBOT])
+    assert main([str(bad), '--out', str(out)]) == 2
+    assert (victim / 'data').read_text() == 'keep me'
+    (out / 'link').symlink_to(victim)
+    (out / 'replay_bag').symlink_to(victim)
+    (out / '.replay-outputs.json').write_text(json.dumps(
+        {'written_by': 'friwalk_socnav replay', 'outputs': ['replay_bag']}))
+    assert main([str(good), '--out', str(out)]) == 2          # a symlink is never replay's
+    assert 'replay_bag exists' in capsys.readouterr().err
+    assert (victim / 'data').read_text() == 'keep me'
+
+
+def test_out_that_is_a_file_is_refused(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    (tmp_path / 'out').write_text('x')
+    assert main([str(good), '--out', str(tmp_path / 'out')]) == 2
+    assert 'is not a directory' in capsys.readouterr().err
+    assert (tmp_path / 'out').read_text() == 'x'
+
+
+def test_a_writer_failing_half_way_leaves_the_directory_as_it_was(tmp_path):
+    from friwalk_socnav.bagio import outputs
+    out = tmp_path / 'out'
+    outputs.publish(out, [('replay.png', lambda p: p.write_text('old plot')),
+                          ('metrics.json', lambda p: p.write_text('old'))])
+    before = sorted(p.name for p in out.iterdir())
+
+    def broken(path):
+        path.write_text('half')
+        raise OSError('disk full')
+    with pytest.raises(OSError, match='disk full'):
+        outputs.publish(out, [('replay.png', lambda p: p.write_text('new plot')),
+                              ('metrics.json', broken)])
+    assert sorted(p.name for p in out.iterdir()) == before
+    assert (out / 'metrics.json').read_text() == 'old'
+    assert (out / 'replay.png').read_text() == 'old plot'

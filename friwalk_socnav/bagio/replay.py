@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from . import messages
+from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
 from ..core.controller import make_controller
 from ..core.kinematics import KinematicLimits, unicycle_step
@@ -505,9 +505,9 @@ def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_ski
 
 # --- outputs ----------------------------------------------------------------------------------
 
-OUTPUT_BAG = 'replay_bag'
-METRICS = 'metrics.json'
-PLOT = 'replay.png'
+OUTPUT_BAG = outputs.OUTPUT_BAG
+METRICS = outputs.METRICS
+PLOT = outputs.PLOT
 
 
 def _jsonable(value):
@@ -592,40 +592,25 @@ def plot(result, path, params=None):
                             goal, path, title=title, oval=oval, moment=moment)
 
 
+def output_names(bag=True, png=True):
+    """Return the outputs write_outputs writes with these options (metrics.json last)."""
+    return [n for n, want in ((OUTPUT_BAG, bag), (PLOT, png), (METRICS, True)) if want]
+
+
 def write_outputs(result, out_dir, params=None, robot_topic=None, bag=True, png=True):
     """
     Write metrics.json, replay.png and replay_bag/ into out_dir, all or nothing.
 
-    Everything is first written into a hidden temporary directory inside out_dir, then moved
-    into place, metrics.json last: a failure leaves no partial output that looks complete.
-    Returns the list of written paths.
+    The rules of bagio.outputs apply: everything is first written into a hidden temporary
+    directory inside out_dir, then moved into place, metrics.json last, replacing only
+    outputs an earlier replay wrote there (outputs.OutputError otherwise). Returns the list
+    of written paths.
     """
-    import os
-    from pathlib import Path
-    import shutil
-    import tempfile
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix='.replay-', dir=out_dir))
-    try:
-        names = []
-        if bag:
-            write_bag(result, tmp / OUTPUT_BAG,
-                      robot_topic if result.metrics.get('mode') == 'closed-loop' else None)
-            names.append(OUTPUT_BAG)
-        if png:
-            plot(result, tmp / PLOT, params)
-            names.append(PLOT)
-        (tmp / METRICS).write_text(metrics_text(result), encoding='utf-8')
-        names.append(METRICS)
-        stale = out_dir / METRICS
-        if stale.exists():
-            stale.unlink()     # no old metrics next to half-replaced outputs
-        for name in names:
-            dest = out_dir / name
-            if dest.is_dir():
-                shutil.rmtree(dest)
-            os.replace(tmp / name, dest)
-        return [out_dir / n for n in names]
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    closed_loop_robot = robot_topic if result.metrics.get('mode') == 'closed-loop' else None
+    writers = {
+        OUTPUT_BAG: lambda path: write_bag(result, path, closed_loop_robot),
+        PLOT: lambda path: plot(result, path, params),
+        METRICS: lambda path: path.write_text(metrics_text(result), encoding='utf-8'),
+    }
+    return outputs.publish(out_dir, [(name, writers[name])
+                                     for name in output_names(bag, png)])

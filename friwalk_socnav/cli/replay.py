@@ -8,8 +8,9 @@
 BAG is a rosbag2 directory (MCAP or SQLite3 storage, metadata v4-v9) or a bare .mcap file.
 Writes DIR/metrics.json (SPEC 6 metrics, skipped poses, held ticks, recorded vs recomputed
 commands), DIR/replay.png and DIR/replay_bag/ (the recomputed commands and internals, MCAP).
-Same input, same files. Errors print one line naming the problem and exit with status 2; no
-output is left that looks complete.
+Same input, same files. Errors print one line naming the problem and exit with status 2,
+leaving no output in DIR (see friwalk_socnav/bagio/outputs.py for what replay replaces and
+what it never touches).
 """
 import argparse
 import math
@@ -125,14 +126,17 @@ def main(argv=None):
         args = build_parser().parse_args(argv)
     except SystemExit as exc:        # bad arguments: argparse printed the one-line error
         return exc.code
+    from friwalk_socnav.bagio import outputs
+    from friwalk_socnav.bagio.replay import output_names, replay, write_outputs
     try:
-        from friwalk_socnav.bagio.replay import replay, write_outputs
+        outputs.check(args.out, output_names(png=not args.no_plot))
         options = options_from_args(args)
         result = replay(args.bag, options)
         written = write_outputs(result, args.out, options.params, options.robot_topic,
                                 png=not args.no_plot)
-    except (ValueError, OSError) as exc:   # BagError, ParameterError are ValueErrors
-        print(f'replay: error: {exc}', file=sys.stderr)
+    except (ValueError, OSError) as exc:   # BagError, OutputError, ParameterError: ValueError
+        outputs.discard(args.out)          # no output of an earlier replay is left to pass
+        print(f'replay: error: {_one_line(exc)}', file=sys.stderr)
         return EXIT_USAGE
     m = result.metrics
     for w in m['warnings']:
@@ -152,6 +156,11 @@ def main(argv=None):
     for path in written:
         print(f'wrote {path}')
     return 0
+
+
+def _one_line(exc):
+    """Return the exception's text on one line (YAML and OS errors can span several)."""
+    return ' '.join(str(exc).split()) or type(exc).__name__
 
 
 def _fmt(value):
