@@ -247,3 +247,23 @@ def test_bags_read_with_the_reference_mcap_reader(tmp_path):
         for channel in summary.channels.values():
             assert channel.message_encoding == 'cdr'
             assert yaml.safe_load(channel.metadata['offered_qos_profiles']), bag.name
+
+
+def test_recorded_chunks_carry_crcs_that_catch_a_damaged_pose(tmp_path):
+    """BagRecorder stores each chunk's CRC: mcap's reader validates it, a flip is refused."""
+    from mcap.reader import make_reader
+    from mcap.stream_reader import CRCValidationError
+    bag = _write_small(tmp_path / 'small')
+    path = bag / 'small.mcap'
+    with open(path, 'rb') as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        assert len(list(reader.iter_messages())) == 30
+        chunks = [c for c in reader.get_summary().chunk_indexes]
+    assert chunks
+    data = bytearray(path.read_bytes())
+    data[chunks[0].chunk_start_offset + chunks[0].chunk_length - 20] ^= 0x04   # last pose
+    path.write_bytes(data)
+    with open(path, 'rb') as fh, pytest.raises(CRCValidationError):
+        list(make_reader(fh, validate_crcs=True).iter_messages())
+    with pytest.raises(BagError, match='small.*fails its CRC check'):
+        Bag(bag)

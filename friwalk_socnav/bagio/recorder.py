@@ -13,6 +13,7 @@ from pathlib import Path
 import shutil
 import struct
 import threading
+import zlib
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
@@ -23,16 +24,35 @@ from . import messages
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 _MESSAGE = struct.Struct('<BQHIQQ')   # MCAP message record: opcode, length, channel, seq, times
 _CLOCK = struct.Struct('<iI')         # rosgraph_msgs/Clock after the CDR header (little end.)
+_U32 = struct.Struct('<I')
+_CHUNK_CRC_AT = 9 + 3 * 8              # offset of a chunk record's CRC field from its start
 
 
 class _FastMcapWriter(McapWriter):
     """
-    rosbags' MCAP storage with a faster `write` (one struct.pack per message record).
+    rosbags' MCAP storage with a faster `write` and chunk CRCs.
 
     The record written is byte for byte the one of McapWriter.write (sequence 0, publish
-    time = log time); chunking, indexes and the summary are rosbags' own (tested by reading
-    the bags back with rosbags and with mcapscan).
+    time = log time, one struct.pack per message record); chunking, indexes and the summary
+    are rosbags' own (tested by reading the bags back with rosbags, mcapscan and mcap's
+    reader with CRC validation), plus the chunk CRCs rosbags leaves at 0.
     """
+
+    def close_chunk(self):
+        """
+        Close the pending chunk as rosbags does, then store the CRC-32 of its records.
+
+        rosbags writes 0 ("no CRC"); with the CRC, readers (mcapscan, mcap's validate_crcs)
+        detect a damaged chunk instead of replaying damaged poses. The field sits after the
+        record header (opcode u8, length u64) and three u64s (start, end, uncompressed size).
+        """
+        records = self.chunk.bio.getvalue()
+        start = self.bio.tell()
+        super().close_chunk()
+        end = self.bio.tell()
+        self.bio.seek(start + _CHUNK_CRC_AT)
+        self.bio.write(_U32.pack(zlib.crc32(records)))
+        self.bio.seek(end)
 
     def write(self, connection, timestamp, data):
         chunk = self.chunk
