@@ -380,3 +380,32 @@ def test_a_writer_failing_half_way_leaves_the_directory_as_it_was(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == before
     assert (out / 'metrics.json').read_text() == 'old'
     assert (out / 'replay.png').read_text() == 'old plot'
+
+
+def test_a_marker_replay_did_not_write_is_refused_and_kept(tmp_path, capsys):
+    good = hb.write_bag(tmp_path / 'good')
+    out = tmp_path / 'out'
+    out.mkdir()
+    (out / '.replay-outputs.json').write_text('{"outputs": ["metrics.json"]}')
+    (out / 'metrics.json').write_text('someone else')
+    assert main([str(good), '--out', str(out)]) == 2
+    assert 'is not the marker replay writes' in capsys.readouterr().err
+    assert (out / 'metrics.json').read_text() == 'someone else'
+    assert (out / '.replay-outputs.json').exists()
+
+
+def test_truncated_sqlite3_storage(tmp_path, capsys):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    bag = tmp_path / 'sq'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        conns = {t: writer.add_connection(t, hb.POSE, typestore=hb.STORE)
+                 for t in (hb.GOAL, hb.ROBOT, hb.HUMAN)}
+        for topic, ns, data in hb.head_on():
+            writer.write(conns[topic], ns, data)
+    assert main([str(bag), '--out', str(tmp_path / 'ok'), '--no-plot']) == 0
+    capsys.readouterr()
+    data = (bag / 'sq.db3').read_bytes()
+    for cut in (0, 100, len(data) // 2, len(data) - 1):
+        (bag / 'sq.db3').write_bytes(data[:cut])
+        line = _refused(capsys, bag, tmp_path / 'out')
+        assert str(bag) in line

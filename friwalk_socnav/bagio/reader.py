@@ -64,6 +64,34 @@ def _decompressed(path):
                                  f'({_short(exc)})') from None
 
 
+_SQLITE_MAGIC = b'SQLite format 3\x00'
+
+
+def _sqlite_size_problem(path):
+    """
+    Return why a SQLite3 file is cut short, from its header, or None when its size is whole.
+
+    Header (sqlite.org/fileformat.html): page size u16 big-endian at 16 (1 means 65536), file
+    change counter at 24, size in pages at 28, valid when the counter at 92 equals the one at
+    24. SQLite reads a truncated file without complaint when the cut falls in its last page.
+    """
+    with open(path, 'rb') as fh:
+        head = fh.read(100)
+        size = fh.seek(0, 2)
+    if len(head) < 100 or not head.startswith(_SQLITE_MAGIC):
+        return None          # not SQLite at all: rosbags says so
+    page = struct.unpack_from('>H', head, 16)[0]
+    page = 65536 if page == 1 else page
+    counter, pages = struct.unpack_from('>II', head, 24)
+    valid = struct.unpack_from('>I', head, 92)[0] == counter
+    if page < 512 or size % page:
+        return f'{Path(path).name} is {size} bytes, not a whole number of {page}-byte pages'
+    if valid and pages * page > size:
+        return (f'{Path(path).name} is {size} bytes, its header says {pages} pages of '
+                f'{page} bytes')
+    return None
+
+
 class Bag:
     """
     An open bag: `topics` {name: (type, count)}, `messages(topics)` in log-time order.
@@ -79,6 +107,7 @@ class Bag:
         self._reader = None
         self._scanned = None
         self._declared = None
+        self._files = [target]
         files, packed = ([target], False) if target.suffix == '.mcap' else (None, False)
         if target.is_dir():
             try:
@@ -86,6 +115,7 @@ class Bag:
             except validate.MetadataError as exc:
                 raise BagError(str(exc)) from None
             self._declared = meta.topics
+            self._files = list(meta.files)
             if meta.storage == 'mcap' and meta.compression_mode in ('', 'file'):
                 files, packed = meta.files, meta.compression_mode == 'file'
         if files is not None:
@@ -124,6 +154,13 @@ class Bag:
         self._scanned = msgs
 
     def _open_rosbags(self, target):
+        for f in (f for f in self._files if f.suffix == '.db3'):
+            try:
+                problem = _sqlite_size_problem(f)
+            except OSError as exc:
+                raise BagError(f'bag {self.path} cannot be read: {exc.strerror}') from None
+            if problem:
+                raise BagError(f'bag {self.path} is truncated or corrupt: {problem}')
         self._reader = Reader(target)
         try:
             self._reader.open()
