@@ -96,9 +96,11 @@ class Bag:
     """
     An open bag: `topics` {name: (type, count)}, `messages(topics)` in log-time order.
 
-    MCAP storage is read in one pass by mcapscan (fast); SQLite3, compressed bags and MCAP
-    features mcapscan does not handle go through rosbags. Use as a context manager; errors
-    while opening or reading raise BagError.
+    MCAP storage, also zstd-compressed as a file, is read in one pass by mcapscan (fast, CRCs
+    checked); SQLite3, message-compressed bags and MCAP that mcapscan cannot handle here
+    (no zstandard / lz4 module, non-CDR encodings) go through rosbags. Message counts are
+    checked against metadata.yaml on both paths. Use as a context manager; errors while
+    opening or reading raise BagError.
     """
 
     def __init__(self, path):
