@@ -250,7 +250,7 @@ def test_bags_read_with_the_reference_mcap_reader(tmp_path):
 
 
 def test_recorded_chunks_carry_crcs_that_catch_a_damaged_pose(tmp_path):
-    """BagRecorder stores each chunk's CRC: mcap's reader validates it, a flip is refused."""
+    """Recorded chunks carry their CRC: mcap's reader validates it, a flip is refused."""
     from mcap.reader import make_reader
     from mcap.stream_reader import CRCValidationError
     bag = _write_small(tmp_path / 'small')
@@ -258,7 +258,7 @@ def test_recorded_chunks_carry_crcs_that_catch_a_damaged_pose(tmp_path):
     with open(path, 'rb') as fh:
         reader = make_reader(fh, validate_crcs=True)
         assert len(list(reader.iter_messages())) == 30
-        chunks = [c for c in reader.get_summary().chunk_indexes]
+        chunks = list(reader.get_summary().chunk_indexes)
     assert chunks
     data = bytearray(path.read_bytes())
     data[chunks[0].chunk_start_offset + chunks[0].chunk_length - 20] ^= 0x04   # last pose
