@@ -20,7 +20,7 @@ import numpy as np
 from . import messages
 from .reader import Bag, BagError, read_pose_fast
 from ..core.controller import make_controller
-from ..core.kinematics import KinematicLimits, unicycle_step
+from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from ..core.metrics import evaluate_run
 from ..core.params import Params
 from ..core.types import BodyState, Command
@@ -52,7 +52,7 @@ class ReplayOptions:
     rate_hz: float = 50.0
     max_dt: float = 0.2
     rules: PoseRules = field(default_factory=lambda: PoseRules(frame_id=''))
-    limits: KinematicLimits = field(default_factory=KinematicLimits)
+    limits: KinematicLimits = FRIWALK_LIMITS
     collision_radius: float = 0.4
 
     def __post_init__(self):

@@ -115,9 +115,10 @@ def load_params(path):
 
 def _simulate_metrics(task):
     """Worker: metrics of one (scenario, params, dt) run. Top level, so spawn can pickle it."""
+    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     from friwalk_socnav.core.simulation import simulate
     scenario, params, dt = task
-    return simulate(scenario, params, dt).metrics
+    return simulate(scenario, params, dt, limits=FRIWALK_LIMITS).metrics
 
 
 def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evaluate',
@@ -189,8 +190,10 @@ def table_markdown(doc, title, paper=None):
 
 def _comparison_plot(scenario, params, dt, path):
     from friwalk_socnav import plots
+    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     from friwalk_socnav.core.simulation import simulate, with_method
-    runs = {m: simulate(scenario, with_method(params, m), dt) for m in METHODS}
+    runs = {m: simulate(scenario, with_method(params, m), dt, limits=FRIWALK_LIMITS)
+            for m in METHODS}
     plots.plot_comparison(runs, path, title=f'{scenario.name}: {scenario.description}')
 
 
@@ -224,6 +227,7 @@ def _scenario_listing(scenarios):
 def cmd_scenario(args):
     """One paper scenario with one method: metrics.json and a Fig. 3 style plot."""
     from friwalk_socnav import plots
+    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     from friwalk_socnav.core.scenarios import paper_scenarios
     from friwalk_socnav.core.simulation import simulate, with_method
     scenarios = paper_scenarios()
@@ -237,7 +241,7 @@ def cmd_scenario(args):
     params = with_method(load_params(args.params), args.method)
     out = prepare_out(args.out)
     scenario = scenarios[args.name]
-    run = simulate(scenario, params, args.dt)
+    run = simulate(scenario, params, args.dt, limits=FRIWALK_LIMITS)
     doc = clean({
         'command': 'scenario', 'scenario': scenario.name, 'description': scenario.description,
         'method': args.method, 'dt': args.dt, 'package_version': installed_version(),

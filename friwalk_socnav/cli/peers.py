@@ -72,11 +72,12 @@ def make_driver(method, params):
 
 def simulate_method(scenario, params, method, dt):
     """One run (core.simulation.Run) of `scenario` with `method` in the shared closed loop."""
+    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     from friwalk_socnav.core.simulation import simulate, with_method
     driver = make_driver(method, params)
     if driver is None:
-        return simulate(scenario, with_method(params, method), dt)
-    return simulate(scenario, params, dt, controller=driver)
+        return simulate(scenario, with_method(params, method), dt, limits=FRIWALK_LIMITS)
+    return simulate(scenario, params, dt, limits=FRIWALK_LIMITS, controller=driver)
 
 
 def _metrics_task(task):

@@ -24,6 +24,11 @@ class KinematicLimits:
     steering_limited: bool = False   # |omega| <= v tan(steering_max) / L (front-steered)
 
 
+# The FriWalk as every evaluation simulates it, whatever drives it: front-steered, so it turns
+# at most v tan(steering_max) / L and never on the spot. The one place to change the walker.
+FRIWALK_LIMITS = KinematicLimits(steering_limited=True)
+
+
 def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=None):
     """
     Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).

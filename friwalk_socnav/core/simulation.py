@@ -12,7 +12,7 @@ import numpy as np
 
 from .controller import make_controller
 from .humans import make_human
-from .kinematics import KinematicLimits, unicycle_step
+from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
 from .types import BodyState
@@ -66,10 +66,13 @@ def _two_agent_params(params):
     return replace(params, oval=replace(params.oval, size_from_attention=True))
 
 
-def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision_radius=0.4,
+def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_radius=0.4,
              controller=None):
     """
     Run `scenario` with `params` (method in params.controller.method) at step dt [s].
+
+    limits: the simulated walker (kinematics.KinematicLimits); default the front-steered
+    FriWalk, kinematics.FRIWALK_LIMITS, for every method and every peer alike.
 
     controller: optional object with the controller interface (`.step(robot, humans, goal, dt,
     ids, opinions) -> (Command, Internals)`, `.reset()`, attribute `method`) that drives the

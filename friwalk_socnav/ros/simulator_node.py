@@ -32,7 +32,7 @@ from .parameters import declare_checked
 from .. import scenario_files
 from ..core.controller import make_controller
 from ..core.humans import make_human
-from ..core.kinematics import KinematicLimits, unicycle_step
+from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from ..core.metrics import evaluate_run
 from ..core.params import ControllerParams, Params
 from ..core.simulation import _two_agent_params
@@ -83,7 +83,7 @@ class SimulatorNode(Node):
         """Load the scenario, declare parameters, publishers and the stepping timer."""
         super().__init__(NODE_NAME, **kwargs)
         self.done, self.exit_code, self.result = False, 0, None
-        lim = KinematicLimits()
+        lim = FRIWALK_LIMITS
         self._declare('scenario', 'head_on', 'scenario: a file name from config/scenarios '
                       '(with or without .yaml) or a path')
         self._declare('mocap_prefix', topics.MOCAP_PREFIX, 'prefix of the mocap topics')
@@ -119,9 +119,9 @@ class SimulatorNode(Node):
                       floating_point_range=_range(0.001, 20.0))
         self._declare('steering_max', lim.steering_max, 'front steering angle limit [rad]',
                       floating_point_range=_range(0.01, 1.57))
-        self._declare('bicycle_turn_limit', False, 'limit the turn rate by the steering angle, '
-                      '|omega| <= |v| tan(steering_max) / wheelbase (off: the unicycle of '
-                      'core.simulation, so the two give the same runs)')
+        self._declare('bicycle_turn_limit', lim.steering_limited, 'limit the turn rate by the '
+                      'steering angle, |omega| <= |v| tan(steering_max) / wheelbase (on: the '
+                      'front-steered FriWalk of core.simulation, so the two give the same runs)')
         self._declare('wheelbase', lim.wheelbase, 'walker wheelbase [m]',
                       floating_point_range=_range(0.01, 5.0))
         self._declare('goal_tolerance', ControllerParams().goal_tolerance + 0.05,
