@@ -1,14 +1,17 @@
 """
-Human motion models for simulation: unaware, cooperative, crossing, indecisive, replayed.
+Human motion models: unaware, cooperative, crossing, indecisive, reactive, erratic, replayed.
 
 Each model is a small object with `start()` -> BodyState and
 `step(state, robot, t, dt)` -> BodyState (the state after dt [s] at time t [s]); models that
-ignore the robot simply do not read it. Positions in m, speeds in m/s, angles in rad.
-`make_human(spec)` builds one from a plain dict (the scenario YAML's `humans:` entries).
+ignore the robot simply do not read it. A model with `sees_others = True` (the reactive one)
+also takes `others`, the other humans' states. Positions in m, speeds in m/s, angles in rad.
+`make_human(spec)` builds one from a plain dict (the scenario YAML's `humans:` entries); a
+model that draws random numbers takes its seed from that dict, so a scenario is reproducible.
 """
 import bisect
 from dataclasses import dataclass
 import math
+import random
 
 from .opinion import OpinionState, wrap
 from .params import OpinionParams
@@ -112,6 +115,105 @@ class Indecisive(Unaware):
         return _walk(state, to_goal + side * self.sway, self.speed, dt)
 
 
+@dataclass
+class Reactive(Unaware):
+    """
+    Social-force pedestrian: walks to its goal, pushed away from the robot and other humans.
+
+    After Helbing and Molnar, Phys. Rev. E 51, 4282 (1995):
+    dv/dt = (speed e_goal - v) / tau + sum_j A exp((r_j - d_j) / B) w_j n_j   [m/s^2]
+
+    e_goal: unit vector to the goal; tau [s]: relaxation time; for each neighbour j (the robot,
+    the other humans) at centre distance d_j along the unit vector n_j pointing from j to this
+    human, r_j = radius + (robot_radius or radius) [m] the sum of the radii, A =
+    `repulsion` [m/s^2] and B = `repulsion_range` [m]; w_j = lam + (1 - lam)(1 + cos phi_j) / 2
+    weighs a neighbour ahead (phi_j: angle between the walking direction and the direction to
+    j) more than one behind (lam = `anisotropy`, 1: isotropic). The speed is capped at
+    `max_speed_factor` * speed. Semi-implicit Euler; stands still within 0.05 m of its goal.
+    """
+
+    tau: float = 0.5
+    repulsion: float = 2.1
+    repulsion_range: float = 0.3
+    radius: float = 0.3
+    robot_radius: float = 0.3
+    anisotropy: float = 0.35
+    max_speed_factor: float = 1.3
+
+    sees_others = True
+
+    def step(self, state, robot, t, dt, others=()):
+        dx, dy = self.goal[0] - state.x, self.goal[1] - state.y
+        d_goal = math.hypot(dx, dy)
+        if d_goal < 0.05:
+            return BodyState(state.x, state.y, state.yaw, 0.0, 0.0, state.stamp + dt)
+        ax = (self.speed * dx / d_goal - state.vx) / self.tau
+        ay = (self.speed * dy / d_goal - state.vy) / self.tau
+        walking = (math.cos(state.yaw), math.sin(state.yaw))
+        neighbours = [] if robot is None else [(robot, self.robot_radius)]
+        neighbours += [(o, self.radius) for o in others]
+        for body, body_radius in neighbours:
+            fx, fy = self._push(state, body, self.radius + body_radius, walking)
+            ax, ay = ax + fx, ay + fy
+        vx, vy = state.vx + ax * dt, state.vy + ay * dt
+        v = math.hypot(vx, vy)
+        cap = self.max_speed_factor * self.speed
+        if v > cap:
+            vx, vy, v = vx * cap / v, vy * cap / v, cap
+        yaw = math.atan2(vy, vx) if v > 1e-6 else state.yaw
+        return BodyState(state.x + vx * dt, state.y + vy * dt, yaw, vx, vy, state.stamp + dt)
+
+    def _push(self, state, body, reach, walking):
+        """Repulsion A exp((r - d) / B) w n from one neighbour [m/s^2] (see the class)."""
+        nx, ny = state.x - body.x, state.y - body.y
+        d = math.hypot(nx, ny)
+        if d < 1e-9:
+            return 0.0, 0.0
+        nx, ny = nx / d, ny / d
+        cos_phi = -(walking[0] * nx + walking[1] * ny)     # neighbour ahead: +1
+        weight = self.anisotropy + (1.0 - self.anisotropy) * (1.0 + cos_phi) / 2.0
+        magnitude = self.repulsion * math.exp((reach - d) / self.repulsion_range) * weight
+        return magnitude * nx, magnitude * ny
+
+
+@dataclass
+class Erratic(Unaware):
+    """
+    A walker whose heading wanders about the direction to its goal; ignores the robot.
+
+    heading = atan2(p_goal - p) + phi, with phi an Ornstein-Uhlenbeck process of stationary
+    standard deviation `sigma` [rad] and correlation time `tau` [s], integrated exactly:
+    phi_k+1 = phi_k e^(-dt/tau) + sigma sqrt(1 - e^(-2 dt/tau)) N(0, 1), phi_0 = 0, at a
+    constant `speed`. The normal draws come from random.Random(seed), restarted by `start()`,
+    so a given seed (and dt) always gives the same walk. A constant-velocity prediction of it
+    is wrong within a few tau.
+    """
+
+    sigma: float = 0.5
+    tau: float = 1.5
+    seed: int = 0
+
+    def __post_init__(self):
+        self._restart()
+
+    def _restart(self):
+        self._rng = random.Random(int(self.seed))
+        self._phi = 0.0
+
+    def start(self):
+        self._restart()
+        return super().start()
+
+    def step(self, state, robot, t, dt):
+        dx, dy = self.goal[0] - state.x, self.goal[1] - state.y
+        if math.hypot(dx, dy) < 0.05:
+            return BodyState(state.x, state.y, state.yaw, 0.0, 0.0, state.stamp + dt)
+        decay = math.exp(-dt / self.tau)
+        self._phi = self._phi * decay + \
+            self.sigma * math.sqrt(1.0 - decay * decay) * self._rng.gauss(0.0, 1.0)
+        return _walk(state, math.atan2(dy, dx) + self._phi, self.speed, dt)
+
+
 class Replay:
     """
     A recorded trajectory: timed positions (t [s], x [m], y [m]), linearly interpolated.
@@ -155,16 +257,19 @@ class Replay:
         return self.at(t + dt)
 
 
-MODELS = {'unaware': Unaware, 'cooperative': Cooperative, 'indecisive': Indecisive}
+MODELS = {'unaware': Unaware, 'cooperative': Cooperative, 'indecisive': Indecisive,
+          'reactive': Reactive, 'erratic': Erratic}
 
 
 def make_human(spec):
     """
     Build a human model from a dict: {model, start: [x, y], goal: [x, y], speed, ...}.
 
-    model: 'unaware' | 'cooperative' | 'indecisive' | 'crossing' | 'replay'. Extra keys are
-    the model's own (sway, period, commit_time, beta; crossing: point, heading, lead_time;
-    replay: t, x, y lists). Raises ValueError naming the missing or unknown key.
+    model: 'unaware' | 'cooperative' | 'indecisive' | 'reactive' | 'erratic' | 'crossing' |
+    'replay'. Extra keys are the model's own (sway, period, commit_time, beta; reactive: tau,
+    repulsion, repulsion_range, radius, robot_radius, anisotropy, max_speed_factor; erratic:
+    sigma, tau, seed; crossing: point, heading, lead_time; replay: t, x, y lists). Raises
+    ValueError naming the missing or unknown key.
     """
     spec = dict(spec)
     model = spec.pop('model', 'unaware')

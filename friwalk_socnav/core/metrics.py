@@ -10,6 +10,7 @@ import numpy as np
 
 INTIMATE_ZONE = 0.45   # m, Hall's intimate distance
 PERSONAL_ZONE = 1.2    # m, Hall's personal distance
+BACKING_SPEED = 0.02   # m/s, growth of the distance to the goal counted as backing away
 
 
 def path_length(xy):
@@ -56,13 +57,44 @@ def mean_abs_curvature(xy, yaw):
     return float(np.sum(dth[moving]) / np.sum(ds[moving]))
 
 
+def backing_steps(t, robot_xy, goal, threshold=BACKING_SPEED):
+    """
+    Steps k -> k+1 in which the robot backs away from its goal: (T - 1,) bool.
+
+    Backing away: d/dt |p_goal - p_r| > threshold [m/s] (progress toward the goal negative
+    beyond a small noise threshold), the rate taken as the finite difference over the step.
+    """
+    if len(t) < 2:
+        return np.zeros(0, dtype=bool)
+    to_goal = np.hypot(goal[0] - robot_xy[:, 0], goal[1] - robot_xy[:, 1])
+    return np.diff(to_goal) / np.diff(t) > threshold
+
+
+def backing_time(t, robot_xy, goal, threshold=BACKING_SPEED):
+    """Total time [s] during which the robot backs away from its goal (see backing_steps)."""
+    back = backing_steps(t, robot_xy, goal, threshold)
+    return float(np.sum(np.diff(t)[back])) if back.size else 0.0
+
+
+def longest_backing(t, robot_xy, goal, threshold=BACKING_SPEED):
+    """Longest uninterrupted stretch [s] of backing away from the goal (see backing_steps)."""
+    back = backing_steps(t, robot_xy, goal, threshold)
+    longest = current = 0.0
+    for step, is_back in zip(np.diff(t), back):
+        current = current + step if is_back else 0.0
+        longest = max(longest, current)
+    return float(longest)
+
+
 def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
                  collision_radius=0.4):
     """
     All SPEC 6 metrics of one run as a dict of plain floats/bools.
 
     reached: goal tolerance hit before the time limit; t_goal: time it was hit [s] (or NaN).
-    min_distance is NaN (reported as null) when no human was ever present.
+    min_distance is NaN (reported as null) when no human was ever present. backing_time [s]:
+    total time the distance to the goal grew faster than BACKING_SPEED; backing_longest [s]:
+    the longest such stretch.
     """
     d = distances(robot_xy, humans_xy)
     # closest human per step; NaN at steps where nobody is present (no all-NaN warning)
@@ -85,6 +117,8 @@ def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal
         'mean_abs_curvature': mean_abs_curvature(robot_xy, robot_yaw),
         'intimate_time_share': float(np.sum(dt[finite & (closest < INTIMATE_ZONE)]) / total),
         'personal_time_share': float(np.sum(dt[finite & (closest < PERSONAL_ZONE)]) / total),
+        'backing_time': backing_time(t, robot_xy, goal),
+        'backing_longest': longest_backing(t, robot_xy, goal),
     }
 
 
@@ -105,4 +139,7 @@ def summarize(runs):
         'mean_abs_curvature_mean': mean('mean_abs_curvature'),
         'intimate_time_share_mean': mean('intimate_time_share'),
         'personal_time_share_mean': mean('personal_time_share'),
+        'backing_time_mean': mean('backing_time'),
+        'backing_longest_max': max((r['backing_longest'] for r in runs
+                                    if 'backing_longest' in r), default=None),
     }

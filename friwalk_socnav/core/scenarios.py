@@ -64,40 +64,151 @@ PROTOCOL = {
     'conflict_x': (-1.0, 1.5), 'human_speed': (0.3, 1.0), 'approach_angle_deg': (-75.0, 75.0),
     'min_start_distance': 3.0, 'duration': 40.0}
 
+# Several humans converging on the robot's path, each timed like the single human of PROTOCOL.
+SEVERAL_PROTOCOL = dict(PROTOCOL, humans_count=(2, 5), conflict_x=(-1.5, 2.0),
+                        min_human_separation=1.0)
 
-def random_scenario(rng, index=0, protocol=PROTOCOL):
-    """
-    One scenario of the Table I protocol (see the README, "Protocol").
+PROTOCOLS = {'single': PROTOCOL, 'several': SEVERAL_PROTOCOL}
 
-    An unaware human walks through a conflict point on the robot's straight path, timed to be
-    there when a robot driving straight at cruise speed would be: a collision if the robot does
-    not react. Drawn uniformly: conflict point x in conflict_x [m], human speed [m/s], approach
-    angle [deg] from head-on (0: walking straight at the robot). Rejected and redrawn (same
-    generator, so still deterministic): a human starting closer than min_start_distance [m] to
-    the robot, or behind it, which no walker at 0.5 m/s could be expected to evade.
+# The protocol's human models (--humans): 'mix' draws one of HUMAN_MODELS per human.
+HUMAN_MODELS = ('unaware', 'reactive', 'erratic')
+HUMAN_CHOICES = HUMAN_MODELS + ('mix',)
+# The human models and their seeds come from a second generator, numpy default_rng((seed,
+# HUMAN_STREAM)), so the geometry and timing of a seed are the same whatever --humans is.
+HUMAN_STREAM = 1
+
+
+def _draw_crossing(rng, p):
     """
-    p = protocol
+    Draw one human crossing the robot's straight path, timed to meet the robot there.
+
+    Returns (conflict x [m], speed [m/s], approach angle from head-on [rad], start (x, y) [m],
+    heading [rad]). Redraws (same generator) a start closer than min_start_distance [m] to the
+    robot or behind it.
+    """
     sx, sy, _ = p['robot_start']
     while True:
         xc = rng.uniform(*p['conflict_x'])
         vh = rng.uniform(*p['human_speed'])
         psi = math.radians(rng.uniform(*p['approach_angle_deg']))
         heading = math.pi + psi
-        t_c = (xc - sx) / p['robot_speed'] + p['robot_speed'] / (2.0 * p['robot_accel'])
+        t_c = conflict_time(xc, p)
         hx = xc - vh * t_c * math.cos(heading)
         hy = -vh * t_c * math.sin(heading)
         far = math.hypot(hx - sx, hy - sy) >= p['min_start_distance']
         if far and hx > sx:
-            break
+            return xc, vh, psi, (hx, hy), heading
+
+
+def conflict_time(xc, protocol=PROTOCOL):
+    """
+    Time [s] a robot driving straight from rest reaches x = xc [m] on its path.
+
+    t_c = (xc - x_start) / v + v / (2 a): cruise speed v [m/s] reached at acceleration a
+    [m/s^2] (robot_speed, robot_accel).
+    """
+    v, a = protocol['robot_speed'], protocol['robot_accel']
+    return (xc - protocol['robot_start'][0]) / v + v / (2.0 * a)
+
+
+def _human(model, start, heading, xc, speed, human_rng):
+    """
+    Human-model dict walking from `start` along `heading` through (xc, 0), 8 m past it.
+
+    model: one of HUMAN_MODELS or 'mix'. Two numbers are always drawn from human_rng (the
+    model of a mix, the seed of an erratic walker), so every choice keeps the stream aligned.
+    """
+    pick = int(human_rng.integers(len(HUMAN_MODELS)))
+    seed = int(human_rng.integers(2 ** 31))
+    if model == 'mix':
+        model = HUMAN_MODELS[pick]
     goal = (xc + 8.0 * math.cos(heading), 8.0 * math.sin(heading))
-    return Scenario(f'random_{index:04d}', p['robot_start'], p['goal'],
-                    [{'model': 'unaware', 'start': (hx, hy), 'goal': goal, 'speed': vh}],
-                    p['duration'],
-                    description=f'conflict at x={xc:.2f} m, human {vh:.2f} m/s, '
-                                f'approach {math.degrees(psi):+.1f} deg')
+    spec = {'model': model, 'start': start, 'goal': goal, 'speed': speed}
+    if model == 'erratic':
+        spec['seed'] = seed
+    return spec
 
 
-def random_scenarios(n, seed, protocol=PROTOCOL):
+def _check_humans(humans):
+    if humans not in HUMAN_CHOICES:
+        raise ValueError(f"human model '{humans}' is not one of {', '.join(HUMAN_CHOICES)}")
+
+
+def random_scenario(rng, index=0, protocol=PROTOCOL, humans='unaware', human_rng=None):
+    """
+    One scenario of the Table I protocol (see the README, "Protocol").
+
+    A human walks through a conflict point on the robot's straight path, timed to be there
+    when a robot driving straight at cruise speed would be: a collision if the robot does not
+    react (and an unaware human does not). Drawn uniformly: conflict point x in conflict_x
+    [m], human speed [m/s], approach angle [deg] from head-on (0: walking straight at the
+    robot). Rejected and redrawn (same generator, so still deterministic): a human starting
+    closer than min_start_distance [m] to the robot, or behind it, which no walker at 0.5 m/s
+    could be expected to evade. humans: 'unaware' (walks straight, ignores the robot),
+    'reactive', 'erratic' or 'mix' (core.humans), drawn from human_rng; the geometry from rng
+    alone.
+    """
+    _check_humans(humans)
+    p = protocol
+    xc, vh, psi, start, heading = _draw_crossing(rng, p)
+    if human_rng is None:
+        human_rng = np.random.default_rng(HUMAN_STREAM)
+    spec = _human(humans, start, heading, xc, vh, human_rng)
+    description = (f'conflict at x={xc:.2f} m, human {vh:.2f} m/s, '
+                   f'approach {math.degrees(psi):+.1f} deg')
+    if spec['model'] != 'unaware':
+        description += f", {spec['model']} human"
+    return Scenario(f'random_{index:04d}', p['robot_start'], p['goal'], [spec], p['duration'],
+                    description=description)
+
+
+def random_scenarios(n, seed, protocol=PROTOCOL, humans='unaware'):
     """Return the first n scenarios of the protocol for this seed (a prefix of a longer set)."""
     rng = np.random.default_rng(seed)
-    return [random_scenario(rng, i, protocol) for i in range(n)]
+    human_rng = np.random.default_rng((seed, HUMAN_STREAM))
+    return [random_scenario(rng, i, protocol, humans, human_rng) for i in range(n)]
+
+
+def several_scenario(rng, index=0, protocol=SEVERAL_PROTOCOL, humans='unaware',
+                     human_rng=None):
+    """
+    One scenario of the several-humans protocol: 2-5 humans converging on the robot's path.
+
+    The number of humans is drawn uniformly in humans_count; each is drawn like the single
+    human of random_scenario (its own conflict point in conflict_x, speed, approach angle,
+    timed to meet the straight-driving robot there). A human starting within
+    min_human_separation [m] of an earlier one is redrawn (same generator).
+    """
+    _check_humans(humans)
+    p = protocol
+    low, high = p['humans_count']
+    count = int(rng.integers(low, high + 1))
+    if human_rng is None:
+        human_rng = np.random.default_rng(HUMAN_STREAM)
+    drawn = []
+    while len(drawn) < count:
+        xc, vh, psi, start, heading = _draw_crossing(rng, p)
+        if all(math.dist(start, other[3]) >= p['min_human_separation'] for other in drawn):
+            drawn.append((xc, vh, psi, start, heading))
+    specs = [_human(humans, start, heading, xc, vh, human_rng)
+             for xc, vh, psi, start, heading in drawn]
+    parts = [f"x={xc:.2f} m {vh:.2f} m/s {math.degrees(psi):+.0f} deg {spec['model']}"
+             for (xc, vh, psi, _, _), spec in zip(drawn, specs)]
+    return Scenario(f'several_{index:04d}', p['robot_start'], p['goal'], specs, p['duration'],
+                    description=f"{count} humans: {'; '.join(parts)}")
+
+
+def several_scenarios(n, seed, protocol=SEVERAL_PROTOCOL, humans='unaware'):
+    """Return the first n several-humans scenarios for this seed (a prefix of a longer set)."""
+    rng = np.random.default_rng(seed)
+    human_rng = np.random.default_rng((seed, HUMAN_STREAM))
+    return [several_scenario(rng, i, protocol, humans, human_rng) for i in range(n)]
+
+
+def protocol_scenarios(protocol, n, seed, humans='unaware'):
+    """The first n scenarios of protocol 'single' (Table I) or 'several' for this seed."""
+    if protocol == 'single':
+        return random_scenarios(n, seed, humans=humans)
+    if protocol == 'several':
+        return several_scenarios(n, seed, humans=humans)
+    raise ValueError(f"protocol '{protocol}' is not one of {', '.join(PROTOCOLS)}")

@@ -3,7 +3,8 @@ Deterministic fixed-step closed loop: controller + FriWalk kinematics + human mo
 
 `simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
 run plus its SPEC 6 metrics); `simulate_batch` runs many. Same inputs, same output: nothing
-here draws random numbers (scenarios are drawn beforehand in scenarios.py).
+here draws random numbers (scenarios are drawn beforehand in scenarios.py; an erratic human
+draws from the seed in its own spec).
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -64,6 +65,24 @@ def _opinion_of(controller):
 
 def _two_agent_params(params):
     return replace(params, oval=replace(params.oval, size_from_attention=True))
+
+
+def step_humans(models, states, robot, t, dt):
+    """
+    Advance every human model by dt [s] from `states` at time t [s]; returns the new states.
+
+    A model with `sees_others` also gets the states of the other humans present at t
+    (`others=`; a replayed human outside its recording is absent).
+    """
+    out = []
+    for i, (model, state) in enumerate(zip(models, states)):
+        if getattr(model, 'sees_others', False):
+            others = [s for j, (m, s) in enumerate(zip(models, states))
+                      if j != i and getattr(m, 'present', lambda _t: True)(t)]
+            out.append(model.step(state, robot, t, dt, others=others))
+        else:
+            out.append(model.step(state, robot, t, dt))
+    return out
 
 
 def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_radius=0.4,
@@ -138,7 +157,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                                     opinions=[_opinion_of(ctrl)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
-        hstates = [m.step(h, robot, t, dt) for m, h in zip(models, hstates)]
+        hstates = step_humans(models, hstates, robot, t, dt)
         robot = unicycle_step(robot, command.v, command.omega, dt, limits, v_robot)
         v_robot = robot.speed
     n = len(models) + offset
