@@ -8,6 +8,8 @@ Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
 - `plot_run(run, path)`: the same for a core `simulation.Run`.
 - `plot_comparison(runs_by_method, path)`: the Fig. 4 layout, one panel per method on the
   same scenario.
+- `plot_frontier(doc, path)`: path increase against mean minimum distance, one curve per
+  method through its knob values (the content of `evaluate frontier`'s frontier.json).
 
 All positions are world-frame metres, times seconds. Plotting stays out of the core.
 """
@@ -227,6 +229,57 @@ def plot_comparison(runs_by_method, path, title=None):
     axes[0][0].legend(loc='best', fontsize=8)
     if title:
         fig.suptitle(title, fontsize=10, y=1.04)
+    fig.savefig(path, dpi=110, bbox_inches='tight')
+    plt.close(fig)
+    return path
+
+
+FRONTIER_COLORS = ('tab:red', 'tab:blue', 'tab:green', 'tab:purple', 'tab:orange', 'tab:brown')
+
+
+def plot_frontier(doc, path, title=None, labels=None):
+    """
+    Frontier plot: mean path increase [%] (y) against mean minimum distance [m] (x).
+
+    doc: frontier.json content (methods, methods_order, knobs); one curve per method through
+    its knob values, each point labelled with its value and worst minimum distance [m], the
+    shipped setting as a large star, points with collisions crossed with the count. labels:
+    {method: legend name}.
+    """
+    from matplotlib.lines import Line2D
+    labels = labels or {}
+    fig, ax = plt.subplots(figsize=(8.0, 5.6))
+    for k, m in enumerate(doc.get('methods_order') or sorted(doc['methods'])):
+        color = FRONTIER_COLORS[k % len(FRONTIER_COLORS)]
+        points = [e for e in doc['methods'][m] if e['min_distance_mean'] is not None
+                  and e['path_increase_pct_mean'] is not None]
+        x = [e['min_distance_mean'] for e in points]
+        y = [e['path_increase_pct_mean'] for e in points]
+        ax.plot(x, y, '-o', color=color, ms=5, lw=1.5,
+                label=f"{labels.get(m, m)} ({doc['knobs'][m]})")
+        for e, px, py in zip(points, x, y):
+            worst = e['min_distance_min']
+            note = f"{e['knob']:g}" + ('' if worst is None else f', worst {worst:.2f} m')
+            ax.annotate(note, (px, py), xytext=(5, 4), textcoords='offset points', fontsize=7,
+                        color=color)
+            if e['default']:
+                ax.plot(px, py, marker='*', ms=17, mfc=color, mec='black', mew=1.0, ls='',
+                        zorder=5)
+            if e['collisions']:
+                ax.plot(px, py, marker='X', ms=11, mfc='none', mec='black', mew=1.6, ls='',
+                        zorder=6)
+                ax.annotate(f"{e['collisions']} coll.", (px, py), xytext=(5, -10),
+                            textcoords='offset points', fontsize=7, color='black')
+    handles, names = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], marker='*', ms=13, mfc='white', mec='black', ls=''),
+                Line2D([], [], marker='X', ms=9, mfc='none', mec='black', mew=1.6, ls='')]
+    names += ['shipped setting', 'with collisions']
+    ax.legend(handles, names, loc='best', fontsize=8)
+    ax.set_xlabel('mean minimum distance to a human [m]')
+    ax.set_ylabel('mean path increase [%]')
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=9)
     fig.savefig(path, dpi=110, bbox_inches='tight')
     plt.close(fig)
     return path

@@ -5,8 +5,8 @@ import pickle
 from friwalk_socnav.core.humans import make_human
 from friwalk_socnav.core.metrics import backing_time, evaluate_run, longest_backing
 from friwalk_socnav.core.scenarios import (
-    conflict_time, HUMAN_MODELS, protocol_scenarios, random_scenarios, several_scenarios,
-    SEVERAL_PROTOCOL)
+    conflict_time, HUMAN_MODELS, protocol_scenarios, random_scenarios, SEVERAL_PROTOCOL,
+    several_scenarios)
 from friwalk_socnav.core.simulation import Scenario, simulate
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st

@@ -6,11 +6,15 @@
     evaluate scenario --list                              the scenario names
     evaluate crowd FILE --runs N --seed S --out DIR       crossing a real ETH/UCY crowd
     evaluate peers ...                                    navground peers (cli/peers.py)
+    evaluate frontier ...                                 comfort-knob sweeps (cli/frontier.py)
 
-Common options: --params FILE (planner YAML, `planner: ros__parameters:`), --dt [s],
---jobs (worker processes, default: the number of CPUs). Outputs are deterministic: the same
-arguments give byte-identical JSON (sorted keys, floats rounded to ROUND_DIGITS decimals,
-no timestamps). Errors print one line naming the problem and exit with status 2.
+compare, peers and frontier take --humans unaware|reactive|erratic|mix and --protocol
+single|several (core.scenarios). Common options: --params FILE (planner YAML,
+`planner: ros__parameters:`), --dt [s], --jobs (worker processes, default: the number of
+CPUs). Every method drives the same front-steered FriWalk (core.kinematics.FRIWALK_LIMITS).
+Outputs are deterministic: the same arguments give byte-identical JSON (sorted keys, floats
+rounded to ROUND_DIGITS decimals, no timestamps). Errors print one line naming the problem
+and exit with status 2.
 """
 import argparse
 import hashlib
@@ -96,6 +100,46 @@ def prepare_out(path):
     return path
 
 
+def add_protocol_arguments(parser, default=True):
+    """
+    Add --humans and --protocol (core.scenarios: HUMAN_CHOICES, PROTOCOLS).
+
+    default=False leaves them None when not given, for commands where they may not apply.
+    """
+    from friwalk_socnav.core.scenarios import HUMAN_CHOICES, PROTOCOLS
+    parser.add_argument('--humans', choices=HUMAN_CHOICES, default='unaware' if default else None,
+                        help='human model of the protocol: unaware (walks straight), reactive '
+                        '(social force), erratic (wandering heading), mix (drawn per human) '
+                        '(unaware)')
+    parser.add_argument('--protocol', choices=tuple(PROTOCOLS),
+                        default='single' if default else None,
+                        help="single: the paper's Table I, one human timed to collide; "
+                        'several: 2-5 humans converging on the path (single)')
+
+
+def protocol_set(protocol, n, seed, humans):
+    """(scenarios, protocol parameters) of `evaluate compare`/`peers`/`frontier`."""
+    from friwalk_socnav.core.scenarios import protocol_scenarios, PROTOCOLS
+    return protocol_scenarios(protocol, n, seed, humans), PROTOCOLS[protocol]
+
+
+def protocol_title(protocol, humans, n, seed):
+    """Say which scenarios a table is about, e.g. 'Table I protocol: 10 random scenarios'."""
+    kind = 'Table I protocol' if protocol == 'single' else \
+        'Several-humans protocol (2-5 humans converging on the path)'
+    who = '' if humans == 'unaware' else f', {humans} humans'
+    return f'{kind}: {n} random scenarios, seed {seed}{who}'
+
+
+def walker_note():
+    """One line on the simulated walker, for the tables: the same for every method."""
+    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS as walker
+    return (f'Every method drives the same front-steered FriWalk: |omega| <= v '
+            f'tan({walker.steering_max:g} rad) / {walker.wheelbase:g} m, no turning on the '
+            f'spot, v <= {walker.v_max:g} m/s, |dv/dt| <= {walker.accel_max:g} m/s^2, '
+            f'|omega| <= {walker.omega_max:g} rad/s.')
+
+
 def load_params(path):
     """Params from the planner YAML (`--params`), or the defaults."""
     from friwalk_socnav.core.params import Params
@@ -169,7 +213,7 @@ def _fmt(value, digits=4):
 
 def table_markdown(doc, title, paper=None):
     """Markdown table of the methods' summaries (with the paper's numbers if given)."""
-    lines = [f'# {title}', '']
+    lines = [f'# {title}', '', walker_note(), '']
     head = '| method | runs | successes | collisions | path increase % | mean min distance m |'
     rule = '|---|---|---|---|---|---|'
     if paper:
@@ -200,18 +244,18 @@ def _comparison_plot(scenario, params, dt, path):
 # Subcommands --------------------------------------------------------------------------------
 
 def cmd_compare(args):
-    """Table I protocol: every method on the same random scenarios."""
-    from friwalk_socnav.core.scenarios import PROTOCOL, random_scenarios
+    """Table I protocol (or --protocol several): every method on the same random scenarios."""
     params = load_params(args.params)
     out = prepare_out(args.out)
-    scenarios = random_scenarios(args.scenarios, args.seed)
+    scenarios, protocol = protocol_set(args.protocol, args.scenarios, args.seed, args.humans)
     per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
                            label='evaluate compare', min_tasks_per_job=COMPARE_TASKS_PER_JOB)
     doc = results_document(scenarios, per_method, params, {
         'command': 'compare', 'seed': args.seed, 'n': args.scenarios, 'dt': args.dt,
-        'protocol': PROTOCOL, 'paper': PAPER_TABLE})
+        'protocol': args.protocol, 'protocol_parameters': protocol, 'humans': args.humans,
+        'paper': PAPER_TABLE})
     write_json(os.path.join(out, 'results.json'), doc)
-    title = (f'Table I protocol: {args.scenarios} random scenarios, seed {args.seed} '
+    title = (f'{protocol_title(args.protocol, args.humans, args.scenarios, args.seed)} '
              f'(paper: 10 scenarios)')
     with open(os.path.join(out, 'table.md'), 'w', encoding='utf-8') as fh:
         fh.write(table_markdown(doc, title, PAPER_TABLE))
@@ -294,7 +338,8 @@ def cmd_crowd(args):
                            label='evaluate crowd')
     doc = results_document(scenarios, per_method, params, {
         'command': 'crowd', 'seed': args.seed, 'n': args.runs, 'dt': args.dt,
-        'protocol': datasets.CROWD_PROTOCOL, 'excluded_windows': excluded,
+        'protocol': 'crowd', 'protocol_parameters': datasets.CROWD_PROTOCOL,
+        'humans': 'recorded', 'excluded_windows': excluded,
         'file': {'name': source, 'sha256': _sha256(args.file), 'pedestrians': len(peds)}})
     write_json(os.path.join(out, 'results.json'), doc)
     title = (f'Crowd crossing: {source}, {args.runs} windows, seed {args.seed} (excluded and '
@@ -327,7 +372,7 @@ def _peers_module():
 
 
 def build_parser():
-    """Build the argparse parser of `evaluate` (compare, scenario, crowd, peers)."""
+    """Build the argparse parser of `evaluate` (compare, scenario, crowd, peers, frontier)."""
     common = _Parser(add_help=False)
     common.add_argument('--params', metavar='FILE',
                         help='planner parameter YAML (planner: ros__parameters:)')
@@ -337,7 +382,8 @@ def build_parser():
                         help='at most this many worker processes (default: number of CPUs; '
                         'compare uses fewer for small sets)')
     parser = _Parser(prog='evaluate', description=__doc__.strip().split('\n\n')[0])
-    sub = parser.add_subparsers(dest='command', metavar='{compare,scenario,crowd,peers}',
+    sub = parser.add_subparsers(dest='command',
+                                metavar='{compare,scenario,crowd,peers,frontier}',
                                 parser_class=_Parser)
     sub.required = True
 
@@ -345,6 +391,7 @@ def build_parser():
     p.add_argument('--scenarios', type=positive_int, default=10, metavar='N',
                    help='number of random scenarios (10)')
     p.add_argument('--seed', type=non_negative_int, default=0, metavar='S', help='random seed (0)')
+    add_protocol_arguments(p)
     p.add_argument('--out', default=os.path.join('out', 'compare'), metavar='DIR')
     p.set_defaults(func=cmd_compare)
 
@@ -372,6 +419,12 @@ def build_parser():
     else:
         p.add_argument('rest', nargs=argparse.REMAINDER)
         p.set_defaults(func=lambda _args: _unavailable(reason))
+
+    from friwalk_socnav.cli import frontier
+    p = sub.add_parser('frontier', parents=[common],
+                       help='every method swept over its comfort knob (path vs clearance)')
+    frontier.add_arguments(p)
+    p.set_defaults(func=frontier.run)
     return parser
 
 

@@ -1,15 +1,17 @@
 """
 `evaluate peers`: our three methods beside navground's ORCA, HL, HRVO and SocialForce.
 
-    evaluate peers --scenarios N --seed S --out DIR [--crowd FILE --runs M]
+    evaluate peers --scenarios N --seed S [--humans H] [--protocol P] --out DIR
+        [--crowd FILE --runs M]
 
-The scenarios are those of `evaluate compare` (core.scenarios.random_scenarios(N, S)) and,
+The scenarios are those of `evaluate compare` (core.scenarios.protocol_scenarios) and,
 with --crowd, the windows of `evaluate crowd FILE --runs M --seed S` (datasets.crowd_scenarios).
 Every method drives the robot in the same closed loop (core.simulation.simulate): the humans
 move exactly as in `compare` / `crowd`, the FriWalk's kinematic limits, the goal test and the
-metrics are the same; a navground behaviour only replaces the controller
-(navground_plugin.driver.NavgroundController: Ahead kinematics at the FriWalk's v_max and
-omega_max, the robot and each human a disc of 0.3 m).
+metrics are the same, and so is the walker (front-steered, core.kinematics.FRIWALK_LIMITS); a
+navground behaviour only replaces the controller (navground_plugin.driver.NavgroundController:
+Ahead kinematics at the FriWalk's v_max and omega_max, the robot and each human a disc of
+0.3 m, safety margin PEER_SAFETY_MARGIN).
 
 Writes DIR/results.json (the `compare` shape: a key per method, `orca`, `hl`, `hrvo`,
 `social_force` beside `opinion`, `ovals`, `proposed`), DIR/table.md and DIR/comparison.png (the
@@ -23,8 +25,9 @@ import sys
 from friwalk_socnav import installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
-    _sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE, prepare_out,
-    results_document, UsageError, write_json)
+    _sha256, add_protocol_arguments, load_params, METHOD_NAMES, METHODS, PAPER_TABLE,
+    prepare_out, protocol_set, protocol_title, results_document, UsageError, walker_note,
+    write_json)
 from friwalk_socnav.cli.progress import map_in_order
 
 # result key -> navground behaviour type (the same table as navground_plugin.driver, kept here
@@ -33,6 +36,8 @@ PEERS = ('orca', 'hl', 'hrvo', 'social_force')
 PEER_NAMES = {'orca': 'ORCA (navground)', 'hl': 'HL, human-like (navground)',
               'hrvo': 'HRVO (navground)', 'social_force': 'SocialForce (navground)'}
 ALL_METHODS = tuple(METHODS) + PEERS
+# navground's Behavior.safety_margin [m] of the peers here (navground's own default)
+PEER_SAFETY_MARGIN = 0.0
 
 
 def add_arguments(parser):
@@ -41,6 +46,7 @@ def add_arguments(parser):
                         help='number of random scenarios of the Table I protocol (10)')
     parser.add_argument('--seed', type=non_negative_int, default=0, metavar='S',
                         help='random seed, for the scenarios and the crowd windows (0)')
+    add_protocol_arguments(parser)
     parser.add_argument('--crowd', metavar='FILE',
                         help='also the crowd windows of `evaluate crowd FILE` (ETH/UCY file)')
     parser.add_argument('--runs', type=positive_int, default=10, metavar='M',
@@ -56,25 +62,30 @@ def _require_navground():
                          "pip install 'friwalk_socnav[navground]'") from None
 
 
-def make_driver(method, params):
+def make_driver(method, params, safety_margin=PEER_SAFETY_MARGIN):
     """
     Return the controller object for `method` (a navground peer), or None for ours.
 
     None means: let simulate() build the core controller from params (with_method).
+    safety_margin [m]: navground's Behavior.safety_margin of a peer.
     """
     if method in PEERS:
         from friwalk_socnav.navground_plugin.driver import NavgroundController
-        return NavgroundController(method, params)
+        return NavgroundController(method, params, safety_margin=safety_margin)
     if method not in METHODS:
         raise UsageError(f"unknown method '{method}'; known: {', '.join(ALL_METHODS)}")
     return None
 
 
-def simulate_method(scenario, params, method, dt):
-    """One run (core.simulation.Run) of `scenario` with `method` in the shared closed loop."""
+def simulate_method(scenario, params, method, dt, **driver_options):
+    """
+    One run (core.simulation.Run) of `scenario` with `method` in the shared closed loop.
+
+    driver_options: keyword arguments of make_driver for a peer (safety_margin).
+    """
     from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     from friwalk_socnav.core.simulation import simulate, with_method
-    driver = make_driver(method, params)
+    driver = make_driver(method, params, **driver_options)
     if driver is None:
         return simulate(scenario, with_method(params, method), dt, limits=FRIWALK_LIMITS)
     return simulate(scenario, params, dt, limits=FRIWALK_LIMITS, controller=driver)
@@ -107,7 +118,7 @@ def _fmt(value, digits=3):
 
 def peers_table(doc, title):
     """Markdown table of every method's summary, ours first, then the navground peers."""
-    lines = [f'### {title}', '',
+    lines = [f'### {title}', '', walker_note(), '',
              '| method | runs | successes | collisions | path increase % | '
              'mean min distance m | min distance m | mean time to goal s | '
              'personal-zone time % |',
@@ -135,6 +146,7 @@ def _evaluate_set(scenarios, params, args, out, extra, title, label):
     per_method = run_all(scenarios, params, ALL_METHODS, args.dt, args.jobs, label=label)
     doc = results_document(scenarios, per_method, params, dict(
         extra, command='peers', seed=args.seed, dt=args.dt, methods_order=list(ALL_METHODS),
+        peer_safety_margin=PEER_SAFETY_MARGIN,
         peers={m: PEER_NAMES[m] for m in PEERS}, navground_version=installed_version('navground')))
     write_json(os.path.join(out, 'results.json'), doc)
     table = peers_table(doc, title)
@@ -146,17 +158,17 @@ def _evaluate_set(scenarios, params, args, out, extra, title, label):
 
 def run(args):
     """`evaluate peers`: returns the exit status; UsageError for bad input (exit 2)."""
-    from friwalk_socnav.core.scenarios import PROTOCOL, random_scenarios
     _require_navground()
     params = load_params(args.params)
     if args.crowd is not None and not os.path.isfile(args.crowd):
         raise UsageError(f'pedestrian file {args.crowd} does not exist')
     out = prepare_out(args.out)
-    scenarios = random_scenarios(args.scenarios, args.seed)
+    scenarios, protocol = protocol_set(args.protocol, args.scenarios, args.seed, args.humans)
     table = _evaluate_set(
         scenarios, params, args, out,
-        {'n': args.scenarios, 'protocol': PROTOCOL, 'paper': PAPER_TABLE},
-        f'Peers, Table I protocol: {args.scenarios} random scenarios, seed {args.seed}',
+        {'n': args.scenarios, 'protocol': args.protocol, 'protocol_parameters': protocol,
+         'humans': args.humans, 'paper': PAPER_TABLE},
+        f'Peers, {protocol_title(args.protocol, args.humans, args.scenarios, args.seed)}',
         'evaluate peers (compare set)')
     tables = [table]
     if args.crowd is not None:
@@ -166,8 +178,8 @@ def run(args):
         windows = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)
         tables.append(_evaluate_set(
             windows, params, args, prepare_out(os.path.join(out, 'crowd')),
-            {'n': args.runs, 'protocol': datasets.CROWD_PROTOCOL,
-             'file': {'name': source, 'sha256': _sha256(args.crowd),
+            {'n': args.runs, 'protocol': 'crowd', 'protocol_parameters': datasets.CROWD_PROTOCOL,
+             'humans': 'recorded', 'file': {'name': source, 'sha256': _sha256(args.crowd),
                       'pedestrians': len(peds)}},
             f'Peers, crowd crossing: {source}, {args.runs} windows, seed {args.seed}',
             'evaluate peers (crowd windows)'))

@@ -59,7 +59,7 @@ def mean_abs_curvature(xy, yaw):
 
 def backing_steps(t, robot_xy, goal, threshold=BACKING_SPEED):
     """
-    Steps k -> k+1 in which the robot backs away from its goal: (T - 1,) bool.
+    Tell for each step k -> k+1 whether the robot backs away from its goal: (T - 1,) bool.
 
     Backing away: d/dt |p_goal - p_r| > threshold [m/s] (progress toward the goal negative
     beyond a small noise threshold), the rate taken as the finite difference over the step.

@@ -206,7 +206,7 @@ def several_scenarios(n, seed, protocol=SEVERAL_PROTOCOL, humans='unaware'):
 
 
 def protocol_scenarios(protocol, n, seed, humans='unaware'):
-    """The first n scenarios of protocol 'single' (Table I) or 'several' for this seed."""
+    """Return the first n scenarios of protocol 'single' (Table I) or 'several' for a seed."""
     if protocol == 'single':
         return random_scenarios(n, seed, humans=humans)
     if protocol == 'several':

@@ -11,7 +11,8 @@ What the behaviour sees each step (world frame, ENU, SI units):
 - the robot: a disc of radius `robot_radius` [m] at the robot's pose, with its world-frame
   velocity and the last commanded turn rate, `Ahead` kinematics (forward only, like the
   unicycle) limited to params.controller.v_max [m/s] and omega_max [rad/s]; optimal speed v_max
-  (the FriWalk's cruise speed, as our methods);
+  (the FriWalk's cruise speed, as our methods); navground's `safety_margin` [m] (extra
+  clearance the behaviour keeps beyond the sum of the radii; 0 is navground's default);
 - the humans: discs of radius `human_radius` [m] with their positions and velocities (a
   human model's velocity, not a finite difference);
 - the target: a point at the goal with the core's goal_tolerance [m].
@@ -43,13 +44,16 @@ class NavgroundController:
     """A navground behaviour (`PEER_BEHAVIORS` key or navground type name) as a core controller."""
 
     def __init__(self, name, params=None, robot_radius=ROBOT_RADIUS, human_radius=HUMAN_RADIUS,
-                 horizon=5.0):
+                 horizon=5.0, safety_margin=0.0):
         """
         Behaviour `name` ('orca', 'hl', 'hrvo', 'social_force' or a navground type).
 
         params: core Params for the FriWalk's limits (v_max [m/s], omega_max [rad/s],
-        goal_tolerance [m], wheelbase, steering_max); horizon: the behaviour's look-ahead [s].
+        goal_tolerance [m], wheelbase, steering_max); horizon: the behaviour's look-ahead [s];
+        safety_margin: navground's Behavior.safety_margin [m], >= 0.
         """
+        if not (math.isfinite(safety_margin) and safety_margin >= 0.0):
+            raise ValueError(f'safety_margin = {safety_margin!r}: must be a finite number >= 0')
         self.behavior_type = PEER_BEHAVIORS.get(name, name)
         if self.behavior_type not in nav.Behavior.types or not self.behavior_type:
             known = ', '.join(sorted(PEER_BEHAVIORS))
@@ -60,6 +64,7 @@ class NavgroundController:
         self.robot_radius = robot_radius
         self.human_radius = human_radius
         self.horizon = horizon
+        self.safety_margin = float(safety_margin)
         self.reset()
 
     def reset(self):
@@ -71,6 +76,7 @@ class NavgroundController:
         b.optimal_speed = c.v_max
         b.optimal_angular_speed = c.omega_max
         b.horizon = self.horizon
+        b.safety_margin = self.safety_margin
         self.behavior = b
         self._goal = None
         self._omega = 0.0
@@ -79,7 +85,7 @@ class NavgroundController:
     def copy(self):
         """Return an independent controller with the same settings (navground state afresh)."""
         return NavgroundController(self.method, self.params, self.robot_radius,
-                                   self.human_radius, self.horizon)
+                                   self.human_radius, self.horizon, self.safety_margin)
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         """One control step; ids and opinions are accepted for the interface and not used."""
