@@ -2,7 +2,7 @@
 #
 #   make test    lint + unit/node/packaging tests in .venv (creates .venv on first use)
 #   make demo    one scenario with the proposed method, results in out/demo
-#   make results README results tables (compare, crowd, peers at N=100, seed 0; ~15 min)
+#   make results README results (compare, crowd, peers, frontier at N=100, seed 0; ~25 min)
 #   make build   colcon build of the ament_python package into ./build ./install ./log
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed
 #   make clean   remove build outputs; `make distclean` also removes .venv
