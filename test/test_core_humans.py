@@ -70,7 +70,7 @@ def test_reactive_humans_avoid_each_other_in_the_closed_loop(model, low, high):
 
 @given(seed=st.integers(0, 2 ** 31 - 1))
 @settings(max_examples=25, deadline=None)
-def test_erratic_human_wanders_and_repeats_for_its_seed(seed):
+def test_erratic_human_repeats_for_its_seed(seed):
     spec = {'model': 'erratic', 'start': (4.0, 0.0), 'goal': (-5.0, 0.0), 'speed': 0.8,
             'seed': seed}
     a = walk(make_human(spec), seconds=8.0)
@@ -79,18 +79,24 @@ def test_erratic_human_wanders_and_repeats_for_its_seed(seed):
     assert np.array_equal(a, walk(model, seconds=8.0))
     b = walk(make_human(dict(spec, seed=seed + 1)), seconds=8.0)
     assert not np.array_equal(a, b)
-    # a constant-velocity prediction from the first second is off by decimetres
-    v0 = (a[50] - a[0]) / (50 * DT)
-    predicted = a[50] + v0 * (len(a) - 1 - 50) * DT
-    assert np.max(np.abs(a[:, 1])) > 0.05
-    assert np.hypot(*(a[-1] - predicted)) > 0.1
+    # it walks at its speed and gets on toward its goal
+    steps = np.hypot(*np.diff(a, axis=0).T)
+    assert np.allclose(steps, 0.8 * DT)
+    assert a[-1, 0] < 4.0 - 0.6 * 0.8 * 8.0
 
 
-def test_erratic_heading_deviates_from_the_straight_line_over_many_seeds():
-    lateral = [np.max(np.abs(walk(make_human(
-        {'model': 'erratic', 'start': (4.0, 0.0), 'goal': (-5.0, 0.0), 'speed': 0.8,
-         'seed': s}), seconds=8.0)[:, 1])) for s in range(20)]
+def test_erratic_heading_deviates_from_the_straight_line_and_its_prediction():
+    lateral, miss = [], []
+    for seed in range(40):
+        xy = walk(make_human({'model': 'erratic', 'start': (4.0, 0.0), 'goal': (-5.0, 0.0),
+                              'speed': 0.8, 'seed': seed}), seconds=8.0)
+        lateral.append(np.max(np.abs(xy[:, 1])))
+        # constant-velocity prediction made at 2 s, 3 s ahead
+        k, ahead = int(2.0 / DT), int(3.0 / DT)
+        velocity = (xy[k] - xy[k - 1]) / DT
+        miss.append(np.hypot(*(xy[k + ahead] - (xy[k] + velocity * ahead * DT))))
     assert np.median(lateral) > 0.3
+    assert np.median(miss) > 0.3 and np.percentile(miss, 90) > 0.7
 
 
 def test_unknown_human_model_and_bad_keys_are_named():

@@ -6,6 +6,7 @@ parts skip where navground (the optional extra) is missing.
 """
 import json
 import math
+from pathlib import Path
 
 from friwalk_socnav.cli import evaluate, frontier
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits
@@ -258,3 +259,44 @@ def test_simulate_defaults_to_the_front_steered_walker():
 def test_evaluate_help_lists_frontier(capsys):
     assert run_cli(['--help']) == 0
     assert 'frontier' in capsys.readouterr().out
+
+
+# make results ---------------------------------------------------------------------------------
+
+def test_make_results_shows_the_frontiers_in_the_readme(tmp_path, monkeypatch):
+    _navground()
+    from friwalk_socnav.cli import results
+    from friwalk_socnav.navground_plugin import timing
+    readme = tmp_path / 'README.md'
+    readme.write_text(f'# title\n\nbefore\n{results.BEGIN}\nold\n{results.END}\nafter\n')
+    crowd = tmp_path / 'crowd.txt'
+    crowd.write_text('0\t1\t0.0\t0.0\n')
+    out = tmp_path / 'out'
+    ran = []
+
+    def fake_evaluate(args):
+        """Write what each evaluate subcommand would, marked with its name."""
+        ran.append(args)
+        folder = Path(args[args.index('--out') + 1])
+        folder.mkdir(parents=True, exist_ok=True)
+        name = 'frontier.md' if args[0] == 'frontier' else 'table.md'
+        (folder / name).write_text(f'# {args[0]} {folder.name}\n\n| a |\n')
+        if args[0] == 'frontier':
+            (folder / 'frontier.png').write_bytes(PNG_MAGIC + folder.name.encode())
+
+    monkeypatch.setattr(results, '_evaluate', fake_evaluate)
+    monkeypatch.setattr(timing, 'peer_step_times', lambda: {
+        'states': 1, 'repeats': 1, 'navground_version': 'x', 'method': 'proposed',
+        'neighbours': {}})
+    assert results.main(['--n', '3', '--jobs', '1', '--crowd', str(crowd), '--out', str(out),
+                         '--readme', str(readme)]) == 0
+    frontiers = [a for a in ran if a[0] == 'frontier']
+    assert len(frontiers) == 2 and ['--humans', 'mix'] == frontiers[1][3:5]
+    text = readme.read_text()
+    assert text.startswith('# title\n\nbefore\n') and text.endswith('after\n')
+    assert '#### frontier frontier\n' in text and '#### frontier frontier_mix\n' in text
+    for name in ('frontier', 'frontier_mix'):
+        assert f'](doc/results/{name}.png)' in text
+        assert (tmp_path / 'doc' / 'results' / f'{name}.png').read_bytes() == \
+            PNG_MAGIC + name.encode()
+    assert 'evaluate frontier --scenarios 3 --seed 0 --humans mix --out' in text

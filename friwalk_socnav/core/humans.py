@@ -189,7 +189,7 @@ class Erratic(Unaware):
     is wrong within a few tau.
     """
 
-    sigma: float = 0.5
+    sigma: float = 0.3
     tau: float = 1.5
     seed: int = 0
 
