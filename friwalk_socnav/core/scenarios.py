@@ -145,7 +145,8 @@ def random_scenario(rng, index=0, protocol=PROTOCOL, humans='unaware', human_rng
     robot). Rejected and redrawn (same generator, so still deterministic): a human starting
     closer than min_start_distance [m] to the robot, or behind it, which no walker at 0.5 m/s
     could be expected to evade. humans: 'unaware' (walks straight, ignores the robot),
-    'reactive', 'erratic' or 'mix' (core.humans), drawn from human_rng; the geometry from rng
+    'reactive', 'erratic' or 'mix' (core.humans), drawn from human_rng (random_scenarios
+    passes one per seed; None: a fresh default_rng(HUMAN_STREAM)); the geometry from rng
     alone.
     """
     _check_humans(humans)
