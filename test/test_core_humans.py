@@ -225,3 +225,16 @@ def test_backing_sums_separate_stretches_and_ignores_a_slow_creep_back():
     # creeping back at 0.01 m/s (below the 0.02 m/s noise threshold) is not backing off
     creep = np.stack([1.0 - 0.01 * t, np.zeros(len(t))], axis=1)
     assert backing_time(t, creep, goal) == 0.0
+
+
+def test_scenario_files_take_the_new_models():
+    from friwalk_socnav.scenario_files import parse
+    doc = {'name': 'mixed', 'robot': {'start': [-3.0, 0.0, 0.0], 'goal': [3.0, 0.0]},
+           'humans': [{'model': 'erratic', 'start': [3.0, 0.0], 'goal': [-4.0, 0.0],
+                       'speed': 0.6, 'seed': 4},
+                      {'model': 'reactive', 'start': [3.0, 1.5], 'goal': [-4.0, 1.5]}]}
+    sc = parse(doc).scenario
+    a, b = simulate(sc), simulate(sc)
+    assert np.array_equal(a.humans, b.humans)
+    with pytest.raises(ValueError, match=r'humans\[0\].*sigmaa'):
+        parse(dict(doc, humans=[dict(doc['humans'][0], sigmaa=1.0)]))
