@@ -17,7 +17,10 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
   quaternion included);
 - ``frame``: the frame id is not the expected one (an empty expected frame accepts any);
 - ``duplicate``: the stamp equals the last accepted stamp (trackers repeat stamps);
-- ``backwards``: the stamp is older than the last accepted stamp (out of order).
+- ``backwards``: the stamp is older than the last accepted stamp (out of order);
+- ``future``: the stamp is more than ``future_tolerance`` after the listener's clock ``now``
+  (checked when ``now`` is given): such a pose is never accepted, so it cannot make the real
+  poses that follow look ``backwards``.
 
 Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
@@ -28,7 +31,7 @@ import math
 
 from .core.types import BodyState
 
-REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards')
+REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards', 'future')
 UP_AXES = ('z', 'y')
 QUATERNION_TOLERANCE = 1e-3
 """Largest accepted | |q| - 1 | of an orientation quaternion."""
@@ -45,6 +48,7 @@ class PoseRules:
     velocity_tau: float = 0.1           # low-pass time constant of the velocity [s]
     velocity_max_gap: float = 0.5       # longest gap the velocity estimate bridges [s]
     up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
+    future_tolerance: float = 0.1       # stamp - now above this -> 'future' [s]
 
     def __post_init__(self):
         for name in ('quaternion_tolerance', 'stale_timeout', 'human_timeout',
@@ -54,6 +58,10 @@ class PoseRules:
                     or not math.isfinite(value) or value < 0 \
                     or (value == 0 and name != 'velocity_tau'):
                 raise ValueError(f"pose rule '{name}' = {value!r}: must be a number > 0")
+        ft = self.future_tolerance
+        if isinstance(ft, bool) or not isinstance(ft, (int, float)) or math.isnan(ft) \
+                or ft < 0:
+            raise ValueError(f"pose rule 'future_tolerance' = {ft!r}: must be a number >= 0")
         if self.up_axis not in UP_AXES:
             raise ValueError(f"pose rule 'up_axis' = {self.up_axis!r}: must be one of "
                              f'{list(UP_AXES)}')
@@ -133,6 +141,8 @@ def explain(reason, stamp, quaternion, frame_id, expected_frame, last_stamp):
         return f'orientation quaternion is not unit (norm {norm:.4g})'
     if reason == 'frame':
         return f"frame '{frame_id}' is not '{expected_frame}'"
+    if reason == 'future':
+        return f'stamp {stamp:.3f} s is in the future of the clock'
     return f'stamp {stamp:.3f} s is not after the previous one ({last_stamp:.3f} s)'
 
 
@@ -195,6 +205,7 @@ class PoseTrack:
     """
 
     def __init__(self, name, rules=PoseRules()):
+        """Track body `name` under `rules`."""
         self.name = name
         self.rules = rules
         self.skipped = {r: 0 for r in REASONS}
@@ -203,6 +214,20 @@ class PoseTrack:
         self.velocity = VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
         self._last = None       # (x, y, quaternion, vx, vy, stamp) of the last accepted pose
         self._state = None
+
+    def set_state(self, state):
+        """Take a BodyState as the latest pose, unchecked (a simulated body's own state)."""
+        self._last = (state.x, state.y, quaternion_of_yaw(state.yaw), state.vx, state.vy,
+                      state.stamp)
+        self._state = state
+        self.last_stamp = state.stamp
+        self.accepted += 1
+
+    def reset(self):
+        """Forget the accepted poses (the clock went back); the skip counts stay."""
+        self.last_stamp = None
+        self.velocity.reset()
+        self._last = self._state = None
 
     @property
     def state(self):
@@ -216,12 +241,19 @@ class PoseTrack:
             self._state = BodyState(x, y, yaw_of(q), vx, vy, stamp)
         return self._state
 
-    def offer(self, stamp, position, quaternion, frame_id):
-        """Apply the rules to one pose; returns the skip reason code or None (accepted)."""
+    def offer(self, stamp, position, quaternion, frame_id, now=None):
+        """
+        Apply the rules to one pose; returns the skip reason code or None (accepted).
+
+        now: the listener's clock when the pose arrived [s], or None to skip the 'future'
+        rule.
+        """
         if self.rules.up_axis == 'y':
             position, quaternion = y_up_to_z_up(position, quaternion)
         reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id,
                             self.last_stamp, self.rules.quaternion_tolerance)
+        if reason is None and now is not None and stamp - now > self.rules.future_tolerance:
+            reason = 'future'
         if reason is not None:
             self.skipped[reason] += 1
             return reason

@@ -1,0 +1,279 @@
+"""
+One planner loop for the live node, replay and tests: events in, a command and its reason out.
+
+No rclpy, no files. A shell converts its inputs into calls:
+
+- `robot_pose(now, stamp, frame, position, quaternion)` / `human_pose(name, now, ...)`: a
+  decoded pose that arrived at `now` on the listener's clock [s]; returns None (accepted) or
+  the reason it was dropped (pose_filter.REASONS: 'nan', 'quaternion', 'frame', 'duplicate',
+  'backwards', 'future');
+- `undecodable(name)`: a message that was not a PoseStamped (counted, dropped);
+- `set_goal((x, y))`, `set_params(params)`, `add_human(name)`;
+- `tick(now)` -> `Tick(command, reason, detail, internals, humans, names, dt)`.
+
+Rules of a tick, in order (the README's 'Safety rules'): the clock going back forgets every
+pose; no human source -> 'no_human_source'; no accepted robot pose -> 'no_robot_pose'; robot
+pose older than stale_timeout -> 'robot_stale' (or stamped that much ahead, 'robot_future');
+no goal -> 'no_goal'; humans not seen for human_timeout are left out; the controller steps
+(dt = time since the last tick, at most max_dt); a tracked human closer than stop_distance
+ahead (or at the robot's position) -> 'human_too_close'; at the goal -> 'at_goal'; a
+non-finite command -> 'nonfinite_command'. Each of these gives a zero command (v = omega = 0,
+the steering angle held); otherwise 'ok' with the command clipped to the physical caps.
+"""
+import math
+from typing import NamedTuple, Optional
+
+from .params import NodeParams, PHYSICAL_CAPS
+from ..core.controller import make_controller
+from ..core.types import Command, Internals
+from ..pose_filter import explain, PoseRules, PoseTrack, REASONS
+
+HOLD_REASONS = ('no_human_source', 'no_robot_pose', 'robot_stale', 'robot_future', 'no_goal',
+                'human_too_close', 'at_goal', 'nonfinite_command')
+"""Reasons of a zero command; 'ok' is the only other reason of a Tick."""
+
+CLOCK_MISMATCH = 60.0
+"""Stamps this far [s] from the listener's clock hint at mixed clocks (use_sim_time)."""
+
+
+class Tick(NamedTuple):
+    """
+    What one tick decided.
+
+    command: the Command to send; reason: 'ok' or one of HOLD_REASONS; detail: one line for
+    logs and diagnostics; internals: the controller's Internals when it stepped, else None;
+    humans, names: the human states it used and their names; dt: the step [s].
+    """
+
+    command: Command
+    reason: str
+    detail: str = ''
+    internals: Optional[Internals] = None
+    humans: tuple = ()
+    names: tuple = ()
+    dt: float = 0.0
+
+    @property
+    def stepped(self):
+        """Say whether the controller ran this tick."""
+        return self.internals is not None
+
+
+def rules_of(node, **changes):
+    """PoseRules of NodeParams `node` (frame, timeouts, future tolerance), then `changes`."""
+    values = dict(frame_id=node.frame_id, stale_timeout=node.stale_timeout,
+                  human_timeout=node.human_timeout, future_tolerance=node.future_tolerance)
+    values.update(changes)
+    return PoseRules(**values)
+
+
+def clock_hint(offset):
+    """Text for a stamp `offset` [s] from the clock: names use_sim_time when it is far."""
+    if abs(offset) < CLOCK_MISMATCH:
+        return ''
+    return (f' (pose stamps are {offset:.0f} s from the node clock: is use_sim_time right? '
+            'true when the poses come with a simulator\'s /clock, false for a live mocap)')
+
+
+def clip_to_caps(command):
+    """Return the command with v, omega and steering within PHYSICAL_CAPS."""
+    v_cap, w_cap, s_cap = (PHYSICAL_CAPS[k] for k in ('v_max', 'omega_max', 'steering_max'))
+    return Command(max(-v_cap, min(v_cap, command.v)),
+                   max(-w_cap, min(w_cap, command.omega)),
+                   max(-s_cap, min(s_cap, command.steering)))
+
+
+def human_in_stop_zone(robot, humans, distance):
+    """Index of the closest human closer than `distance` [m] ahead of the robot, or -1."""
+    c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+    best, best_d = -1, distance
+    for i, h in enumerate(humans):
+        dx, dy = h.x - robot.x, h.y - robot.y
+        d = math.hypot(dx, dy)
+        if d < best_d and dx * c + dy * s >= 0.0:
+            best, best_d = i, d
+    return best
+
+
+class PlannerLoop:
+    """The planner's state and rules: tracks, goal, controller; see the module docstring."""
+
+    def __init__(self, params, node=NodeParams(), rules=None, humans=(),
+                 has_human_source=None):
+        """
+        Build the loop.
+
+        params: core Params (the controller); node: NodeParams (timeouts, stop distance,
+        max_dt, rate); rules: PoseRules (default from `node`); humans: names tracked from the
+        start; has_human_source: whether humans can be tracked at all (default:
+        node.has_human_source, or True when `humans` are given).
+        """
+        self.node = node
+        self.rules = rules if rules is not None else rules_of(node)
+        self.controller = make_controller(params)
+        self.params = params
+        self.robot = PoseTrack('robot', self.rules)
+        self.humans = {}
+        self.undecodable_counts = {}
+        for name in humans:
+            self.add_human(name)
+        self.has_human_source = (node.has_human_source or bool(humans)) \
+            if has_human_source is None else has_human_source
+        self.goal = None
+        self.last_now = None
+        self.last_tick = None
+        self.clock_resets = 0
+
+    # --- events -----------------------------------------------------------------------------
+    def add_human(self, name):
+        """Track a human `name` (idempotent); returns its PoseTrack."""
+        track = self.humans.get(name)
+        if track is None:
+            track = self.humans[name] = PoseTrack(name, self.rules)
+        return track
+
+    def robot_pose(self, now, stamp, frame, position, quaternion):
+        """Offer a robot pose that arrived at `now` [s]; returns None or the skip reason."""
+        self._clock(now)
+        return self.robot.offer(stamp, position, quaternion, frame, now)
+
+    def human_pose(self, name, now, stamp, frame, position, quaternion):
+        """Offer a pose of human `name`; returns None or the skip reason."""
+        self._clock(now)
+        track = self.humans.get(name) or self.add_human(name)
+        return track.offer(stamp, position, quaternion, frame, now)
+
+    def set_robot_state(self, state):
+        """Take a simulated robot state as the latest robot pose (closed-loop replay)."""
+        self.robot.set_state(state)
+
+    def undecodable(self, name):
+        """Count a message of body `name` that could not be decoded (it is dropped)."""
+        self.undecodable_counts[name] = self.undecodable_counts.get(name, 0) + 1
+
+    def set_goal(self, goal):
+        """Set the goal (x, y) [m]; a new goal resets the controller. Returns True if new."""
+        goal = (float(goal[0]), float(goal[1]))
+        if not all(math.isfinite(v) for v in goal):
+            raise ValueError(f'goal {goal} is not finite')
+        if goal == self.goal:
+            return False
+        self.goal = goal
+        self.controller.reset()
+        return True
+
+    def set_params(self, params, node=None):
+        """Take new core Params (and NodeParams): the controller restarts (z, u afresh)."""
+        self.params = params
+        self.controller = make_controller(params)
+        if node is not None:
+            self.node = node
+            self.rules = rules_of(node, up_axis=self.rules.up_axis)
+            for track in [self.robot] + list(self.humans.values()):
+                track.rules = self.rules
+
+    def skipped(self):
+        """{body: {reason: count}} of every dropped pose (undecodable ones as 'undecodable')."""
+        out = {'robot': dict(self.robot.skipped)}
+        out.update({n: dict(t.skipped) for n, t in self.humans.items()})
+        for name, n in self.undecodable_counts.items():
+            out.setdefault(name, {r: 0 for r in REASONS})['undecodable'] = n
+        return out
+
+    def _clock(self, now):
+        """Forget every pose and the controller's state when the clock went back."""
+        if self.last_now is not None and now < self.last_now:
+            for track in [self.robot] + list(self.humans.values()):
+                track.reset()
+            self.controller.reset()
+            self.last_now = None
+            self.last_tick = None
+            self.clock_resets += 1
+
+    # --- the tick ---------------------------------------------------------------------------
+    def present(self, now):
+        """(names, states) of the humans seen within human_timeout of `now`."""
+        names, states = [], []
+        timeout = self.rules.human_timeout
+        for name, track in self.humans.items():
+            if track.last_stamp is not None and now - track.last_stamp <= timeout:
+                names.append(name)
+                states.append(track.state)
+        return names, states
+
+    def tick(self, now, opinions=None):
+        """
+        One control step at `now` [s] on the listener's clock; returns a Tick.
+
+        opinions: {human name: z} of agents sharing their opinion (two-agent mode), or None.
+        A tick at the same `now` as the last one returns that Tick again (time did not pass).
+        """
+        self._clock(now)
+        if self.last_now is not None and now == self.last_now and self.last_tick is not None:
+            return self.last_tick
+        if self.last_now is None:
+            dt = 1.0 / self.node.rate_hz
+        else:
+            dt = now - self.last_now
+        dt = min(max(dt, 1e-4), self.node.max_dt)
+        self.last_now = now
+        self.last_tick = tick = self._decide(now, dt, opinions)
+        return tick
+
+    def _hold(self, reason, detail, dt, internals=None, names=(), humans=()):
+        steering = max(-PHYSICAL_CAPS['steering_max'],
+                       min(PHYSICAL_CAPS['steering_max'], self.controller.steering))
+        return Tick(Command(0.0, 0.0, steering), reason, detail, internals, tuple(humans),
+                    tuple(names), dt)
+
+    def _decide(self, now, dt, opinions):
+        if not self.has_human_source:
+            return self._hold('no_human_source', 'no human source: no human_bodies, no '
+                              'human_topics and discover_humans false; refusing to drive',
+                              dt)
+        robot = self.robot.state
+        if robot is None:
+            return self._hold('no_robot_pose', 'no valid robot pose yet', dt)
+        age = now - robot.stamp
+        timeout = self.rules.stale_timeout
+        if age > timeout:
+            return self._hold('robot_stale', f'robot pose is stale ({age:.3f} s > '
+                              f'stale_timeout {timeout:g} s){clock_hint(-age)}', dt)
+        if age < -timeout:
+            return self._hold('robot_future', f'robot pose is stamped {-age:.3f} s in the '
+                              f'future{clock_hint(-age)}', dt)
+        if self.goal is None:
+            return self._hold('no_goal', 'no goal: set goal_x/goal_y or publish goal_pose', dt)
+        names, humans = self.present(now)
+        z_of = None
+        if opinions:
+            z_of = [opinions.get(n) for n in names]
+            if all(z is None for z in z_of):
+                z_of = None
+        command, internals = self.controller.step(robot, humans, self.goal, dt, ids=names,
+                                                  opinions=z_of)
+        close = human_in_stop_zone(robot, humans, self.node.stop_distance)
+        if close >= 0:
+            h = humans[close]
+            return self._hold('human_too_close', f"human '{names[close]}' is "
+                              f'{math.hypot(h.x - robot.x, h.y - robot.y):.2f} m ahead '
+                              f'(stop_distance {self.node.stop_distance:g} m): stopped', dt,
+                              internals, names, humans)
+        if internals.at_goal:
+            return self._hold('at_goal', 'at goal: stopped', dt, internals, names, humans)
+        if not all(math.isfinite(v) for v in command):
+            return self._hold('nonfinite_command', f'the controller gave a non-finite command '
+                              f'{tuple(command)}', dt, internals, names, humans)
+        return Tick(clip_to_caps(command), 'ok', 'driving', internals, tuple(humans),
+                    tuple(names), dt)
+
+
+def explain_skip(reason, stamp, now, quaternion, frame_id, expected_frame, last_stamp):
+    """One line saying why a pose was dropped (pose_filter.explain, clock hints added)."""
+    if reason == 'future':
+        return (f'stamp {stamp:.3f} s is {stamp - now:.3f} s after the clock (more than '
+                f'future_tolerance){clock_hint(stamp - now)}')
+    text = explain(reason, stamp, quaternion, frame_id, expected_frame, last_stamp)
+    if reason in ('backwards', 'duplicate'):
+        text += clock_hint(stamp - now)
+    return text
