@@ -20,7 +20,9 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
 - ``backwards``: the stamp is older than the last accepted stamp (out of order);
 - ``future``: the stamp is more than ``future_tolerance`` after the listener's clock ``now``
   (checked when ``now`` is given): such a pose is never accepted, so it cannot make the real
-  poses that follow look ``backwards``.
+  poses that follow look ``backwards``. With ``now`` given, a pose older than the last
+  accepted one is not ``backwards`` while that last stamp is itself ahead of the clock (an
+  outlier within the tolerance): it replaces it, so one outlier never blocks the stream.
 
 Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
@@ -48,7 +50,7 @@ class PoseRules:
     velocity_tau: float = 0.1           # low-pass time constant of the velocity [s]
     velocity_max_gap: float = 0.5       # longest gap the velocity estimate bridges [s]
     up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
-    future_tolerance: float = 0.1       # stamp - now above this -> 'future' [s]
+    future_tolerance: float = 0.5       # stamp - now above this -> 'future' [s]
 
     def __post_init__(self):
         for name in ('quaternion_tolerance', 'stale_timeout', 'human_timeout',
@@ -252,8 +254,14 @@ class PoseTrack:
             position, quaternion = y_up_to_z_up(position, quaternion)
         reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id,
                             self.last_stamp, self.rules.quaternion_tolerance)
-        if reason is None and now is not None and stamp - now > self.rules.future_tolerance:
-            reason = 'future'
+        if now is not None:
+            if reason is None and stamp - now > self.rules.future_tolerance:
+                reason = 'future'
+            elif reason == 'backwards' and self.last_stamp > now:
+                # the last accepted pose is ahead of the clock (an outlier within the
+                # tolerance): this consistent one replaces it, the velocity restarts
+                self.velocity.reset()
+                reason = None
         if reason is not None:
             self.skipped[reason] += 1
             return reason

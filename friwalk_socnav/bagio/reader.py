@@ -11,7 +11,8 @@ import struct
 from rosbags.rosbag2 import Reader
 from rosbags.rosbag2.errors import ReaderError
 
-from . import mcapscan, messages
+from . import mcapscan
+from ..pose_cdr import decode_pose_stamped
 
 
 class BagError(ValueError):
@@ -172,33 +173,13 @@ def _short(exc):
     return text.splitlines()[0]
 
 
-# --- fast PoseStamped decoding ----------------------------------------------------------------
-
-_LE = struct.Struct('<iII')
-_BE = struct.Struct('>iII')
-_D7_LE = struct.Struct('<7d')
-_D7_BE = struct.Struct('>7d')
-
+# --- PoseStamped decoding ---------------------------------------------------------------------
 
 def read_pose_fast(data):
     """
-    Decode a PoseStamped like messages.read_pose, faster: reads the CDR layout.
+    Decode a PoseStamped's CDR bytes: (stamp [ns], frame_id, (x, y, z), (qx, qy, qz, qw)).
 
-    CDR of PoseStamped: 4-byte encapsulation header (byte 1: 1 little-endian, 0 big-endian),
-    int32 sec, uint32 nanosec, uint32 string length (with NUL), the frame id, padding to 8
-    bytes (counted after the header), then 7 float64 (position x y z, orientation x y z w).
-    Falls back to the typestore for anything unexpected.
+    The package's one decoder (friwalk_socnav.pose_cdr), the planner node's too; raises
+    PoseDecodeError (a ValueError) for bytes that are not a PoseStamped.
     """
-    try:
-        little = data[1] == 1
-        head, d7 = (_LE, _D7_LE) if little else (_BE, _D7_BE)
-        sec, nsec, n = head.unpack_from(data, 4)
-        end = 16 + n
-        frame = bytes(data[16:end - 1]).decode('utf-8') if n else ''
-        off = 4 + ((end - 4 + 7) & ~7)
-        if off + 56 != len(data):
-            return messages.read_pose(data)
-        v = d7.unpack_from(data, off)
-    except (IndexError, struct.error, UnicodeDecodeError):
-        return messages.read_pose(data)
-    return sec * 1_000_000_000 + nsec, frame, v[0:3], v[3:7]
+    return decode_pose_stamped(data)

@@ -19,16 +19,30 @@ import numpy as np
 
 from . import messages
 from .reader import Bag, BagError, read_pose_fast
-from ..core.controller import make_controller
-from ..core.kinematics import KinematicLimits, unicycle_step
+from ..core.kinematics import KinematicLimits
 from ..core.metrics import evaluate_run
 from ..core.params import Params
-from ..core.types import BodyState, Command
-from ..pose_filter import age_problem, PoseRules, PoseTrack, REASONS
+from ..core.types import BodyState
+from ..core.world import step_world
+from ..loop.params import NodeParams
+from ..loop.planner_loop import PlannerLoop
+from ..pose_filter import PoseRules, PoseTrack, REASONS
 
 MODES = ('open-loop', 'closed-loop')
 MAX_SPAN = 6 * 3600.0   # longest replayed span of bag time [s]
 COMMAND_TYPES = (messages.TWIST_STAMPED, messages.TWIST)
+
+
+HOLD_KEYS = {'no_robot_pose': 'no_pose', 'robot_stale': 'stale', 'robot_future': 'future'}
+"""held_ticks keys of metrics.json for the loop's hold reasons (the others keep their name)."""
+
+
+def _loop_params(options, rules):
+    """NodeParams of the loop from the replay options (rate, max_dt, timeouts, stop distance)."""
+    return NodeParams(rate_hz=options.rate_hz, max_dt=options.max_dt,
+                      stale_timeout=rules.stale_timeout, human_timeout=rules.human_timeout,
+                      future_tolerance=rules.future_tolerance,
+                      stop_distance=options.stop_distance)
 
 
 @dataclass
@@ -40,7 +54,8 @@ class ReplayOptions:
     None for every other PoseStamped topic in the bag (the goal excepted); goal: (x, y) [m] or
     None for the bag's goal_pose; start: (x, y, yaw) [m, m, rad] of the simulated robot in
     closed loop, or None for its first recorded pose; rate_hz: control rate; max_dt: longest
-    controller step [s]; rules: pose checks and up axis (frame_id '' = the bodies' own frame).
+    controller step [s]; rules: pose checks and up axis (frame_id '' = the bodies' own frame);
+    stop_distance: a human closer than this ahead stops the robot [m] (the planner's rule).
     """
 
     mode: str = 'open-loop'
@@ -54,12 +69,14 @@ class ReplayOptions:
     rules: PoseRules = field(default_factory=lambda: PoseRules(frame_id=''))
     limits: KinematicLimits = field(default_factory=KinematicLimits)
     collision_radius: float = 0.4
+    stop_distance: float = NodeParams().stop_distance
 
     def __post_init__(self):
         if self.mode not in MODES:
             raise ValueError(f'mode {self.mode!r} is not one of {list(MODES)}')
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise ValueError(f'rate_hz = {self.rate_hz!r}: must be > 0')
+        _loop_params(self, self.rules)    # the planner's ranges (ParameterError naming one)
 
 
 @dataclass
@@ -241,6 +258,7 @@ def _tick_start(msgs, options, robot_topic, human_topics, cmd_topic):
 
 def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
          corrupt, z_topic=None):
+    """Drive the planner loop at every control tick of bag time; returns a ReplayResult."""
     period_ns = int(round(1e9 / options.rate_hz))
     dt_nominal = period_ns * 1e-9
     t0 = _tick_start(msgs, options, robot_topic, human_topics, cmd_topic)
@@ -251,14 +269,16 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
                        f'first control tick (more than {MAX_SPAN / 3600:g} h): mixed clocks?')
     n = len(human_topics)
     names = [body_name(t) for t in human_topics]
-    robot_track = PoseTrack(robot_topic, rules) if robot_topic else None
-    tracks = {t: PoseTrack(t, rules) for t in human_topics}
-    if robot_track is not None:
-        tracks[robot_topic] = robot_track
-    params = options.params
-    controller = make_controller(params)
+    index = {t: i for i, t in enumerate(human_topics)}
     closed = options.mode == 'closed-loop'
+    # the same loop as the planner node: every PoseStamped human topic is a human source
+    loop = PlannerLoop(options.params, _loop_params(options, rules), rules, humans=human_topics,
+                       has_human_source=bool(human_topics))
+    # closed loop: the recorded robot poses only give the start, the loop sees the simulation
+    recorded_robot = PoseTrack(robot_topic, rules) if closed and robot_topic else None
     goal = tuple(options.goal) if options.goal is not None else None
+    if goal is not None:
+        loop.set_goal(goal)
     goal_skipped = 0
     recorded, recorded_z = [], []
     raw_xyz = {}
@@ -273,34 +293,31 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
     rho = np.full((ticks, n), np.nan)
     inside = np.zeros(ticks, dtype=bool)
     stepped = np.zeros(ticks, dtype=bool)
-    holds = {'stale': 0, 'future': 0, 'no_pose': 0, 'no_goal': 0, 'at_goal': 0}
+    holds = {'stale': 0, 'future': 0, 'no_pose': 0, 'no_goal': 0, 'at_goal': 0,
+             'human_too_close': 0, 'no_human_source': 0, 'nonfinite_command': 0}
     gaps, was_stale = 0, False
     sim_robot, v_robot = None, 0.0
     if closed and options.start is not None:
         sim_robot = BodyState(*(float(v) for v in options.start))
     reached, t_goal, last = False, math.nan, ticks
-    last_now = None
     k_msg = 0
     for k in range(ticks):
         now_ns = t0 + k * period_ns
         while k_msg < len(msgs) and msgs[k_msg][0] <= now_ns:
-            _ns, topic, payload = msgs[k_msg]
+            log_ns, topic, payload = msgs[k_msg]
             k_msg += 1
             if topic == cmd_topic:
-                recorded.append((_ns, payload))
+                recorded.append((log_ns, payload))
             elif topic == z_topic:
-                recorded_z.append((_ns, payload))
+                recorded_z.append((log_ns, payload))
             elif topic == goal_topic:
                 if options.goal is not None:
                     continue
                 _stamp, frm, pos, _q = payload
                 if all(math.isfinite(v) for v in pos) and (not rules.frame_id
                                                            or frm == rules.frame_id):
-                    new = (float(pos[0]), float(pos[1]))
-                    if new != goal:
-                        if goal is not None:
-                            controller.reset()
-                        goal = new
+                    goal = (float(pos[0]), float(pos[1]))
+                    loop.set_goal(goal)
                 else:
                     goal_skipped += 1
             else:
@@ -308,66 +325,56 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
                 raw = raw_xyz.setdefault(topic, [])
                 if len(raw) < 2000:
                     raw.append(pos)
-                # times relative to the first tick: epoch seconds as floats lose ~0.2 us
-                tracks[topic].offer((stamp - t0) * 1e-9, pos, quat, frm)
+                # times relative to the first tick: epoch seconds as floats lose ~0.2 us;
+                # the log time is the listener's clock when the pose arrived
+                t_stamp, t_log = (stamp - t0) * 1e-9, (log_ns - t0) * 1e-9
+                if topic in index:
+                    loop.human_pose(topic, t_log, t_stamp, frm, pos, quat)
+                elif recorded_robot is not None:
+                    recorded_robot.offer(t_stamp, pos, quat, frm, t_log)
+                else:
+                    loop.robot_pose(t_log, t_stamp, frm, pos, quat)
         now = (now_ns - t0) * 1e-9
-        for i, topic in enumerate(human_topics):
-            st = tracks[topic].state
-            if st is not None and now - st.stamp <= rules.human_timeout:
-                hum[k, i] = st.x, st.y, st.yaw
-        if closed and sim_robot is None and robot_track is not None \
-                and robot_track.state is not None:
-            s = robot_track.state
-            sim_robot = BodyState(s.x, s.y, s.yaw, 0.0, 0.0, now)
-        # what the planner's timer does at this tick
-        dt = dt_nominal if last_now is None else (now_ns - last_now) * 1e-9
-        dt = min(max(dt, 1e-4), options.max_dt)
-        last_now = now_ns
+        present, states = loop.present(now)
+        for topic, st in zip(present, states):
+            hum[k, index[topic]] = st.x, st.y, st.yaw
         if closed:
-            robot = sim_robot
-            problem = None if robot is not None else 'no_pose'
-        else:
-            robot = robot_track.state
-            problem = 'no_pose' if robot is None else age_problem(now, robot.stamp,
-                                                                  rules.stale_timeout)
+            if sim_robot is None and recorded_robot is not None \
+                    and recorded_robot.state is not None:
+                s = recorded_robot.state
+                sim_robot = BodyState(s.x, s.y, s.yaw, 0.0, 0.0, now)
+            if sim_robot is not None:
+                loop.set_robot_state(sim_robot)
+        tick = loop.tick(now)
+        robot = sim_robot if closed else loop.robot.state
         if robot is not None:
             rob[k] = robot.x, robot.y, robot.yaw, robot.speed
-        if problem in ('stale', 'future') and not was_stale:
+        stale = tick.reason in ('robot_stale', 'robot_future')
+        if stale and not was_stale:
             gaps += 1
-        was_stale = problem in ('stale', 'future')
-        if problem is None and not _finite_goal(goal):
-            problem = 'no_goal'
-        if problem is not None:
-            holds[problem] += 1
-            cmd[k] = 0.0, 0.0, controller.steering
-            if closed and robot is not None:
-                sim_robot = _restamp(unicycle_step(robot, 0.0, 0.0, dt_nominal, options.limits,
-                                                   v_robot), now + dt_nominal)
-                v_robot = sim_robot.speed
-            continue
-        present = [i for i in range(n) if np.isfinite(hum[k, i, 0])]
-        states = [tracks[human_topics[i]].state for i in present]
-        command, internals = controller.step(robot, states, goal, dt,
-                                             ids=[names[i] for i in present])
-        stepped[k] = True
-        if internals.at_goal:
-            command = Command(0.0, 0.0, command.steering)
-            holds['at_goal'] += 1
-            if not reached:
-                reached, t_goal = True, (now_ns - t0) * 1e-9
+        was_stale = stale
+        if tick.reason != 'ok':
+            holds[HOLD_KEYS.get(tick.reason, tick.reason)] += 1
+        command, internals = tick.command, tick.internals
         cmd[k] = command.v, command.omega, command.steering
-        z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
-        krep[k] = internals.k_rep
-        att[k] = present[internals.attended] if internals.attended >= 0 else -1
-        for j, i in enumerate(present[:len(internals.rho)]):   # the opinion baseline has none
-            rho[k, i] = internals.rho[j]
-        inside[k] = any(level > 0.0 for level in internals.rho)
-        if closed:
-            if internals.at_goal:
+        if internals is not None:
+            stepped[k] = True
+            z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
+            krep[k] = internals.k_rep
+            used = [index[t] for t in tick.names]
+            att[k] = used[internals.attended] if internals.attended >= 0 else -1
+            for j, i in enumerate(used[:len(internals.rho)]):   # the opinion baseline has none
+                rho[k, i] = internals.rho[j]
+            inside[k] = any(level > 0.0 for level in internals.rho)
+            if internals.at_goal and not reached:
+                reached, t_goal = True, (now_ns - t0) * 1e-9
+        if closed and sim_robot is not None:
+            if tick.reason == 'at_goal':
                 last = k + 1
                 break
-            sim_robot = _restamp(unicycle_step(robot, command.v, command.omega, dt_nominal,
-                                               options.limits, v_robot), now + dt_nominal)
+            moved, _ = step_world(sim_robot, command, (), (), now, dt_nominal, options.limits,
+                                  v_robot)
+            sim_robot = _restamp(moved, now + dt_nominal)
             v_robot = sim_robot.speed
 
     sl = slice(0, last)
@@ -378,6 +385,9 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
     hint = _up_axis_hint(raw_xyz) if rules.up_axis == 'z' else None
     if hint:
         result.warnings.append(hint)
+    tracks = dict(loop.humans)
+    if robot_topic:
+        tracks[robot_topic] = recorded_robot if recorded_robot is not None else loop.robot
     skipped = {topic: dict(tr.skipped) for topic, tr in sorted(tracks.items())}
     for topic, count in corrupt.items():
         skipped.setdefault(topic, {r: 0 for r in REASONS})['corrupt'] = count

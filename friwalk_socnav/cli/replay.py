@@ -15,11 +15,15 @@ import argparse
 import math
 import sys
 
+from friwalk_socnav.bagio.replay import replay, ReplayOptions, write_outputs
 from friwalk_socnav.cli.arguments import float_in
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.simulation import with_method
+from friwalk_socnav.loop.params import node_and_core_params, NodeParams
+from friwalk_socnav.param_files import node_section
+from friwalk_socnav.pose_filter import PoseRules
 
 EXIT_USAGE = 2
-NODE_KEYS = ('rate_hz', 'stale_timeout', 'human_timeout', 'max_dt', 'robot_body',
-             'robot_topic', 'mocap_prefix', 'human_bodies', 'human_topics')
 
 
 class _Parser(argparse.ArgumentParser):
@@ -49,8 +53,9 @@ def build_parser():
     p.add_argument('bag', help='rosbag2 directory (mcap or sqlite3) or a .mcap file')
     p.add_argument('--out', required=True, help='output directory')
     p.add_argument('--mode', choices=('open-loop', 'closed-loop'), default='open-loop')
-    p.add_argument('--params', help="planner YAML ('planner: ros__parameters:'): core "
-                   'parameters, rate_hz, stale_timeout, human_timeout, max_dt, topics')
+    p.add_argument('--params', help="planner YAML ('planner: ros__parameters:'), checked "
+                   'like the node checks it: core parameters, rate_hz, stale_timeout, '
+                   'human_timeout, max_dt, future_tolerance, stop_distance, topics')
     p.add_argument('--method', choices=('proposed', 'opinion', 'ovals'),
                    help="controller method (default: the YAML's, else proposed)")
     p.add_argument('--goal', type=_floats(2, 'goal'), help='goal X,Y [m] (default: the '
@@ -70,53 +75,35 @@ def build_parser():
     return p
 
 
-def _node_values(path):
-    """Read the planner node's own keys of the parameter YAML (topics, rate, timeouts)."""
-    from friwalk_socnav.param_files import node_section
-    values = node_section(path)
-    return {k: values[k] for k in NODE_KEYS if k in values}
-
-
 def options_from_args(args):
-    """Build the ReplayOptions of the parsed arguments; ValueError names the bad input."""
-    from friwalk_socnav.bagio import messages
-    from friwalk_socnav.bagio.replay import ReplayOptions
-    from friwalk_socnav.core.params import Params
-    from friwalk_socnav.param_files import load_params_yaml
-    from friwalk_socnav.core.simulation import with_method
-    from friwalk_socnav.pose_filter import PoseRules
-    params, node = Params(), {}
+    """
+    Build the ReplayOptions of the parsed arguments; ValueError names the bad input.
+
+    A --params file goes through the planner node's own validation (loop.params): every key
+    must be a planner parameter, of the right type and in its range.
+    """
+    params, node = Params(), NodeParams()
     if args.params:
-        params = load_params_yaml(args.params)
-        node = _node_values(args.params)
+        node, params = node_and_core_params(node_section(args.params),
+                                            where=f'parameter file {args.params}')
     if args.method:
         params = with_method(params, args.method)
+    prefix = node.mocap_prefix.rstrip('/')
     robot_topic = args.robot_topic
     if robot_topic is None:
-        robot_topic = node.get('robot_topic') or (
-            f"{str(node.get('mocap_prefix', messages.MOCAP_PREFIX)).rstrip('/')}/"
-            f"{node.get('robot_body', 'friwalk')}/pose")
+        robot_topic = node.robot_topic or f'{prefix}/{node.robot_body}/pose'
     humans = args.human_topics
-    if humans is None and (node.get('human_bodies') or node.get('human_topics')):
-        prefix = str(node.get('mocap_prefix', messages.MOCAP_PREFIX)).rstrip('/')
-        humans = [f'{prefix}/{b}/pose' for b in node.get('human_bodies') or []]
-        humans += list(node.get('human_topics') or [])
-
-    def number(key, default):
-        value = node.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"parameter file {args.params}: '{key}' = {value!r} is not a "
-                             'number')
-        return float(value)
+    if humans is None and (node.human_bodies or node.human_topics):
+        humans = [f'{prefix}/{b}/pose' for b in node.human_bodies] + list(node.human_topics)
     # frame_id is not taken from the YAML: a bag's bodies are in whatever frame its recorder
     # used, and replay only requires that they all share it
-    rules = PoseRules(frame_id='',
-                      stale_timeout=number('stale_timeout', 0.2),
-                      human_timeout=number('human_timeout', 1.0), up_axis=args.up_axis)
+    rules = PoseRules(frame_id='', stale_timeout=node.stale_timeout,
+                      human_timeout=node.human_timeout,
+                      future_tolerance=node.future_tolerance, up_axis=args.up_axis)
     return ReplayOptions(mode=args.mode, robot_topic=robot_topic, human_topics=humans,
                          goal=args.goal, start=args.start, params=params,
-                         rate_hz=args.rate or number('rate_hz', 50.0),
-                         max_dt=number('max_dt', 0.2), rules=rules)
+                         rate_hz=args.rate or node.rate_hz, max_dt=node.max_dt, rules=rules,
+                         stop_distance=node.stop_distance)
 
 
 def main(argv=None):
@@ -126,7 +113,6 @@ def main(argv=None):
     except SystemExit as exc:        # bad arguments: argparse printed the one-line error
         return exc.code
     try:
-        from friwalk_socnav.bagio.replay import replay, write_outputs
         options = options_from_args(args)
         result = replay(args.bag, options)
         written = write_outputs(result, args.out, options.params, options.robot_topic,

@@ -16,6 +16,7 @@ from .kinematics import KinematicLimits, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
 from .types import BodyState
+from .world import step_world
 
 
 @dataclass
@@ -135,8 +136,7 @@ def simulate(scenario, params=None, dt=0.02, limits=KinematicLimits(), collision
                                     opinions=[_opinion_of(ctrl)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
-        hstates = [m.step(h, robot, t, dt) for m, h in zip(models, hstates)]
-        robot = unicycle_step(robot, command.v, command.omega, dt, limits, v_robot)
+        robot, hstates = step_world(robot, command, models, hstates, t, dt, limits, v_robot)
         v_robot = robot.speed
     n = len(models) + offset
     t_arr = np.arange(len(rob)) * dt

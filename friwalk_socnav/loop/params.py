@@ -59,9 +59,9 @@ class NodeParams(_Validated):
     stale_timeout: float = _p(0.2, 'robot pose older than this is not used', 's', 0.001, 10.0)
     human_timeout: float = _p(1.0, 'a human not seen for this long is dropped', 's',
                               0.001, 60.0)
-    future_tolerance: float = _p(0.1, 'a pose stamped more than this after the node clock '
+    future_tolerance: float = _p(0.5, 'a pose stamped more than this after the node clock '
                                  'is rejected (and does not block the poses that follow)',
-                                 's', 0.0, 1.0)
+                                 's', 0.0, 5.0)
     stop_distance: float = _p(0.5, 'a tracked human closer than this ahead of the robot (or '
                               'at its position) stops it', 'm', 0.3, 5.0)
     warn_period: float = _p(2.0, 'at most one warning of a kind per period', 's', 0.0, 3600.0)

@@ -36,7 +36,8 @@ from ..core.kinematics import KinematicLimits, unicycle_step
 from ..core.metrics import evaluate_run
 from ..core.params import ControllerParams, Params
 from ..core.simulation import _two_agent_params
-from ..core.types import BodyState
+from ..core.types import BodyState, Command
+from ..core.world import step_world
 
 NODE_NAME = 'simulator'
 
@@ -313,8 +314,6 @@ class SimulatorNode(Node):
     def _step(self):
         dt, t = self.dt, self.t
         robot = self.robot.state
-        for h in self.humans:
-            h.state = h.model.step(h.state, robot, t, dt)
         if self.agent is not None:
             op = [self.planner_opinion]
             c2, _ = self.agent_ctrl.step(self.agent.state, [robot], self.agent_goal, dt,
@@ -326,7 +325,11 @@ class SimulatorNode(Node):
             if z is not None:
                 self.pub_agent_z.publish(Float64(data=float(z)))
         v_cmd, w_cmd = self.cmd if t - self.cmd_t <= self._p('cmd_timeout') else (0.0, 0.0)
-        self.robot.state = unicycle_step(robot, v_cmd, w_cmd, dt, self.limits, self.v)
+        self.robot.state, states = step_world(robot, Command(v_cmd, w_cmd), [
+            h.model for h in self.humans], [h.state for h in self.humans], t, dt, self.limits,
+            self.v)
+        for h, state in zip(self.humans, states):
+            h.state = state
         self.v = self.robot.state.speed
         self.t = t + dt
         self._record()
