@@ -1,33 +1,37 @@
 # Parameters of the `planner` node (ros2 run friwalk_socnav planner --ros-args
-#   --params-file config/planner.yaml). Core values: the paper's where it gives them
-# (SPEC 1-3), the package defaults otherwise; units in brackets. The core section is
-# written by `python -m friwalk_socnav.ros.planner_yaml` from friwalk_socnav/core/params.py.
+#   --params-file config/planner.yaml); `planner --help` lists them, `replay --params` reads
+# this file through the same checks. Core values: the paper's where it gives them, the
+# package defaults otherwise; units in brackets. Written by
+# `python -m friwalk_socnav.ros.planner_yaml` from friwalk_socnav/loop/params.py (node) and
+# friwalk_socnav/core/params.py (core): edit those, then rerun it.
 planner:
   ros__parameters:
-    # --- mocap input (vrpn_mocap: /vrpn_mocap/<body>/pose, frame world, best effort)
-    robot_body: friwalk
-    robot_topic: ''              # '' = <mocap_prefix>/<robot_body>/pose
-    mocap_prefix: /vrpn_mocap
-    # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
-    # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)
-    discover_humans: false       # also track any other <mocap_prefix>/<body>/pose
-    # agent_bodies: [agent]      # two-agent mode (SPEC 5): bodies sharing their opinion z
-    agent_opinion_topic: /{body}/opinion
-    frame_id: world
-    mocap_qos: sensor_data       # or reliable
-    # --- control
-    rate_hz: 50.0                # [Hz]
-    trigger: timer               # timer | pose
-    # goal_x: 2.0                # [m]; unset: the goal comes from goal_pose
-    # goal_y: 0.0                # [m]
-    stamped: true                # cmd_vel as TwistStamped (false: Twist)
-    base_frame: base_link
-    stale_timeout: 0.2           # [s]
-    human_timeout: 1.0           # [s]
-    max_dt: 0.2                  # [s]
-    warn_period: 2.0             # [s]
-    marker_rate_hz: 5.0          # [Hz]
-    executor: events             # single | events (rclpy EventsExecutor, cheaper)
+    # --- node: inputs, rate, timeouts, safety (friwalk_socnav/loop/params.py)
+    robot_body: friwalk  # mocap body name of the walker
+    robot_topic: ''  # robot PoseStamped topic ('' = <mocap_prefix>/<robot_body>/pose)
+    mocap_prefix: /vrpn_mocap  # prefix of the vrpn_mocap topics
+    # human_bodies: []  # mocap body names of the humans (topics <mocap_prefix>/<body>/pose)
+    # human_topics: []  # further human PoseStamped topics (body name = the topic)
+    discover_humans: true  # also track every other body that appears as <mocap_prefix>/<body>/p...
+    ignore_bodies: [friwalk]  # mocap bodies discovery never takes as humans (props, other robot...
+    # agent_bodies: []  # tracked bodies that are agents sharing their opinion z on agent_opinio...
+    agent_opinion_topic: /{body}/opinion  # std_msgs/Float64 topic of an agent's opinion ({body}...
+    frame_id: world  # frame of the poses and the goal ('' accepts any)
+    base_frame: base_link  # frame_id of the TwistStamped command
+    mocap_qos: sensor_data  # QoS of the pose subscriptions: 'sensor_data' (best effort, as vrpn...
+    rate_hz: 50.0  # control rate [Hz]
+    trigger: timer  # 'timer': step at rate_hz; 'pose': step on each robot pose (the timer still...
+    # goal_x: 0.0  # goal x in the mocap frame (NaN: wait for goal_pose) [m]
+    # goal_y: 0.0  # goal y in the mocap frame (NaN: wait for goal_pose) [m]
+    stamped: true  # publish cmd_vel as TwistStamped (else Twist)
+    stale_timeout: 0.2  # robot pose older than this is not used [s]
+    human_timeout: 1.0  # a human not seen for this long is dropped [s]
+    future_tolerance: 0.5  # a pose stamped more than this after the node clock is rejected (and...
+    stop_distance: 0.5  # a tracked human closer than this ahead of the robot (or at its positio...
+    warn_period: 2.0  # at most one warning of a kind per period [s]
+    marker_rate_hz: 5.0  # rate of the oval markers (0: off) [Hz]
+    max_dt: 0.2  # longest controller step after a pause [s]
+    executor: events  # executor of the process: 'single' (rclpy's SingleThreadedExecutor) or 'e...
     # --- opinion and attention (SPEC 1)
     d_r: 1.5  # opinion damping d_r [1/s]
     alpha_r: 100.0  # opinion self-reinforcement alpha_r

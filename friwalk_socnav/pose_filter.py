@@ -217,6 +217,11 @@ class PoseTrack:
         self._last = None       # (x, y, quaternion, vx, vy, stamp) of the last accepted pose
         self._state = None
 
+    @property
+    def rejected(self):
+        """Return how many poses the rules dropped, all reasons together."""
+        return sum(self.skipped.values())
+
     def set_state(self, state):
         """Take a BodyState as the latest pose, unchecked (a simulated body's own state)."""
         self._last = (state.x, state.y, quaternion_of_yaw(state.yaw), state.vx, state.vy,

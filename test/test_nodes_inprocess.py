@@ -107,8 +107,8 @@ def test_bad_pose_ignored_with_warning(bad, reason):
         planner.throttle.logger = rec
         t0 = _now(probe)
         pub.publish(pose(-1.0, 0.0, 0.0, t0))
-        assert ros.spin_until(lambda: planner.robot.state is not None, 5.0)
-        good = planner.robot.state
+        assert ros.spin_until(lambda: planner.loop.robot.state is not None, 5.0)
+        good = planner.loop.robot.state
         t1 = _now(probe)
         if bad == 'quaternion':
             msg = pose(5.0, 5.0, 0.0, t1)
@@ -118,8 +118,8 @@ def test_bad_pose_ignored_with_warning(bad, reason):
         else:
             msg = bad(t1)
         pub.publish(msg)
-        assert ros.spin_until(lambda: planner.robot.rejected == 1, 5.0)
-        assert planner.robot.state == good
+        assert ros.spin_until(lambda: planner.loop.robot.rejected == 1, 5.0)
+        assert planner.loop.robot.state == good
         assert any(reason in t and "'friwalk'" in t for t in rec.texts()), rec.texts()
         ros.spin_for(0.1)
         assert cmds and all(finite_twist(c.twist) for c in cmds)
@@ -134,7 +134,7 @@ def test_stale_stream_gives_zero_command_and_warning():
         while time.monotonic() < end:
             pub.publish(pose(-1.0, 0.0, 0.0, _now(probe) - 1.0))   # 1 s old on arrival
             ros.spin_for(0.01)
-        assert planner.robot.state is not None and planner.robot.rejected == 0
+        assert planner.loop.robot.state is not None and planner.loop.robot.rejected == 0
         assert cmds and all(is_zero(c.twist) for c in cmds)
         assert any('stale' in t for t in rec.texts())
         # throttled: far fewer warnings than zero commands
@@ -160,7 +160,7 @@ def test_human_dropped_after_timeout():
         while time.monotonic() < end:
             pub.publish(pose(-1.0, 0.0, 0.0, _now(probe)))
             ros.spin_for(0.01)
-        assert not planner.humans[0].present
+        assert not planner.present_names
         assert rho[-1].layout.dim[0].label == '' and len(rho[-1].data) == 0
 
 
@@ -188,23 +188,36 @@ def test_bad_parameter_refused_and_old_value_kept():
         res = planner.set_parameters([Parameter('x_t', value=x_t_bad)])[0]
         assert not res.successful and 'x_t' in res.reason
         assert planner.get_parameter('x_t').value == before
-        assert planner.core.params.oval.x_t == before
+        assert planner.parameters.params.oval.x_t == before
         res = planner.set_parameters([Parameter('method', value='teleport')])[0]
         assert not res.successful and 'method' in res.reason
         assert planner.get_parameter('method').value == Params().controller.method
         res = planner.set_parameters([Parameter('method', value='ovals')])[0]
         assert res.successful
-        assert planner.controller.method == 'ovals'
+        assert planner.loop.controller.method == 'ovals'
 
 
-def test_bad_parameter_at_start_keeps_default():
+@pytest.mark.parametrize('overrides, named', [
+    ({'x_t': Params().oval.b1 + 1.0}, "'x_t'"),
+    ({'k_theta': -1.0}, "'k_theta'"),
+    ({'human_timeout': 'abc'}, "'human_timeout'"),
+    ({'discover_humans': 'false'}, "'discover_humans'"),
+    ({'executor': 'bogus'}, "'executor'"),
+    ({'v_max': 100.0}, 'physical limit'),
+    ({'humann_timeout': 1.0}, "did you mean 'human_timeout'"),
+])
+def test_bad_parameter_at_start_refuses_to_build_the_node(overrides, named):
+    """A start-up value of the wrong type, out of range or misspelt: no node, a named error."""
+    from friwalk_socnav.core.params import ParameterError
     with RosContext() as ros:
-        b1 = Params().oval.b1
-        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
-            x_t=b1 + 1.0, k_theta=-1.0, n=7)))
-        assert planner.core.params.oval.x_t == Params().oval.x_t
-        assert planner.core.params.controller.k_theta == Params().controller.k_theta
-        assert planner.core.params.opinion.n == 7.0
+        with pytest.raises(ParameterError, match=named):
+            PlannerNode(context=ros.context, parameter_overrides=_params(**overrides))
+
+
+def test_integer_for_a_float_parameter_is_taken():
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(n=7)))
+        assert planner.parameters.params.opinion.n == 7.0
 
 
 def test_goal_from_goal_pose_and_wrong_frame_refused():
@@ -340,7 +353,7 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
     assert values['humans_tracked'] == 'h1,h2' and values['method'] == 'proposed'
     assert any(not is_zero(m) for m in got['twist'])
-    assert all(math.isfinite(m.data) and abs(m.data) <= planner.core.params.controller
+    assert all(math.isfinite(m.data) and abs(m.data) <= planner.parameters.params.controller
                .steering_max for m in got['steer'])
     assert got['attended'][-1].data == 'h1' and got['gamma'][-1].data in (-1, 1)
     last = got['markers'][-1].markers
@@ -380,11 +393,11 @@ def test_clock_going_back_forgets_poses():
                 pub.publish(pose(-1.0, 0.0, 0.0, t))
                 ros.spin_for(0.005)
         run(10.0, 0.5)
-        assert planner.robot.state is not None and any(not is_zero(c.twist) for c in cmds)
+        assert planner.loop.robot.state is not None and any(not is_zero(c.twist) for c in cmds)
         run(1.0, 0.5)     # the simulation restarted: stamps from 1 s again
     assert any('clock went back' in t for t in rec.texts())
     # the new stream is accepted (not refused as going backwards) and drives again
-    assert planner.robot.rejected == 0
+    assert planner.loop.robot.rejected == 0
     assert not is_zero(cmds[-1].twist) and _stamp(cmds[-1]) < 2.0
 
 
@@ -401,9 +414,11 @@ def test_planner_yaml_loads_in_the_node_and_node_section_is_current():
         index = parameter_index()
         for name, value in values.items():
             assert loaded.get_parameter(name).value == value, name
-            if name not in index:   # node section: the node's own defaults
+            if name not in index and name not in planner_yaml.SHIPPED:
+                # node section: the node's own defaults
                 assert defaults.get_parameter(name).value == value, name
-        assert loaded.core.params == Params().with_values(
+        assert loaded.get_parameter('discover_humans').value is True   # humans out of the box
+        assert loaded.parameters.params == Params().with_values(
             {k: v for k, v in values.items() if k in index})
     assert yaml.safe_load(planner_yaml.text()) == {'planner': {'ros__parameters': {
         **{k: v for k, v in values.items() if k not in index}, **Params().flat()}}}
@@ -420,8 +435,8 @@ def test_discover_humans_tracks_new_mocap_bodies():
             t = _now(probe)
             pub.publish(pose(-1.0, 0.0, 0.0, t))
             other.publish(pose(0.5, 0.0, math.pi, t))
-            return [h.name for h in planner.humans] == ['visitor'] and planner.humans[0].present
-        assert ros.spin_until(feed, 5.0), [h.name for h in planner.humans]
+            return list(planner.loop.humans) == ['visitor'] and 'visitor' in planner.present_names
+        assert ros.spin_until(feed, 5.0), list(planner.loop.humans)
 
 
 def test_two_agents_share_opinions_over_topics():

@@ -1,7 +1,9 @@
 """Message conversions and pose validation (pure: no node, no rclpy.init)."""
 import math
 
+from friwalk_socnav import pose_filter as pf
 from friwalk_socnav.core.types import Command
+from friwalk_socnav.pose_cdr import decode_pose_stamped, PoseDecodeError
 from friwalk_socnav.ros import conversions as cv
 from friwalk_socnav.ros.simulator_node import parse_lost_tracking
 from geometry_msgs.msg import PoseStamped, Twist
@@ -12,17 +14,25 @@ def _pose(x=1.0, y=2.0, yaw=0.3, t=5.0, frame='world'):
     return cv.fill_pose(PoseStamped(), x, y, yaw, t, frame)
 
 
+def _check(msg, frame_id, last_stamp=None):
+    """Text of the pose rules' verdict on a PoseStamped (None: accepted)."""
+    t, frame, position, quaternion = cv.pose_values(msg)
+    reason = pf.check_pose(t, position, quaternion, frame, frame_id, last_stamp)
+    return None if reason is None else pf.explain(reason, t, quaternion, frame, frame_id,
+                                                  last_stamp)
+
+
 @pytest.mark.parametrize('yaw', [0.0, 0.5, -1.2, math.pi - 1e-6, -math.pi + 1e-6, 3.0])
 def test_yaw_quaternion_round_trip(yaw):
-    q = cv.quaternion_from_yaw(yaw)
+    q = pf.quaternion_of_yaw(yaw)
     assert math.isclose(math.hypot(*q), 1.0)
-    assert cv.yaw_from_quaternion(*q) == pytest.approx(yaw, abs=1e-9)
+    assert pf.yaw_of(q) == pytest.approx(yaw, abs=1e-9)
 
 
 def test_yaw_ignores_roll_and_pitch_sign_convention():
     # a rotation of +90 deg about z: the body's x axis points to world +y (ENU, CCW positive)
     s = math.sqrt(0.5)
-    assert cv.yaw_from_quaternion(0.0, 0.0, s, s) == pytest.approx(math.pi / 2)
+    assert pf.yaw_of((0.0, 0.0, s, s)) == pytest.approx(math.pi / 2)
 
 
 def test_stamp_round_trip():
@@ -33,9 +43,12 @@ def test_stamp_round_trip():
 
 def test_valid_pose_to_state():
     msg = _pose()
-    assert cv.check_pose(msg, 'world', last_stamp=4.9) is None
-    s = cv.pose_to_state(msg, 0.1, -0.2)
-    assert (s.x, s.y, s.vx, s.vy, s.stamp) == pytest.approx((1.0, 2.0, 0.1, -0.2, 5.0))
+    assert _check(msg, 'world', last_stamp=4.9) is None
+    track = pf.PoseTrack('robot')
+    t, frame, position, quaternion = cv.pose_values(msg)
+    assert track.offer(t, position, quaternion, frame) is None
+    s = track.state
+    assert (s.x, s.y, s.stamp) == pytest.approx((1.0, 2.0, 5.0))
     assert s.yaw == pytest.approx(0.3)
 
 
@@ -47,26 +60,26 @@ def test_non_finite_rejected(field, value):
         setattr(msg.pose.position, field, value)
     else:
         setattr(msg.pose.orientation, field[1], value)
-    assert 'NaN or infinite' in cv.check_pose(msg, 'world')
+    assert 'NaN or infinite' in _check(msg, 'world')
 
 
 def test_non_unit_quaternion_rejected_within_tolerance():
     msg = _pose(yaw=0.0)
-    msg.pose.orientation.w = 1.0 + 2 * cv.QUATERNION_TOLERANCE
-    assert 'not unit' in cv.check_pose(msg, 'world')
-    msg.pose.orientation.w = 1.0 + cv.QUATERNION_TOLERANCE / 2
-    assert cv.check_pose(msg, 'world') is None
+    msg.pose.orientation.w = 1.0 + 2 * pf.QUATERNION_TOLERANCE
+    assert 'not unit' in _check(msg, 'world')
+    msg.pose.orientation.w = 1.0 + pf.QUATERNION_TOLERANCE / 2
+    assert _check(msg, 'world') is None
 
 
 def test_frame_and_time_checks():
-    assert "frame 'map' is not 'world'" in cv.check_pose(_pose(frame='map'), 'world')
-    assert cv.check_pose(_pose(frame='map'), '') is None
-    assert 'not after' in cv.check_pose(_pose(t=5.0), 'world', last_stamp=5.0)
-    assert 'not after' in cv.check_pose(_pose(t=4.0), 'world', last_stamp=5.0)
+    assert "frame 'map' is not 'world'" in _check(_pose(frame='map'), 'world')
+    assert _check(_pose(frame='map'), '') is None
+    assert 'not after' in _check(_pose(t=5.0), 'world', last_stamp=5.0)
+    assert 'not after' in _check(_pose(t=4.0), 'world', last_stamp=5.0)
 
 
 def test_velocity_estimator_converges_and_restarts_after_gap():
-    est = cv.VelocityEstimator(tau=0.05, max_gap=0.5)
+    est = pf.VelocityEstimator(tau=0.05, max_gap=0.5)
     vx = vy = 0.0
     for k in range(100):
         t = k / 100.0
@@ -79,7 +92,7 @@ def test_velocity_estimator_converges_and_restarts_after_gap():
 def test_velocity_estimator_low_passes_noise():
     import random
     rng = random.Random(1)
-    est = cv.VelocityEstimator(tau=0.1)
+    est = pf.VelocityEstimator(tau=0.1)
     raw_err, est_err, prev = [], [], 0.0
     for k in range(1, 400):
         t = k / 120.0
@@ -116,14 +129,16 @@ def test_parse_pose_cdr_matches_deserialised_message(frame):
     msg = _pose(1.25, -3.5, 2.0, 1234.000000789, frame)
     msg.pose.position.z = 0.7
     data = serialize_message(msg)
-    t, f, p, q = cv.parse_pose_cdr(data)
-    assert (t, f, p, q) == cv.pose_values(msg)
-    assert cv.parse_pose_cdr(bytearray(data)) == cv.pose_values(msg)
+    ns, f, p, q = decode_pose_stamped(data)
+    t, frame_of, position, quaternion = cv.pose_values(msg)
+    assert (ns * 1e-9, f, p, q) == (pytest.approx(t), frame_of, position, quaternion)
+    assert ns == 1234_000_000_789 and f == frame
+    assert decode_pose_stamped(bytearray(data)) == decode_pose_stamped(memoryview(data))
 
 
 def test_parse_pose_cdr_refuses_other_bytes():
     from geometry_msgs.msg import TwistStamped
     from rclpy.serialization import serialize_message
     for data in (b'', b'\x00\x01\x00\x00' + b'\x00' * 8, serialize_message(TwistStamped())):
-        with pytest.raises(ValueError, match='PoseStamped'):
-            cv.parse_pose_cdr(data)
+        with pytest.raises(PoseDecodeError):
+            decode_pose_stamped(data)

@@ -38,7 +38,7 @@ HOLD_KEYS = {'no_robot_pose': 'no_pose', 'robot_stale': 'stale', 'robot_future':
 
 
 def _loop_params(options, rules):
-    """NodeParams of the loop from the replay options (rate, max_dt, timeouts, stop distance)."""
+    """Return the NodeParams of the loop: rate, max_dt, timeouts, stop distance of `options`."""
     return NodeParams(rate_hz=options.rate_hz, max_dt=options.max_dt,
                       stale_timeout=rules.stale_timeout, human_timeout=rules.human_timeout,
                       future_tolerance=rules.future_tolerance,

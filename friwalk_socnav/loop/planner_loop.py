@@ -60,9 +60,9 @@ class Tick(NamedTuple):
 
 
 def rules_of(node, **changes):
-    """PoseRules of NodeParams `node` (frame, timeouts, future tolerance), then `changes`."""
-    values = dict(frame_id=node.frame_id, stale_timeout=node.stale_timeout,
-                  human_timeout=node.human_timeout, future_tolerance=node.future_tolerance)
+    """Return the PoseRules of NodeParams `node` (frame, timeouts, future tolerance), changed."""
+    values = {'frame_id': node.frame_id, 'stale_timeout': node.stale_timeout,
+              'human_timeout': node.human_timeout, 'future_tolerance': node.future_tolerance}
     values.update(changes)
     return PoseRules(**values)
 
@@ -72,7 +72,7 @@ def clock_hint(offset):
     if abs(offset) < CLOCK_MISMATCH:
         return ''
     return (f' (pose stamps are {offset:.0f} s from the node clock: is use_sim_time right? '
-            'true when the poses come with a simulator\'s /clock, false for a live mocap)')
+            "true when the poses come with a simulator's /clock, false for a live mocap)")
 
 
 def clip_to_caps(command):
@@ -162,15 +162,17 @@ class PlannerLoop:
         self.controller.reset()
         return True
 
-    def set_params(self, params, node=None):
-        """Take new core Params (and NodeParams): the controller restarts (z, u afresh)."""
+    def set_params(self, params):
+        """Take new core Params: the controller restarts (z, u afresh)."""
         self.params = params
         self.controller = make_controller(params)
-        if node is not None:
-            self.node = node
-            self.rules = rules_of(node, up_axis=self.rules.up_axis)
-            for track in [self.robot] + list(self.humans.values()):
-                track.rules = self.rules
+
+    def set_node_params(self, node):
+        """Take new NodeParams (timeouts, stop distance, max_dt); the tracks keep their poses."""
+        self.node = node
+        self.rules = rules_of(node, up_axis=self.rules.up_axis, frame_id=self.rules.frame_id)
+        for track in [self.robot] + list(self.humans.values()):
+            track.rules = self.rules
 
     def skipped(self):
         """{body: {reason: count}} of every dropped pose (undecodable ones as 'undecodable')."""

@@ -1,10 +1,14 @@
 """Small shell helpers shared by the nodes: throttled warnings, parameter reads, main loop."""
+from dataclasses import fields
 import signal
 import sys
 import threading
 import time
+import traceback
 
 from rclpy.exceptions import ParameterUninitializedException
+
+from ..core.params import parameter_index, Params
 
 
 class Throttle:
@@ -64,7 +68,9 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
 
     rclpy's own signal handlers are off so that the node can still publish after the signal
     (the planner's last zero command). make_node() raising ValueError (a configuration error)
-    prints the message and exits with code 2. Returns the process exit code.
+    prints the message and exits with code 2. An exception out of any callback calls
+    node.emergency_stop() (a zero command) before anything else, then the node shuts down as
+    on a signal and the exit code is 1. Returns the process exit code.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -83,8 +89,16 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
             return 2
         executor = make_executor(getattr(node, 'executor_kind', 'single'), node)
         executor.add_node(node)
-        while not stop.is_set() and not getattr(node, 'done', False) and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
+        try:
+            while not stop.is_set() and not getattr(node, 'done', False) and rclpy.ok():
+                executor.spin_once(timeout_sec=0.05)
+        except Exception:  # noqa: B902 - any fault in a callback: stop the walker first
+            if hasattr(node, 'emergency_stop'):
+                node.emergency_stop()
+            print(f'{node.get_name()}: fatal error in a callback; published a zero '
+                  f'command, exiting with status 1\n{traceback.format_exc()}',
+                  file=sys.stderr, flush=True)
+            node.exit_code = 1
         code = getattr(node, 'exit_code', 0)
         if on_stop is not None:
             on_stop(node)
@@ -92,7 +106,11 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
             node.shutdown()
         end = time.monotonic() + flush
         while time.monotonic() < end and rclpy.ok():
-            executor.spin_once(timeout_sec=0.02)
+            try:
+                executor.spin_once(timeout_sec=0.02)
+            except Exception:  # noqa: B902 - the zero command is out; only flushing now
+                code = code or 1
+                break
         if hasattr(node, 'finalize'):
             node.finalize()
     finally:
@@ -102,3 +120,34 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
         for s, h in old.items():
             signal.signal(s, h)
     return code
+
+
+def help_requested(argv):
+    """Say whether -h/--help is among the arguments before --ros-args."""
+    args = list(argv[1:])
+    if '--ros-args' in args:
+        args = args[:args.index('--ros-args')]
+    return '-h' in args or '--help' in args
+
+
+def _field_line(f, default):
+    m = f.metadata
+    unit = f" [{m['unit']}]" if m.get('unit') and m['unit'] != '-' else ''
+    if m.get('choices'):
+        allowed = ' {' + '|'.join(m['choices']) + '}'
+    elif m.get('low') is not None or m.get('high') is not None:
+        allowed = f" in [{m.get('low', '')}, {m.get('high', '')}]"
+    else:
+        allowed = ''
+    shown = list(default) if isinstance(default, tuple) else default
+    return f'  {f.name} = {shown!r}{allowed}{unit}: {m["description"]}'
+
+
+def parameter_help(dataclass_type, with_core=False):
+    """Lines listing a parameter dataclass's fields (and the core's), for --help."""
+    lines = [_field_line(f, f.default) for f in fields(dataclass_type)]
+    if with_core:
+        defaults = Params().flat()
+        lines.append('core parameters of the method (config/planner.yaml):')
+        lines += [_field_line(f, defaults[name]) for name, (_g, f) in parameter_index().items()]
+    return '\n'.join(lines)

@@ -1,35 +1,47 @@
 """
-Declare every core parameter on a node, from the core's dataclass metadata.
+Declare a node's parameters from dataclass metadata, strictly.
 
-Each parameter gets a descriptor with its description and unit, a range where the core gives
-one (open ends are enforced by the core's own validation) and its choices. Values are
-validated together through ``Params().with_values``: a bad value (at start or at run time) is
-refused with the core's message naming the parameter, and the node keeps the old value.
+Start-up values (`-p name:=value`, `--params-file`) are checked before anything is declared,
+by the same code that checks `replay --params` files (friwalk_socnav.loop.params): a wrong
+type (`human_timeout:=abc`, `discover_humans:='false'`), a value out of range, an unknown
+choice or a name no parameter has raises ParameterError (a ValueError), which `common.run`
+prints as one line before exiting with status 2. Nothing has been published by then.
+
+Every parameter gets a descriptor with its description and unit, its range and its choices;
+string lists are declared with an explicit (possibly empty) value of type STRING_ARRAY, so
+`ros2 param dump` and get_parameters answer for all of them. Changes at run time are checked
+the same way and refused with the reason.
 """
+import difflib
 import math
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.parameter import Parameter
 
-from ..core.params import parameter_index, ParameterError, Params
+from ..core.params import parameter_index, ParameterError
+from ..loop.params import check_caps, node_and_core_params, NodeParams, PHYSICAL_CAPS
+from ..loop.params import node_field_index, PRE_DECLARED, with_node_values
 
 
-def describe(f):
-    """Build the ParameterDescriptor of one core dataclass field."""
+def describe(f, read_only=False):
+    """Build the ParameterDescriptor of one dataclass field (core or node parameters)."""
     m = f.metadata
     text = m['description']
     if m.get('unit') and m['unit'] != '-':
         text += f" [{m['unit']}]"
     constraints = []
-    d = ParameterDescriptor(name=f.name, description=text)
+    d = ParameterDescriptor(name=f.name, description=text, read_only=read_only)
+    if isinstance(f.default, tuple):
+        d.type = Parameter.Type.STRING_ARRAY.value
     if m.get('choices') is not None:
         constraints.append('one of: ' + ', '.join(m['choices']))
-    elif not isinstance(f.default, bool) and (m.get('low') is not None
-                                              or m.get('high') is not None):
+    elif not isinstance(f.default, bool) and isinstance(f.default, (int, float)) and (
+            m.get('low') is not None or m.get('high') is not None or f.name in PHYSICAL_CAPS):
         low = -math.inf if m.get('low') is None else m['low']
         high = math.inf if m.get('high') is None else m['high']
+        if f.name in PHYSICAL_CAPS:
+            high = min(high, PHYSICAL_CAPS[f.name])
         if isinstance(f.default, int):
             d.integer_range = [IntegerRange(from_value=int(max(low, -2 ** 62)),
                                             to_value=int(min(high, 2 ** 62)), step=1)]
@@ -37,88 +49,163 @@ def describe(f):
             d.floating_point_range = [FloatingPointRange(from_value=float(low),
                                                          to_value=float(high), step=0.0)]
         lo = '(' if m.get('low_open') else '['
-        hi = ')' if m.get('high_open') else ']'
+        hi = ')' if m.get('high_open') and f.name not in PHYSICAL_CAPS else ']'
         constraints.append(f'{lo}{low}, {high}{hi}')
     d.additional_constraints = '; '.join(constraints)
     return d
 
 
-def _coerce(default, value):
-    """Take an integer where the core wants a float (YAML `n: 7`) as that float."""
-    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    return value
+def overrides_of(node):
+    """{name: value} of the node's start-up overrides (-p, --params-file), rclpy's excepted."""
+    return {name: p.value for name, p in getattr(node, '_parameter_overrides', {}).items()
+            if name not in PRE_DECLARED}
 
 
-def declare_checked(node, name, default, descriptor):
+def declare_value(node, name, value, descriptor):
     """
-    Declare a parameter; an override of the wrong type or range is logged and refused.
+    Declare `name` with an already validated `value` (overrides are not read again).
 
-    An integer override of a float parameter is taken as that float. Returns the value in
-    force (the override, or `default` when the override was refused).
+    A string list is declared by type, then set to its value, so that it has a value even
+    when empty (rclpy takes an empty list for a byte array). rclpy cannot set a read-only
+    parameter after declaring it, so a read-only list is declared writable and its changes
+    are refused by a set-parameters callback instead.
     """
-    overrides = getattr(node, '_parameter_overrides', {})
-    value = default
-    if name in overrides:
-        value = _coerce(default, overrides[name].value)
-    try:
-        return node.declare_parameter(name, value, descriptor, ignore_override=True).value
-    except (InvalidParameterValueException, InvalidParameterTypeException, TypeError) as exc:
-        node.get_logger().error(
-            f"parameter '{name}' = {value!r} refused ({_short(exc)}); keeping {default!r}")
-        return node.declare_parameter(name, default, descriptor, ignore_override=True).value
+    if descriptor.type != Parameter.Type.STRING_ARRAY.value:
+        node.declare_parameter(name, value, descriptor, ignore_override=True)
+        return
+    fixed = descriptor.read_only
+    descriptor.type, descriptor.read_only = 0, False    # type: from the declared one
+    node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor, ignore_override=True)
+    node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, list(value))])
+    if fixed:
+        if not hasattr(node, '_fixed_lists'):
+            node._fixed_lists = set()
+            node.add_on_set_parameters_callback(lambda ps: _refuse_fixed(node, ps))
+        node._fixed_lists.add(name)
 
 
-class CoreParameters:
+def _refuse_fixed(node, parameters):
+    for p in parameters:
+        if p.name in node._fixed_lists:
+            return SetParametersResult(successful=False, reason=f"parameter '{p.name}' is "
+                                       'read-only: it is fixed at start-up')
+    return SetParametersResult(successful=True)
+
+
+class PlannerParameters:
     """
-    The core's parameters declared on `node`, kept valid; `.params` is the current Params.
+    The planner's node and core parameters, declared on `node` and kept valid.
 
-    on_change(params) is called after every accepted change (e.g. to rebuild the controller).
+    `.node_params` (NodeParams) and `.params` (core Params) are the values in force;
+    on_change(node_params, params, names) is called after every accepted change.
     """
 
     def __init__(self, node, on_change=None):
-        """Declare all core parameters on `node` (overrides from the command line / YAML)."""
+        """Validate the overrides (ParameterError on any problem), then declare all."""
         self.node = node
         self.on_change = on_change
-        self.index = parameter_index()
-        defaults = Params().flat()
-        values = {}
-        for name, (_group, f) in self.index.items():
-            values[name] = declare_checked(node, name, defaults[name], describe(f))
-        # cross-field constraints (x_t < b1, v_min <= v_max, ...): drop offenders one by one
-        for _ in range(len(values) + 1):
-            try:
-                self.params = Params().with_values(values)
-                break
-            except ParameterError as exc:
-                node.get_logger().error(f'{exc}; keeping {defaults[exc.name]!r}')
-                values[exc.name] = defaults[exc.name]
-                node.set_parameters([Parameter(exc.name, value=defaults[exc.name])])
+        self.node_params, self.params = node_and_core_params(overrides_of(node))
+        self.node_index = node_field_index()
+        self.core_index = parameter_index()
+        values = {f: getattr(self.node_params, f) for f in self.node_index}
+        values.update(self.params.flat())
+        for name, value in values.items():
+            f = self.node_index.get(name) or self.core_index[name][1]
+            declare_value(node, name, value, describe(
+                f, read_only=name in NodeParams.READ_ONLY))
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._accepted)
 
+    def _split(self, parameters):
+        node_changes, core_changes = {}, {}
+        for p in parameters:
+            if p.name in self.node_index:
+                node_changes[p.name] = p.value
+            elif p.name in self.core_index:
+                core_changes[p.name] = p.value
+        return node_changes, core_changes
+
+    def _apply(self, parameters):
+        node_changes, core_changes = self._split(parameters)
+        node_params = with_node_values(self.node_params, node_changes) if node_changes \
+            else self.node_params
+        params = check_caps(self.params.with_values({**self.params.flat(), **core_changes})) \
+            if core_changes else self.params
+        return node_params, params, set(node_changes) | set(core_changes)
+
     def _validate(self, parameters):
-        """Accept a set of changes only if the core accepts the whole resulting set."""
-        changes = {p.name: p.value for p in parameters if p.name in self.index}
-        if not changes:
-            return SetParametersResult(successful=True)
+        """Accept a set of changes only if the whole resulting set is valid."""
         try:
-            Params().with_values({**self.params.flat(), **changes})
+            self._apply(parameters)
         except ParameterError as exc:
             self.node.get_logger().warning(f'refused: {exc}')
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _accepted(self, parameters):
-        changes = {p.name: p.value for p in parameters if p.name in self.index}
-        if not changes:
+        node_params, params, names = self._apply(parameters)
+        if not names:
             return
-        self.params = Params().with_values({**self.params.flat(), **changes})
-        self.node.get_logger().info(
-            'parameters changed: ' + ', '.join(f'{k}={v!r}' for k, v in changes.items()))
+        core_changed = params is not self.params
+        self.node_params, self.params = node_params, params
+        self.node.get_logger().info('parameters changed: ' + ', '.join(
+            f'{p.name}={p.value!r}' for p in parameters if p.name in names))
         if self.on_change is not None:
-            self.on_change(self.params)
+            self.on_change(node_params, params if core_changed else None, names)
 
 
-def _short(exc):
-    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+def check_type(name, value, default):
+    """Raise ParameterError unless `value` has the type of `default` (an int for a float)."""
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif isinstance(default, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(default, (list, tuple)):
+        ok = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
+    else:
+        ok = isinstance(value, type(default))
+    if not ok:
+        raise ParameterError(name, value, f'must be a {type(default).__name__}, like '
+                             f'{default!r}')
+
+
+def declare_strict(node, name, default, descriptor, choices=None):
+    """
+    Declare a parameter of a node without a dataclass (the simulator), strictly.
+
+    The override must have the default's type, lie within the descriptor's range and be one
+    of `choices` (if given); otherwise ParameterError. Lists are STRING_ARRAY. Returns the
+    value in force.
+    """
+    overrides = getattr(node, '_parameter_overrides', {})
+    value = overrides[name].value if name in overrides else default
+    check_type(name, value, default)
+    if isinstance(default, float):
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(name, value, 'must be finite')
+    for r in descriptor.floating_point_range:
+        if not r.from_value <= value <= r.to_value:
+            raise ParameterError(name, value, f'must be in [{r.from_value:g}, '
+                                 f'{r.to_value:g}]')
+    if choices is not None:
+        if value not in choices:
+            raise ParameterError(name, value, f'must be one of {list(choices)}')
+        descriptor.additional_constraints = 'one of: ' + ', '.join(choices)
+    if isinstance(default, (list, tuple)):
+        descriptor.type = Parameter.Type.STRING_ARRAY.value
+    declare_value(node, name, value, descriptor)
+    return value
+
+
+def refuse_undeclared_overrides(node):
+    """Raise ParameterError for a start-up override that names no declared parameter."""
+    declared = set(node._parameters)
+    for name in getattr(node, '_parameter_overrides', {}):
+        if name not in declared:
+            close = difflib.get_close_matches(name, sorted(declared), n=1)
+            hint = f' (did you mean {close[0]!r}?)' if close else ''
+            raise ParameterError(name, node._parameter_overrides[name].value,
+                                 f'{node.get_name()} has no such parameter{hint}')

@@ -7,43 +7,28 @@ Run it after a change of the core's parameters (a new one, a new default): the c
 lists every field of core.params with its default, description and unit. No rclpy here.
 """
 from dataclasses import fields
+import math
 import os
 import sys
 
 from ..core.params import ControllerParams, OpinionParams, OvalParams
+from ..loop.params import NodeParams
 
 HEADER = """\
 # Parameters of the `planner` node (ros2 run friwalk_socnav planner --ros-args
-#   --params-file config/planner.yaml). Core values: the paper's where it gives them
-# (SPEC 1-3), the package defaults otherwise; units in brackets. The core section is
-# written by `python -m friwalk_socnav.ros.planner_yaml` from friwalk_socnav/core/params.py.
+#   --params-file config/planner.yaml); `planner --help` lists them, `replay --params` reads
+# this file through the same checks. Core values: the paper's where it gives them, the
+# package defaults otherwise; units in brackets. Written by
+# `python -m friwalk_socnav.ros.planner_yaml` from friwalk_socnav/loop/params.py (node) and
+# friwalk_socnav/core/params.py (core): edit those, then rerun it.
 planner:
   ros__parameters:
-    # --- mocap input (vrpn_mocap: /vrpn_mocap/<body>/pose, frame world, best effort)
-    robot_body: friwalk
-    robot_topic: ''              # '' = <mocap_prefix>/<robot_body>/pose
-    mocap_prefix: /vrpn_mocap
-    # human_bodies: [human1, human2]   # mocap body names (empty lists are not allowed
-    # human_topics: [/people/a/pose]   # in a ROS parameter file: list them when needed)
-    discover_humans: false       # also track any other <mocap_prefix>/<body>/pose
-    # agent_bodies: [agent]      # two-agent mode (SPEC 5): bodies sharing their opinion z
-    agent_opinion_topic: /{body}/opinion
-    frame_id: world
-    mocap_qos: sensor_data       # or reliable
-    # --- control
-    rate_hz: 50.0                # [Hz]
-    trigger: timer               # timer | pose
-    # goal_x: 2.0                # [m]; unset: the goal comes from goal_pose
-    # goal_y: 0.0                # [m]
-    stamped: true                # cmd_vel as TwistStamped (false: Twist)
-    base_frame: base_link
-    stale_timeout: 0.2           # [s]
-    human_timeout: 1.0           # [s]
-    max_dt: 0.2                  # [s]
-    warn_period: 2.0             # [s]
-    marker_rate_hz: 5.0          # [Hz]
-    executor: events             # single | events (rclpy EventsExecutor, cheaper)
+    # --- node: inputs, rate, timeouts, safety (friwalk_socnav/loop/params.py)
 """
+
+SHIPPED = {'ignore_bodies': ('friwalk',)}
+"""Where the shipped file differs from the node's defaults: discovery tracks every mocap body
+but these (the robot's own is always excluded; list props and other robots here)."""
 
 GROUPS = (('opinion and attention (SPEC 1)', OpinionParams),
           ('oval limit cycle and vortex field (SPEC 2)', OvalParams),
@@ -51,6 +36,10 @@ GROUPS = (('opinion and attention (SPEC 1)', OpinionParams),
 
 
 def _value(v):
+    if isinstance(v, tuple):
+        return '[' + ', '.join(v) + ']'
+    if isinstance(v, str) and (v == '' or v[0] in '{[*&!|>%@`#' or ': ' in v):
+        return repr(v)
     if isinstance(v, bool):
         return 'true' if v else 'false'
     if isinstance(v, float):
@@ -58,19 +47,30 @@ def _value(v):
     return str(v)
 
 
+def _line(name, value, f, width):
+    unit = f.metadata.get('unit')
+    u = f' [{unit}]' if unit and unit != '-' else ''
+    line = f'    {name}: {_value(value)}'
+    if isinstance(value, tuple) and not value:
+        # an empty list has no type in a ROS parameter file: leave it at its default
+        line = f'    # {name}: []'
+    elif isinstance(value, float) and math.isnan(value):
+        line = f'    # {name}: 0.0'         # unset (NaN): the goal comes from goal_pose
+    comment = f"  # {f.metadata['description']}{u}"
+    if len(line) + len(comment) > width:
+        comment = comment[:width - len(line) - 3] + '...'
+    return line + comment
+
+
 def text(width=99):
     """Return the whole file's text."""
     lines = [HEADER.rstrip('\n')]
+    for f in fields(NodeParams):
+        lines.append(_line(f.name, SHIPPED.get(f.name, f.default), f, width))
     for title, cls in GROUPS:
         lines.append(f'    # --- {title}')
         for f in fields(cls):
-            unit = f.metadata.get('unit')
-            u = f' [{unit}]' if unit and unit != '-' else ''
-            line = f'    {f.name}: {_value(f.default)}'
-            comment = f"  # {f.metadata['description']}{u}"
-            if len(line) + len(comment) > width:
-                comment = comment[:width - len(line) - 3] + '...'
-            lines.append(line + comment)
+            lines.append(_line(f.name, f.default, f, width))
     return '\n'.join(lines) + '\n'
 
 

@@ -16,19 +16,19 @@ import inspect
 import json
 import math
 import os
+import sys
 import time
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray, String
 
 from . import topics
-from .common import string_list, Throttle
+from .common import help_requested, run, string_list, Throttle
 from .conversions import fill_pose, sec_to_stamp, twist_to_v_omega
-from .parameters import declare_checked
+from .parameters import declare_strict, refuse_undeclared_overrides
 from .. import scenario_files
 from ..core.controller import make_controller
 from ..core.humans import make_human
@@ -38,6 +38,7 @@ from ..core.params import ControllerParams, Params
 from ..core.simulation import _two_agent_params
 from ..core.types import BodyState, Command
 from ..core.world import step_world
+from ..loop.params import PHYSICAL_CAPS
 
 NODE_NAME = 'simulator'
 
@@ -63,6 +64,80 @@ def parse_lost_tracking(items):
     return out
 
 
+def simulator_parameters():
+    """
+    Every parameter of the simulator: [(name, default, description, descriptor options)].
+
+    Data, not code, so that `simulator --help` lists them without starting a node.
+    """
+    lim = KinematicLimits()
+    return [
+        _entry('scenario', 'head_on', 'scenario: a file name from config/scenarios '
+               '(with or without .yaml) or a path'),
+        _entry('mocap_prefix', topics.MOCAP_PREFIX, 'prefix of the mocap topics'),
+        _entry('frame_id', topics.MOCAP_FRAME, 'frame_id of the published poses'),
+        _entry('mocap_qos', 'sensor_data', 'QoS of the pose publishers: '
+               "'sensor_data' (as vrpn_mocap) or 'reliable'",
+               choices=('sensor_data', 'reliable')),
+        _entry('mocap_rate_hz', 120.0, 'mocap rate = simulation step rate [Hz]',
+               floating_point_range=_range(1.0, 2000.0)),
+        _entry('real_time_factor', 1.0, 'simulated seconds per wall-clock second',
+               floating_point_range=_range(0.01, 100.0)),
+        _entry('publish_clock', True, 'run on simulated time and publish /clock (else '
+               'stamp with the wall clock)'),
+        _entry('noise_std', 0.0, 'std of the position noise of the poses [m]',
+               floating_point_range=_range(0.0, 1.0)),
+        _entry('yaw_noise_std', 0.0, 'std of the heading noise of the poses [rad]',
+               floating_point_range=_range(0.0, 1.0)),
+        _entry('dropout_prob', 0.0, 'probability that a pose message is not published',
+               floating_point_range=_range(0.0, 1.0)),
+        _entry('latency', 0.0, 'delay between the measurement (stamp) and the '
+               'publication of a pose [s]', floating_point_range=_range(0.0, 5.0)),
+        _entry('lost_tracking', [], "lost-tracking windows 'body:t_start:t_end' [s], "
+               "added to the scenario file's"),
+        _entry('seed', 0, 'seed of the noise and dropouts'),
+        _entry('cmd_stamped', True, 'cmd_vel is TwistStamped (else Twist)'),
+        _entry('cmd_timeout', 0.5, 'a command older than this counts as zero '
+               '[simulated s]', floating_point_range=_range(0.001, 10.0)),
+        _entry('v_max', lim.v_max, 'walker speed limit [m/s]',
+               floating_point_range=_range(0.0, PHYSICAL_CAPS['v_max'])),
+        _entry('accel_max', lim.accel_max, 'walker |acceleration| limit [m/s^2]',
+               floating_point_range=_range(0.001, 20.0)),
+        _entry('omega_max', lim.omega_max, 'walker turn-rate limit [rad/s]',
+               floating_point_range=_range(0.001, PHYSICAL_CAPS['omega_max'])),
+        _entry('steering_max', lim.steering_max, 'front steering angle limit [rad]',
+               floating_point_range=_range(0.01, PHYSICAL_CAPS['steering_max'])),
+        _entry('bicycle_turn_limit', False, 'limit the turn rate by the steering angle, '
+               '|omega| <= |v| tan(steering_max) / wheelbase (off: the unicycle of '
+               'core.simulation, so the two give the same runs)'),
+        _entry('wheelbase', lim.wheelbase, 'walker wheelbase [m]',
+               floating_point_range=_range(0.01, 5.0)),
+        _entry('goal_tolerance', ControllerParams().goal_tolerance + 0.05,
+               'done when the walker is this close to the goal and stopped [m]',
+               floating_point_range=_range(0.001, 10.0)),
+        _entry('collision_radius',
+               inspect.signature(evaluate_run).parameters['collision_radius'].default,
+               'collision when a centre distance is below this [m]',
+               floating_point_range=_range(0.0, 10.0)),
+        _entry('duration', 0.0, "time limit [simulated s] (0: the scenario's)",
+               floating_point_range=_range(0.0, 3600.0)),
+        _entry('wait_for_planner', True, 'hold the time at 0 until a node subscribes to '
+               'the robot pose and the goal and publishes cmd_vel'),
+        _entry('wait_timeout', 30.0, 'start anyway after waiting this long [wall s]',
+               floating_point_range=_range(0.0, 3600.0)),
+        _entry('exit_on_done', False, 'exit the process when the run is over'),
+        _entry('metrics_file', '', 'write the metrics (and trajectory) as JSON here'),
+        _entry('bag_path', '', 'record a bag here (needs friwalk_socnav.bagio)'),
+        _entry('executor', 'events', "executor of the process: 'single' or 'events' "
+               "(rclpy's experimental EventsExecutor, cheaper per message)",
+               choices=('single', 'events')),
+    ]
+
+
+def _entry(name, default, description, **options):
+    return name, default, description, options
+
+
 class Body:
     """One simulated mocap body: its true state and its publisher."""
 
@@ -85,64 +160,9 @@ class SimulatorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self.done, self.exit_code, self.result = False, 0, None
         lim = KinematicLimits()
-        self._declare('scenario', 'head_on', 'scenario: a file name from config/scenarios '
-                      '(with or without .yaml) or a path')
-        self._declare('mocap_prefix', topics.MOCAP_PREFIX, 'prefix of the mocap topics')
-        self._declare('frame_id', topics.MOCAP_FRAME, 'frame_id of the published poses')
-        self._declare('mocap_qos', 'sensor_data', 'QoS of the pose publishers: '
-                      "'sensor_data' (as vrpn_mocap) or 'reliable'")
-        self._declare('mocap_rate_hz', 120.0, 'mocap rate = simulation step rate [Hz]',
-                      floating_point_range=_range(1.0, 2000.0))
-        self._declare('real_time_factor', 1.0, 'simulated seconds per wall-clock second',
-                      floating_point_range=_range(0.01, 100.0))
-        self._declare('publish_clock', True, 'run on simulated time and publish /clock (else '
-                      'stamp with the wall clock)')
-        self._declare('noise_std', 0.0, 'std of the position noise of the poses [m]',
-                      floating_point_range=_range(0.0, 1.0))
-        self._declare('yaw_noise_std', 0.0, 'std of the heading noise of the poses [rad]',
-                      floating_point_range=_range(0.0, 1.0))
-        self._declare('dropout_prob', 0.0, 'probability that a pose message is not published',
-                      floating_point_range=_range(0.0, 1.0))
-        self._declare('latency', 0.0, 'delay between the measurement (stamp) and the '
-                      'publication of a pose [s]', floating_point_range=_range(0.0, 5.0))
-        self.declare_parameter('lost_tracking', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            description="lost-tracking windows 'body:t_start:t_end' [s], added to the "
-                        "scenario file's"))
-        self._declare('seed', 0, 'seed of the noise and dropouts')
-        self._declare('cmd_stamped', True, 'cmd_vel is TwistStamped (else Twist)')
-        self._declare('cmd_timeout', 0.5, 'a command older than this counts as zero '
-                      '[simulated s]', floating_point_range=_range(0.001, 10.0))
-        self._declare('v_max', lim.v_max, 'walker speed limit [m/s]',
-                      floating_point_range=_range(0.0, 5.0))
-        self._declare('accel_max', lim.accel_max, 'walker |acceleration| limit [m/s^2]',
-                      floating_point_range=_range(0.001, 20.0))
-        self._declare('omega_max', lim.omega_max, 'walker turn-rate limit [rad/s]',
-                      floating_point_range=_range(0.001, 20.0))
-        self._declare('steering_max', lim.steering_max, 'front steering angle limit [rad]',
-                      floating_point_range=_range(0.01, 1.57))
-        self._declare('bicycle_turn_limit', False, 'limit the turn rate by the steering angle, '
-                      '|omega| <= |v| tan(steering_max) / wheelbase (off: the unicycle of '
-                      'core.simulation, so the two give the same runs)')
-        self._declare('wheelbase', lim.wheelbase, 'walker wheelbase [m]',
-                      floating_point_range=_range(0.01, 5.0))
-        self._declare('goal_tolerance', ControllerParams().goal_tolerance + 0.05,
-                      'done when the walker is this close to the goal and stopped [m]',
-                      floating_point_range=_range(0.001, 10.0))
-        self._declare('collision_radius',
-                      inspect.signature(evaluate_run).parameters['collision_radius'].default,
-                      'collision when a centre distance is below this [m]',
-                      floating_point_range=_range(0.0, 10.0))
-        self._declare('duration', 0.0, "time limit [simulated s] (0: the scenario's)",
-                      floating_point_range=_range(0.0, 3600.0))
-        self._declare('wait_for_planner', True, 'hold the time at 0 until a node subscribes to '
-                      'the robot pose and the goal and publishes cmd_vel')
-        self._declare('wait_timeout', 30.0, 'start anyway after waiting this long [wall s]',
-                      floating_point_range=_range(0.0, 3600.0))
-        self._declare('exit_on_done', False, 'exit the process when the run is over')
-        self._declare('metrics_file', '', 'write the metrics (and trajectory) as JSON here')
-        self._declare('bag_path', '', 'record a bag here (needs friwalk_socnav.bagio)')
-        self._declare('executor', 'events', "executor of the process: 'single' or 'events' "
-                      "(rclpy's experimental EventsExecutor, cheaper per message)")
+        for name, default, text, options in simulator_parameters():
+            self._declare(name, default, text, **options)
+        refuse_undeclared_overrides(self)
         self.executor_kind = self._p('executor')
         self.throttle = Throttle(self.get_logger())
         self.file = scenario_files.load(self._p('scenario'))
@@ -228,12 +248,19 @@ class SimulatorNode(Node):
             f"{'simulated time x' + format(self.rtf, 'g') if self.sim_clock else 'wall time'}, "
             f'goal ({sc.goal[0]:g}, {sc.goal[1]:g}), {self.duration:g} s')
 
-    def _declare(self, name, default, description, **descriptor):
-        declare_checked(self, name, default, ParameterDescriptor(
-            description=description, read_only=True, **descriptor))
+    def _declare(self, name, default, description, choices=None, **descriptor):
+        """Declare a read-only parameter; a bad start-up value raises ParameterError."""
+        declare_strict(self, name, default, ParameterDescriptor(
+            description=description, read_only=True, **descriptor), choices)
 
     def _p(self, name):
         return self.get_parameter(name).value
+
+    @staticmethod
+    def help_lines():
+        """Lines of `simulator --help`: each parameter with its default and description."""
+        return [f'  {name} = {default!r}: {text}'
+                for name, default, text, _options in simulator_parameters()]
 
     def _open_recorder(self, path):
         if not path:
@@ -452,10 +479,20 @@ class SimulatorNode(Node):
             self.recorder = None
 
 
+USAGE = """usage: simulator [-h] [--ros-args -p NAME:=VALUE ... | --params-file FILE]
+
+The friwalk_socnav simulator node: a stand-in for the mocap (vrpn_mocap topics) and the
+FriWalk, driven by a scenario file (config/scenarios). A wrong type, a value out of range or
+an unknown parameter name stops it at start with one line and exit status 2. Parameters:
+"""
+
+
 def main(args=None):
     """Entry point of `ros2 run friwalk_socnav simulator`."""
-    import sys
-    from .common import run
+    argv = sys.argv if args is None else args
+    if help_requested(argv):
+        print(USAGE + '\n'.join(SimulatorNode.help_lines()))
+        sys.exit(0)
     sys.exit(run(lambda: SimulatorNode(), args=args, flush=0.5))
 
 
