@@ -97,15 +97,160 @@ def test_signal_leaves_zero_command_last(sig):
     assert 'Traceback' not in log
 
 
-def test_bad_parameter_at_start_named_and_node_runs():
+@pytest.mark.parametrize('name, args, named', [
+    ('planner', ['-p', 'human_timeout:=abc'], "'human_timeout' = 'abc'"),
+    ('planner', ['-p', 'v_max:=100.0'], 'physical limit'),
+    ('planner', ['-p', "discover_humans:='false'"], "'discover_humans'"),
+    ('planner', ['-p', 'executor:=bogus'], "'executor'"),
+    ('planner', ['-p', 'humann_timeout:=1.0'], "did you mean 'human_timeout'"),
+    ('simulator', ['-p', 'publish_clock:=1'], "'publish_clock'"),
+    ('simulator', ['-p', 'scenari:=head_on'], "did you mean 'scenario'"),
+])
+def test_bad_parameter_at_start_is_one_line_and_exit_2(name, args, named):
+    """Refused before anything is published: nothing on cmd_vel, one line, status 2."""
+    with RosContext() as ros:
+        probe = ros.add(probe_node(ros.context))
+        cmds = []
+        probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                  topics.reliable_qos())
+        proc = _start(name, ros.domain, *args)
+        ros.spin_until(lambda: proc.poll() is not None, 20.0)
+        out, err = proc.communicate(timeout=10)
+        ros.spin_for(0.2)
+    assert proc.returncode == 2, out + err
+    lines = [line for line in (out + err).splitlines() if line.strip()]
+    assert len(lines) == 1 and named in lines[0] and lines[0].startswith('error: '), lines
+    assert cmds == []
+
+
+@pytest.mark.parametrize('name', ['planner', 'simulator'])
+def test_help_prints_usage_without_starting_a_node(name):
+    proc = subprocess.run(node_command(name) + ['--help'], env=_env(new_domain()),
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f'usage: {name}')
+    assert ('human_timeout' if name == 'planner' else 'real_time_factor') in proc.stdout
+    assert '[INFO]' not in proc.stdout + proc.stderr     # no node, no log line
+
+
+def _drive(ros, probe, pub, cmds, until, seconds=15.0, data=None):
+    """Publish robot poses at the origin (plus raw `data` once) until `until()`."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and not until():
+        if data is not None:
+            pub.publish(data)
+            data = None
+        t = probe.get_clock().now().nanoseconds * 1e-9
+        pub.publish(pose(0.0, 0.0, 0.0, t))
+        ros.spin_for(0.01)
+    return until()
+
+
+def test_malformed_robot_pose_is_dropped_and_the_planner_drives_on():
+    """The issue's bytes (00 01 00 00 + eight ff) on the robot topic: counted, not fatal."""
+    bad = bytes([0, 1, 0, 0]) + b'\xff' * 8
+    with RosContext() as ros:
+        planner = _start('planner', ros.domain, '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0')
+        try:
+            probe = ros.add(probe_node(ros.context))
+            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                         topics.sensor_qos())
+            cmds = []
+            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                      topics.reliable_qos())
+            assert _drive(ros, probe, pub, cmds, lambda: sum(
+                not is_zero(c.twist) for c in cmds) >= 5), 'planner never drove'
+            n = len(cmds)
+            for _ in range(20):
+                pub.publish(bad)
+                ros.spin_for(0.005)
+            assert _drive(ros, probe, pub, cmds, lambda: sum(
+                not is_zero(c.twist) for c in cmds[n:]) >= 20), 'planner stopped driving'
+            assert planner.poll() is None, 'the planner died on a malformed message'
+        finally:
+            rc, log = _stop(planner)
+    assert rc == 0, log
+    assert 'dropping a message' in log and 'Traceback' not in log
+
+
+INJECTED = """
+import sys
+from friwalk_socnav.loop.planner_loop import PlannerLoop
+from friwalk_socnav.ros import planner_node
+tick, ok = PlannerLoop.tick, []
+def faulty(self, now, opinions=None):
+    result = tick(self, now, opinions)
+    ok.append(result.reason == 'ok')
+    if sum(ok) > 20:
+        raise RuntimeError('injected fault')
+    return result
+PlannerLoop.tick = faulty
+planner_node.main()
+"""
+
+
+def test_exception_in_a_callback_publishes_zero_then_exits_1():
+    import sys
+    with RosContext() as ros:
+        proc = subprocess.Popen([sys.executable, '-c', INJECTED, '--ros-args', '-p',
+                                 'goal_x:=5.0', '-p', 'goal_y:=0.0'], env=_env(ros.domain),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            probe = ros.add(probe_node(ros.context))
+            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                         topics.sensor_qos())
+            cmds = []
+            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
+                                      topics.reliable_qos())
+            _drive(ros, probe, pub, cmds, lambda: proc.poll() is not None, seconds=20.0)
+            ros.spin_for(0.3)
+        finally:
+            rc, log = _stop(proc)
+    assert rc == 1, log
+    assert 'injected fault' in log and 'published a zero' in log
+    assert any(not is_zero(c.twist) for c in cmds), 'it never drove before the fault'
+    assert is_zero(cmds[-1].twist), cmds[-1]
+
+
+STANDING = """name: standing_on_path
+description: 'A human stands still on the straight path to the goal.'
+duration: 20.0
+robot:
+  body: friwalk
+  start: [-2.5, 0.0, 0.0]
+  goal: [2.5, 0.0]
+humans:
+- body: visitor
+  model: unaware
+  start: [0.0, 0.0]
+  goal: [0.0, 0.0]
+  speed: 0.0
+"""
+
+
+def test_shipped_config_avoids_a_human_standing_on_the_path(tmp_path):
+    """config/planner.yaml as shipped: discovery finds 'visitor', listed nowhere."""
+    scenario = tmp_path / 'standing.yaml'
+    scenario.write_text(STANDING)
+    metrics_file = tmp_path / 'metrics.json'
     domain = new_domain()
-    planner = _start('planner', domain, '-p', 'x_t:=100.0', '-p', 'rate_hz:=-5.0')
-    time.sleep(2.0)
-    assert planner.poll() is None, 'planner died on a bad parameter'
-    rc, log = _stop(planner)
-    assert rc == 0
-    assert "parameter 'x_t'" in log and "parameter 'rate_hz'" in log
-    assert 'Traceback' not in log
+    planner = _start('planner', domain, '--params-file', str(REPO / 'config' / 'planner.yaml'),
+                     '-p', 'use_sim_time:=true')
+    sim = _start('simulator', domain, '-p', f'scenario:={scenario}',
+                 '-p', 'real_time_factor:=4.0', '-p', 'exit_on_done:=true',
+                 '-p', f'metrics_file:={metrics_file}')
+    try:
+        out, err = sim.communicate(timeout=90)
+        sim_log = out + err
+    finally:
+        rc, log = _stop(planner)
+    assert sim.returncode == 0, sim_log
+    assert rc == 0, log
+    assert "discovered human 'visitor'" in log
+    m = json.loads(metrics_file.read_text())['metrics']
+    # the point here is the human source: the method itself may circle a standing human
+    # (path 10 m, goal not reached in 40 s with the current defaults)
+    assert not m['collision'] and m['min_distance'] > 0.5, (m, log)
 
 
 def test_unknown_scenario_exits_2_with_message():
