@@ -1,6 +1,7 @@
 # friwalk_socnav developer entry points (see README.md).
 #
 #   make test    lint + unit/node/packaging tests in .venv (creates .venv on first use)
+#   make test-fast  the same without the tests marked slow (the long property-based hunts)
 #   make demo    one scenario with the proposed method, results in out/demo
 #   make results README results tables (compare, crowd, peers at N=100, seed 0; ~15 min)
 #   make build   colcon build of the ament_python package into ./build ./install ./log
@@ -12,7 +13,7 @@
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := help
-.PHONY: help venv test demo results build clean distclean
+.PHONY: help venv test test-fast demo results build clean distclean
 
 VENV := .venv
 VPY := $(VENV)/bin/python
@@ -49,7 +50,7 @@ RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrt
   MPLBACKEND=Agg AMENT_PREFIX_PATH=$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
 help:
-	@sed -n '3,11p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,12p' Makefile | sed 's/^# \{0,1\}//'
 
 venv: $(STAMP)
 
@@ -101,6 +102,9 @@ test: venv
 	  if [ "$(ALLOW_NO_TESTS)" = 1 ]; then echo "make test: no test collected (ALLOW_NO_TESTS=1)"; exit 0; fi; \
 	  echo "make test: pytest collected no test (exit 5); set ALLOW_NO_TESTS=1 if intended" >&2; \
 	fi; exit $$rc
+
+test-fast:
+	@$(MAKE) --no-print-directory test PYTEST_ARGS="-m 'not slow' $(PYTEST_ARGS)"
 
 demo: venv
 	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.demo --scenario head_on --method proposed --out out/demo

@@ -22,7 +22,9 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
   (checked when ``now`` is given): such a pose is never accepted, so it cannot make the real
   poses that follow look ``backwards``. With ``now`` given, a pose older than the last
   accepted one is not ``backwards`` while that last stamp is itself ahead of the clock (an
-  outlier within the tolerance): it replaces it, so one outlier never blocks the stream.
+  outlier within the tolerance); and a second pose in a row that is older than the last
+  accepted one but newer than the first refused one replaces it too (two consistent poses
+  outvote one): one outlier costs at most one real pose, never the stream.
 
 Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
@@ -216,6 +218,7 @@ class PoseTrack:
         self.velocity = VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
         self._last = None       # (x, y, quaternion, vx, vy, stamp) of the last accepted pose
         self._state = None
+        self._behind = None     # stamp of the last pose refused as 'backwards' (if the last)
 
     @property
     def rejected(self):
@@ -232,7 +235,7 @@ class PoseTrack:
 
     def reset(self):
         """Forget the accepted poses (the clock went back); the skip counts stay."""
-        self.last_stamp = None
+        self.last_stamp = self._behind = None
         self.velocity.reset()
         self._last = self._state = None
 
@@ -259,17 +262,20 @@ class PoseTrack:
             position, quaternion = y_up_to_z_up(position, quaternion)
         reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id,
                             self.last_stamp, self.rules.quaternion_tolerance)
-        if now is not None:
-            if reason is None and stamp - now > self.rules.future_tolerance:
-                reason = 'future'
-            elif reason == 'backwards' and self.last_stamp > now:
-                # the last accepted pose is ahead of the clock (an outlier within the
-                # tolerance): this consistent one replaces it, the velocity restarts
+        if reason is None and now is not None and stamp - now > self.rules.future_tolerance:
+            reason = 'future'
+        elif reason == 'backwards':
+            behind, self._behind = self._behind, stamp
+            if (now is not None and self.last_stamp > now) or \
+                    (behind is not None and behind < stamp):
+                # the last accepted pose is ahead of the clock, or two poses in a row agree
+                # with each other and not with it: it was the outlier, they replace it
                 self.velocity.reset()
                 reason = None
         if reason is not None:
             self.skipped[reason] += 1
             return reason
+        self._behind = None
         x, y = float(position[0]), float(position[1])
         vx, vy = self.velocity.update(x, y, stamp)
         self._last = (x, y, quaternion, vx, vy, stamp)

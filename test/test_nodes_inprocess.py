@@ -461,3 +461,77 @@ def test_two_agents_share_opinions_over_topics():
     committed = [(a, b) for a, b in pairs if abs(a) > 0.05 and abs(b) > 0.05]
     assert committed, 'the two agents never committed to a side'
     assert all((a > 0) == (b > 0) for a, b in committed)
+
+
+@pytest.mark.parametrize('make', ['planner', 'simulator'])
+def test_get_parameters_answers_for_every_parameter(make):
+    """What `ros2 param dump` asks: list_parameters, then get_parameters of all of them."""
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    with RosContext() as ros:
+        if make == 'planner':
+            node = ros.add(PlannerNode(context=ros.context))
+        else:
+            node = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+                wait_for_planner=False)))
+        probe = ros.add(probe_node(ros.context))
+        lister = probe.create_client(ListParameters, f'/{make}/list_parameters')
+        getter = probe.create_client(GetParameters, f'/{make}/get_parameters')
+        assert ros.spin_until(lambda: lister.service_is_ready() and getter.service_is_ready(),
+                              10.0)
+        listed = lister.call_async(ListParameters.Request())
+        assert ros.spin_until(listed.done, 10.0)
+        names = list(listed.result().result.names)
+        got = getter.call_async(GetParameters.Request(names=names))
+        assert ros.spin_until(got.done, 10.0)
+        values = got.result().values
+    assert len(names) == len(node._parameters) and len(values) == len(names)
+    assert all(v.type != 0 for v in values), [n for n, v in zip(names, values) if v.type == 0]
+    lists = {'planner': ('human_bodies', 'human_topics', 'agent_bodies', 'ignore_bodies'),
+             'simulator': ('lost_tracking',)}[make]
+    for name in lists:
+        assert values[names.index(name)].type == Parameter.Type.STRING_ARRAY.value
+
+
+def test_read_only_list_and_capped_speed_refused_at_run_time():
+    with RosContext() as ros:
+        planner = ros.add(PlannerNode(context=ros.context))
+        res = planner.set_parameters([Parameter('human_bodies', value=['intruder'])])[0]
+        assert not res.successful and 'read-only' in res.reason
+        res = planner.set_parameters([Parameter('v_max', value=100.0)])[0]
+        assert not res.successful
+        assert planner.parameters.params.controller.v_max == Params().controller.v_max
+        res = planner.set_parameters([Parameter('stop_distance', value=0.8)])[0]
+        assert res.successful and planner.loop.node.stop_distance == 0.8
+
+
+@pytest.mark.parametrize('body', ['robot', 'human'])
+def test_one_future_stamped_pose_does_not_blind_the_planner(body):
+    """A pose stamped 1e6 s ahead: rejected, and the real stream right after it is used."""
+    with RosContext() as ros:
+        planner, probe, pub, cmds = _planner_only(ros, human_bodies=['h1'],
+                                                  discover_humans=False)
+        rec = LogRecorder(planner.throttle.logger)
+        planner.throttle.logger = rec
+        human = probe.create_publisher(PoseStamped, topics.mocap_topic('h1'),
+                                       topics.sensor_qos())
+
+        def feed(seconds, human_x, until):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end and not until():
+                t = _now(probe)
+                pub.publish(pose(-1.0, 0.0, 0.0, t))
+                human.publish(pose(human_x, 0.0, math.pi, t))
+                ros.spin_for(0.01)
+            return until()
+        assert feed(5.0, 5.0, lambda: sum(not is_zero(c.twist) for c in cmds) > 5)
+        outlier = pose(-1.0, 0.0, 0.0, _now(probe) + 1e6) if body == 'robot' else \
+            pose(5.0, 0.0, math.pi, _now(probe) + 1e6)
+        (pub if body == 'robot' else human).publish(outlier)
+        ros.spin_for(0.05)
+        n = len(cmds)
+        # the human now stands 0.3 m ahead: the planner must see them and stop
+        assert feed(5.0, -0.7, lambda: len(cmds) > n + 10 and is_zero(cmds[-1].twist)
+                    and planner._last_tick.reason == 'human_too_close')
+        track = planner.loop.robot if body == 'robot' else planner.loop.humans['h1']
+        assert track.skipped['future'] == 1 and track.state.stamp < _now(probe) + 1.0
+    assert any('future' in t for t in rec.texts())
