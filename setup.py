@@ -42,7 +42,9 @@ setup(
         (os.path.join(share, 'config'), sorted(glob('config/*.yaml'))),
         (os.path.join(share, 'config', 'scenarios'), sorted(glob('config/scenarios/*.yaml'))),
     ] + _tree_data_files('bags', os.path.join(share, 'bags')),
-    install_requires=['setuptools'],
+    # what `pip install .` needs at run time (rclpy and the messages come from ROS 2 itself;
+    # package.xml names the same dependencies by their rosdep keys where they have one)
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'matplotlib', 'mcap', 'rosbags'],
     zip_safe=True,
     maintainer='FriWalk socnav maintainers',
     maintainer_email='friwalk-socnav@example.com',

@@ -12,9 +12,14 @@ REPO = Path(__file__).resolve().parent.parent
 
 EXEC_DEPENDS = {
     'rclpy', 'geometry_msgs', 'std_msgs', 'visualization_msgs', 'diagnostic_msgs',
-    'rosgraph_msgs', 'python3-numpy', 'python3-yaml',
+    'rosgraph_msgs', 'rcl_interfaces', 'builtin_interfaces', 'python3-numpy', 'python3-yaml',
+    'python3-matplotlib',
 }
-TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest'}
+TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest', 'python3-hypothesis'}
+PIP_ONLY = {'mcap', 'rosbags'}
+"""Runtime dependencies without a rosdep key: setup.py's install_requires carries them."""
+ROSDEP_KEY = {'numpy': 'python3-numpy', 'PyYAML': 'python3-yaml',
+              'matplotlib': 'python3-matplotlib'}
 
 
 @pytest.fixture(scope='module')
@@ -77,3 +82,19 @@ def test_matches_setup_py(package, setup_py_metadata):
 
 def test_resource_marker(package):
     assert (REPO / 'resource' / package.name).is_file()
+
+
+def _install_requires():
+    text = (REPO / 'setup.py').read_text()
+    block = re.search(r'install_requires=\[(.*?)\]', text, re.S).group(1)
+    return {re.split(r'[<>=!~ ;]', r)[0] for r in re.findall(r"'([^']+)'", block)}
+
+
+def test_every_runtime_import_is_declared(package):
+    """Each third-party package the code imports at run time: rosdep key and/or pip."""
+    requires = _install_requires()
+    names = {d.name for d in package.exec_depends}
+    for pip_name, key in ROSDEP_KEY.items():
+        assert pip_name in requires and key in names, pip_name
+    assert PIP_ONLY <= requires
+    assert 'rosbags' in (REPO / 'package.xml').read_text()      # the comment saying why
