@@ -32,6 +32,7 @@ planner:
     marker_rate_hz: 5.0  # rate of the oval markers (0: off) [Hz]
     max_dt: 0.2  # longest controller step after a pause [s]
     executor: events  # executor of the process: 'single' (rclpy's SingleThreadedExecutor) or 'e...
+    human_intake: tick  # 'tick': each control tick takes the newest pose of every human (no cal...
     # --- opinion and attention (SPEC 1)
     d_r: 1.5  # opinion damping d_r [1/s]
     alpha_r: 100.0  # opinion self-reinforcement alpha_r

@@ -70,11 +70,14 @@ class NodeParams(_Validated):
     executor: str = _p('events', "executor of the process: 'single' (rclpy's "
                        "SingleThreadedExecutor) or 'events' (rclpy's EventsExecutor, cheaper "
                        'per message)', choices=('single', 'events'))
+    human_intake: str = _p('tick', "'tick': each control tick takes the newest pose of every "
+                           "human (no callback per message, cheaper); 'callback': one callback "
+                           'per human pose message', choices=('tick', 'callback'))
 
     READ_ONLY = ('robot_body', 'robot_topic', 'mocap_prefix', 'human_bodies', 'human_topics',
                  'discover_humans', 'ignore_bodies', 'agent_bodies', 'agent_opinion_topic',
                  'frame_id', 'base_frame', 'mocap_qos', 'rate_hz', 'trigger', 'stamped',
-                 'marker_rate_hz', 'executor')
+                 'marker_rate_hz', 'executor', 'human_intake')
     """Fixed once the node runs (they shape subscriptions and timers)."""
 
     def __post_init__(self):

@@ -47,7 +47,8 @@ def _quantiles(values):
     return {'median': v[len(v) // 2], 'p99': v[k99], 'n': len(v)}
 
 
-def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, executor='events'):
+def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, executor='events',
+             human_intake='tick'):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -61,7 +62,8 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     args = ['--ros-args', '-p', f'rate_hz:={float(rate_hz)}', '-p', f'trigger:={trigger}',
             '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0', '-p', 'warn_period:=60.0',
-            '-p', f"human_bodies:=[{','.join(bodies)}]", '-p', f'executor:={executor}']
+            '-p', f"human_bodies:=[{','.join(bodies)}]", '-p', f'executor:={executor}',
+            '-p', f'human_intake:={human_intake}']
     proc = subprocess.Popen(_planner_command() + args, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
     ctx = rclpy.Context()
@@ -152,7 +154,8 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     def ms(key):
         return float(diag.get(key, 'nan'))
     out = {
-        'trigger': trigger, 'executor': executor, 'rate_hz': rate_hz, 'humans': humans,
+        'trigger': trigger, 'executor': executor, 'human_intake': human_intake,
+        'rate_hz': rate_hz, 'humans': humans,
         'mocap_hz': mocap_hz,
         'cpu_share_of_one_core': (cpu1 - cpu0) / (wall1 - wall0),
         'commands_received': state['commands'],
@@ -169,15 +172,16 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
 
 
 def measure(duration=10.0, rate_hz=100.0, humans=10, mocap_hz=120.0, warmup=2.0, domain=None,
-            executor='events'):
+            executor='events', human_intake='tick'):
     """
     Measure both triggers; returns {'timer': {...}, 'pose': {...}} (times in ms).
 
-    executor: the planner's `executor` parameter ('events', its default, or 'single').
+    executor: the planner's `executor` parameter ('events', its default, or 'single');
+    human_intake: its `human_intake` ('tick', the default, or 'callback').
     """
     domain = domain if domain is not None else 100 + os.getpid() % 2
     return {trigger: _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain,
-                              executor)
+                              executor, human_intake)
             for trigger in ('timer', 'pose')}
 
 
@@ -186,7 +190,7 @@ def format_result(result):
     t, p = result['timer'], result['pose']
     return (
         f"planner at {t['rate_hz']:g} Hz, {t['humans']} humans at {t['mocap_hz']:g} Hz, "
-        f"{t['executor']} executor:\n"
+        f"{t['executor']} executor, human_intake {t['human_intake']}:\n"
         f"  timer: step {t['step_ms_median']:.3f} ms median, {t['step_ms_p99']:.3f} ms p99; "
         f"newest pose age at publish {t['pose_to_cmd_ms_median']:.2f} ms median, "
         f"{t['pose_to_cmd_ms_p99']:.2f} ms p99; CPU {100 * t['cpu_share_of_one_core']:.1f} % "

@@ -75,6 +75,15 @@ class PlannerNode(Node):
             self.topics[t] = t
         self.loop = PlannerLoop(self.parameters.params, node, humans=list(self.topics))
         self.pose_qos = topics.mocap_qos(node.mocap_qos, depth=POSE_QOS_DEPTH)
+        self._sim_time = self.get_parameter('use_sim_time').value
+        self.add_post_set_parameters_callback(self._use_sim_time_changed)
+        # human_intake 'tick': the human subscriptions live on a hidden node that no executor
+        # spins; each tick takes the newest pose of each (depth 1), so DDS drops the rest in C++
+        # and no Python callback runs per human message
+        self.intake = {}              # human name -> its subscription, taken at each tick
+        self.intake_node = None
+        if node.human_intake == 'tick':
+            self.intake_node = Node(f'_{self.get_name()}_humans', context=self.context)
         # raw: the CDR bytes are decoded here (pose_cdr), never by rclpy, so bad bytes are
         # counted and dropped instead of raising inside the executor
         self.create_subscription(PoseStamped, self.robot_topic, self._on_robot_pose,
@@ -163,11 +172,31 @@ class PlannerNode(Node):
 
     # --- inputs -----------------------------------------------------------------------------
     def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        """Node clock [s]; off simulated time that is the system clock, read directly."""
+        if self._sim_time:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return time.time_ns() * 1e-9
+
+    def _use_sim_time_changed(self, parameters):
+        for p in parameters:
+            if p.name == 'use_sim_time':
+                self._sim_time = bool(p.value)
 
     def _subscribe_human(self, name, topic):
+        if self.intake_node is not None:
+            self.intake[name] = self.intake_node.create_subscription(
+                PoseStamped, topic, lambda _m: None, self.pose_qos, raw=True)
+            return
         self.create_subscription(PoseStamped, topic, lambda m, n=name: self._on_human_pose(n, m),
                                  self.pose_qos, raw=True)
+
+    def _take_humans(self):
+        """human_intake 'tick': hand the newest waiting pose of each human to the loop."""
+        for name, sub in self.intake.items():
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is not None:
+                self._on_human_pose(name, taken[0])
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
@@ -280,6 +309,8 @@ class PlannerNode(Node):
         if self._stopped:
             return
         start = time.perf_counter()
+        if self.intake:
+            self._take_humans()
         now = self._now()
         tick = self.loop.tick(now, self._opinions(now))
         if self.loop.clock_resets != self._clock_resets:
@@ -301,7 +332,8 @@ class PlannerNode(Node):
         if tick.internals is not None:
             self._publish_internals(tick.internals, tick.names)
             rate = self.node_params.marker_rate_hz
-            if rate > 0 and start - self._last_marker >= 1.0 / rate:
+            if rate > 0 and start - self._last_marker >= 1.0 / rate \
+                    and self.pub_markers.get_subscription_count():
                 self._last_marker = start
                 self._publish_markers(tick.humans, tick.names, tick.internals)
 
@@ -345,17 +377,24 @@ class PlannerNode(Node):
         self.pub_steer.publish(Float64(data=float(command.steering)))
 
     def _publish_internals(self, internals, names):
-        self.pub_z.publish(Float64(data=float(internals.z)))
-        self.pub_u.publish(Float64(data=float(internals.u)))
-        self.pub_gamma.publish(Int8(data=int(internals.gamma)))
-        a = internals.attended
-        self.pub_att.publish(String(data=names[a] if 0 <= a < len(names) else ''))
-        rho = Float64MultiArray()
-        rho.layout.dim = [MultiArrayDimension(label=','.join(names), size=len(names),
-                                              stride=len(names))]
-        rho.data = [float(v) for v in internals.rho]
-        self.pub_rho.publish(rho)
-        self.pub_krep.publish(Float64(data=float(internals.k_rep)))
+        """Publish the internals, each only while subscribed (asking: 2 us, sending: 12 us)."""
+        if self.pub_z.get_subscription_count():
+            self.pub_z.publish(Float64(data=float(internals.z)))
+        if self.pub_u.get_subscription_count():
+            self.pub_u.publish(Float64(data=float(internals.u)))
+        if self.pub_gamma.get_subscription_count():
+            self.pub_gamma.publish(Int8(data=int(internals.gamma)))
+        if self.pub_att.get_subscription_count():
+            a = internals.attended
+            self.pub_att.publish(String(data=names[a] if 0 <= a < len(names) else ''))
+        if self.pub_rho.get_subscription_count():
+            rho = Float64MultiArray()
+            rho.layout.dim = [MultiArrayDimension(label=','.join(names), size=len(names),
+                                                  stride=len(names))]
+            rho.data = [float(v) for v in internals.rho]
+            self.pub_rho.publish(rho)
+        if self.pub_krep.get_subscription_count():
+            self.pub_krep.publish(Float64(data=float(internals.k_rep)))
 
     def _publish_markers(self, humans, names, internals):
         controller = self.loop.controller
@@ -425,6 +464,13 @@ class PlannerNode(Node):
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = now.to_msg()
         self.pub_diag.publish(msg)
+
+    def destroy_node(self):
+        """Destroy the hidden intake node too."""
+        if self.intake_node is not None:
+            self.intake_node.destroy_node()
+            self.intake_node = None
+        return super().destroy_node()
 
     def emergency_stop(self):
         """Publish a zero command now, whatever state the node is in (used after a fault)."""
