@@ -192,11 +192,12 @@ class PlannerNode(Node):
 
     def _take_humans(self):
         """human_intake 'tick': hand the newest waiting pose of each human to the loop."""
+        now = self._now()
         for name, sub in self.intake.items():
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, True)
             if taken is not None:
-                self._on_human_pose(name, taken[0])
+                self._on_human_pose(name, taken[0], now)
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
@@ -247,12 +248,13 @@ class PlannerNode(Node):
         if self.node_params.trigger == 'pose':
             self._step(arrival)
 
-    def _on_human_pose(self, name, data):
+    def _on_human_pose(self, name, data, now=None):
+        """Take a human pose's CDR bytes, arrived at `now` [s] (default: the clock now)."""
         topic = self.topics[name]
         values = self._decode(name, topic, data)
         if values is None:
             return
-        now = self._now()
+        now = self._now() if now is None else now
         reason = self.loop.human_pose(name, now, *values)
         if reason is not None:
             self._rejected(name, topic, reason, values, now, self.loop.humans[name])
@@ -309,7 +311,8 @@ class PlannerNode(Node):
         if self._stopped:
             return
         start = time.perf_counter()
-        if self.intake:
+        pose_triggered = arrival is not None
+        if self.intake and not pose_triggered:
             self._take_humans()
         now = self._now()
         tick = self.loop.tick(now, self._opinions(now))
@@ -329,6 +332,8 @@ class PlannerNode(Node):
                 self.latency.append(out - newest)
             self.step_time.append(out - start)
             self.steps += 1
+        if self.intake and pose_triggered:
+            self._take_humans()     # after the command: off the pose-to-command path
         if tick.internals is not None:
             self._publish_internals(tick.internals, tick.names)
             rate = self.node_params.marker_rate_hz
