@@ -26,7 +26,8 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
   accepted one but newer than the first refused one replaces it too (two consistent poses
   outvote one): one outlier costs at most one real pose, never the stream.
 
-Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
+Staleness (`age_problem`, applied by friwalk_socnav.loop's PlannerLoop at each tick): the
+robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
 a stop. A human is dropped once ``now - stamp > human_timeout`` (1 s by default).
 """

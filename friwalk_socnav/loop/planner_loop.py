@@ -26,7 +26,7 @@ from typing import NamedTuple, Optional
 from .params import NodeParams, PHYSICAL_CAPS
 from ..core.controller import make_controller
 from ..core.types import Command, Internals
-from ..pose_filter import explain, PoseRules, PoseTrack, REASONS
+from ..pose_filter import age_problem, explain, PoseRules, PoseTrack, REASONS
 
 HOLD_REASONS = ('no_human_source', 'no_robot_pose', 'robot_stale', 'robot_future', 'no_goal',
                 'human_too_close', 'at_goal', 'nonfinite_command')
@@ -238,10 +238,11 @@ class PlannerLoop:
             return self._hold('no_robot_pose', 'no valid robot pose yet', dt)
         age = now - robot.stamp
         timeout = self.rules.stale_timeout
-        if age > timeout:
+        problem = age_problem(now, robot.stamp, timeout)
+        if problem == 'stale':
             return self._hold('robot_stale', f'robot pose is stale ({age:.3f} s > '
                               f'stale_timeout {timeout:g} s){clock_hint(-age)}', dt)
-        if age < -timeout:
+        if problem == 'future':
             return self._hold('robot_future', f'robot pose is stamped {-age:.3f} s in the '
                               f'future{clock_hint(-age)}', dt)
         if self.goal is None:
