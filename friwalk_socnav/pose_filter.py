@@ -17,9 +17,17 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
   quaternion included);
 - ``frame``: the frame id is not the expected one (an empty expected frame accepts any);
 - ``duplicate``: the stamp equals the last accepted stamp (trackers repeat stamps);
-- ``backwards``: the stamp is older than the last accepted stamp (out of order).
+- ``backwards``: the stamp is older than the last accepted stamp (out of order);
+- ``future``: the stamp is more than ``future_tolerance`` after the listener's clock ``now``
+  (checked when ``now`` is given): such a pose is never accepted, so it cannot make the real
+  poses that follow look ``backwards``. With ``now`` given, a pose older than the last
+  accepted one is not ``backwards`` while that last stamp is itself ahead of the clock (an
+  outlier within the tolerance); and a second pose in a row that is older than the last
+  accepted one but newer than the first refused one replaces it too (two consistent poses
+  outvote one): one outlier costs at most one real pose, never the stream.
 
-Staleness (`age_problem`): the robot pose is ``stale`` once ``now - stamp > stale_timeout``
+Staleness (`age_problem`, applied by friwalk_socnav.loop's PlannerLoop at each tick): the
+robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
 a stop. A human is dropped once ``now - stamp > human_timeout`` (1 s by default).
 """
@@ -28,7 +36,7 @@ import math
 
 from .core.types import BodyState
 
-REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards')
+REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards', 'future')
 UP_AXES = ('z', 'y')
 QUATERNION_TOLERANCE = 1e-3
 """Largest accepted | |q| - 1 | of an orientation quaternion."""
@@ -45,6 +53,7 @@ class PoseRules:
     velocity_tau: float = 0.1           # low-pass time constant of the velocity [s]
     velocity_max_gap: float = 0.5       # longest gap the velocity estimate bridges [s]
     up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
+    future_tolerance: float = 0.5       # stamp - now above this -> 'future' [s]
 
     def __post_init__(self):
         for name in ('quaternion_tolerance', 'stale_timeout', 'human_timeout',
@@ -54,6 +63,10 @@ class PoseRules:
                     or not math.isfinite(value) or value < 0 \
                     or (value == 0 and name != 'velocity_tau'):
                 raise ValueError(f"pose rule '{name}' = {value!r}: must be a number > 0")
+        ft = self.future_tolerance
+        if isinstance(ft, bool) or not isinstance(ft, (int, float)) or math.isnan(ft) \
+                or ft < 0:
+            raise ValueError(f"pose rule 'future_tolerance' = {ft!r}: must be a number >= 0")
         if self.up_axis not in UP_AXES:
             raise ValueError(f"pose rule 'up_axis' = {self.up_axis!r}: must be one of "
                              f'{list(UP_AXES)}')
@@ -133,6 +146,8 @@ def explain(reason, stamp, quaternion, frame_id, expected_frame, last_stamp):
         return f'orientation quaternion is not unit (norm {norm:.4g})'
     if reason == 'frame':
         return f"frame '{frame_id}' is not '{expected_frame}'"
+    if reason == 'future':
+        return f'stamp {stamp:.3f} s is in the future of the clock'
     return f'stamp {stamp:.3f} s is not after the previous one ({last_stamp:.3f} s)'
 
 
@@ -195,6 +210,7 @@ class PoseTrack:
     """
 
     def __init__(self, name, rules=PoseRules()):
+        """Track body `name` under `rules`."""
         self.name = name
         self.rules = rules
         self.skipped = {r: 0 for r in REASONS}
@@ -203,6 +219,26 @@ class PoseTrack:
         self.velocity = VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
         self._last = None       # (x, y, quaternion, vx, vy, stamp) of the last accepted pose
         self._state = None
+        self._behind = None     # stamp of the last pose refused as 'backwards' (if the last)
+
+    @property
+    def rejected(self):
+        """Return how many poses the rules dropped, all reasons together."""
+        return sum(self.skipped.values())
+
+    def set_state(self, state):
+        """Take a BodyState as the latest pose, unchecked (a simulated body's own state)."""
+        self._last = (state.x, state.y, quaternion_of_yaw(state.yaw), state.vx, state.vy,
+                      state.stamp)
+        self._state = state
+        self.last_stamp = state.stamp
+        self.accepted += 1
+
+    def reset(self):
+        """Forget the accepted poses (the clock went back); the skip counts stay."""
+        self.last_stamp = self._behind = None
+        self.velocity.reset()
+        self._last = self._state = None
 
     @property
     def state(self):
@@ -216,15 +252,31 @@ class PoseTrack:
             self._state = BodyState(x, y, yaw_of(q), vx, vy, stamp)
         return self._state
 
-    def offer(self, stamp, position, quaternion, frame_id):
-        """Apply the rules to one pose; returns the skip reason code or None (accepted)."""
+    def offer(self, stamp, position, quaternion, frame_id, now=None):
+        """
+        Apply the rules to one pose; returns the skip reason code or None (accepted).
+
+        now: the listener's clock when the pose arrived [s], or None to skip the 'future'
+        rule.
+        """
         if self.rules.up_axis == 'y':
             position, quaternion = y_up_to_z_up(position, quaternion)
         reason = check_pose(stamp, position, quaternion, frame_id, self.rules.frame_id,
                             self.last_stamp, self.rules.quaternion_tolerance)
+        if reason is None and now is not None and stamp - now > self.rules.future_tolerance:
+            reason = 'future'
+        elif reason == 'backwards':
+            behind, self._behind = self._behind, stamp
+            if (now is not None and self.last_stamp > now) or \
+                    (behind is not None and behind < stamp):
+                # the last accepted pose is ahead of the clock, or two poses in a row agree
+                # with each other and not with it: it was the outlier, they replace it
+                self.velocity.reset()
+                reason = None
         if reason is not None:
             self.skipped[reason] += 1
             return reason
+        self._behind = None
         x, y = float(position[0]), float(position[1])
         vx, vy = self.velocity.update(x, y, stamp)
         self._last = (x, y, quaternion, vx, vy, stamp)

@@ -17,6 +17,7 @@ from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
 from .types import BodyState
+from .world import step_world
 
 
 @dataclass
@@ -65,24 +66,6 @@ def _opinion_of(controller):
 
 def _two_agent_params(params):
     return replace(params, oval=replace(params.oval, size_from_attention=True))
-
-
-def step_humans(models, states, robot, t, dt):
-    """
-    Advance every human model by dt [s] from `states` at time t [s]; returns the new states.
-
-    A model with `sees_others` also gets the states of the other humans present at t
-    (`others=`; a replayed human outside its recording is absent).
-    """
-    out = []
-    for i, (model, state) in enumerate(zip(models, states)):
-        if getattr(model, 'sees_others', False):
-            others = [s for j, (m, s) in enumerate(zip(models, states))
-                      if j != i and getattr(m, 'present', lambda _t: True)(t)]
-            out.append(model.step(state, robot, t, dt, others=others))
-        else:
-            out.append(model.step(state, robot, t, dt))
-    return out
 
 
 def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_radius=0.4,
@@ -157,8 +140,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                                     opinions=[_opinion_of(ctrl)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
-        hstates = step_humans(models, hstates, robot, t, dt)
-        robot = unicycle_step(robot, command.v, command.omega, dt, limits, v_robot)
+        robot, hstates = step_world(robot, command, models, hstates, t, dt, limits, v_robot)
         v_robot = robot.speed
     n = len(models) + offset
     t_arr = np.arange(len(rob)) * dt
