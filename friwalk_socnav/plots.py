@@ -13,6 +13,7 @@ Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
 
 All positions are world-frame metres, times seconds. Plotting stays out of the core.
 """
+from dataclasses import replace
 import math
 
 import matplotlib
@@ -182,7 +183,6 @@ def _human_goals(scenario):
 def _run_params(run, params):
     params = params if params is not None else Params()
     if run.scenario is not None and run.scenario.second_agent is not None:
-        from dataclasses import replace
         params = replace(params, oval=replace(params.oval, size_from_attention=True))
     return params
 
@@ -194,8 +194,14 @@ def plot_run(run, path, params=None, title=None):
     k, i = representative_moment(robot_xy, humans_xy, run.inside)
     oval = None
     if k is not None:
-        oval = oval_at(robot_xy[k], humans_xy[k, i], params.oval, run.u[k],
-                       params.opinion.u_max)
+        held = run.ovals[k, i] if run.ovals is not None else None
+        if held is not None and np.isfinite(held[0]):
+            # the oval the controller held at that moment (its axis and its stretched size)
+            shape = replace(OvalShape.from_params(params.oval), b1=held[1], x_t=held[2])
+            oval = boundary(humans_xy[k, i, 0], humans_xy[k, i, 1], held[0], shape)
+        else:
+            oval = oval_at(robot_xy[k], humans_xy[k, i], params.oval, run.u[k],
+                           params.opinion.u_max)
     name = run.scenario.name if run.scenario is not None else 'run'
     return plot_trajectories(run.t, robot_xy, humans_xy, run.inside, run.z, run.u,
                              run.scenario.goal if run.scenario is not None else None, path,

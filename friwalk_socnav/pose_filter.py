@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import math
 
 from .core.types import BodyState
+from .core.velocity import (  # noqa: F401  (VelocityEstimator: part of this module's API)
+    VELOCITY_MAX_GAP, VELOCITY_TAU, VelocityEstimator)
 
 REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards', 'future')
 UP_AXES = ('z', 'y')
@@ -50,8 +52,8 @@ class PoseRules:
     quaternion_tolerance: float = QUATERNION_TOLERANCE   # allowed | |q| - 1 | [-]
     stale_timeout: float = 0.2          # robot pose older than this -> stop [s]
     human_timeout: float = 1.0          # human pose older than this -> dropped [s]
-    velocity_tau: float = 0.1           # low-pass time constant of the velocity [s]
-    velocity_max_gap: float = 0.5       # longest gap the velocity estimate bridges [s]
+    velocity_tau: float = VELOCITY_TAU          # low-pass time constant of the velocity [s]
+    velocity_max_gap: float = VELOCITY_MAX_GAP  # longest gap the velocity estimate bridges [s]
     up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
     future_tolerance: float = 0.5       # stamp - now above this -> 'future' [s]
 
@@ -161,45 +163,6 @@ def age_problem(now, stamp, timeout):
     return None
 
 
-class VelocityEstimator:
-    """
-    World-frame velocity [m/s] of a body from successive positions, low-passed.
-
-    v_k = v_(k-1) + a (dp/dt - v_(k-1)) with a = dt / (tau + dt); the first pair of samples sets
-    v directly; a gap longer than max_gap [s] (or time not moving forward) restarts the
-    estimate, with velocity 0 until two close samples arrive.
-    """
-
-    def __init__(self, tau=0.1, max_gap=0.5):
-        """Low-pass time constant tau [s] and the longest gap [s] that is bridged."""
-        self.tau, self.max_gap = tau, max_gap
-        self.reset()
-
-    def reset(self):
-        """Forget the history."""
-        self.last = None
-        self.vx = self.vy = 0.0
-        self.valid = False
-
-    def update(self, x, y, t):
-        """Add a position (x, y) [m] at time t [s]; returns the filtered (vx, vy) [m/s]."""
-        if self.last is not None:
-            lx, ly, lt = self.last
-            dt = t - lt
-            if dt <= 0.0 or dt > self.max_gap:
-                self.reset()
-            else:
-                rx, ry = (x - lx) / dt, (y - ly) / dt
-                if self.valid:
-                    a = dt / (self.tau + dt)
-                    self.vx += a * (rx - self.vx)
-                    self.vy += a * (ry - self.vy)
-                else:
-                    self.vx, self.vy, self.valid = rx, ry, True
-        self.last = (x, y, t)
-        return self.vx, self.vy
-
-
 class PoseTrack:
     """
     The accepted pose stream of one body: latest state, velocity, skip counts.
@@ -227,9 +190,15 @@ class PoseTrack:
         return sum(self.skipped.values())
 
     def set_state(self, state):
-        """Take a BodyState as the latest pose, unchecked (a simulated body's own state)."""
-        self._last = (state.x, state.y, quaternion_of_yaw(state.yaw), state.vx, state.vy,
-                      state.stamp)
+        """
+        Take a BodyState as the latest pose, unchecked (a simulated body's own state).
+
+        Its velocity is estimated from the positions like a tracked body's (the planner never
+        sees a true velocity), so closed-loop replay hands the controller what simulate does.
+        """
+        vx, vy = self.velocity.update(state.x, state.y, state.stamp)
+        state = state._replace(vx=vx, vy=vy)
+        self._last = (state.x, state.y, quaternion_of_yaw(state.yaw), vx, vy, state.stamp)
         self._state = state
         self.last_stamp = state.stamp
         self.accepted += 1

@@ -65,7 +65,7 @@ def test_frontier_writes_the_interface_the_checks_read(tiny):
         assert [e['knob'] for e in entries] == sorted(e['knob'] for e in entries)
         assert sum(e['default'] for e in entries) == 1
     proposed = {e['knob']: e for e in doc['methods']['proposed']}
-    assert sorted(proposed) == [1.5, 2.0, 2.5, 3.0, 3.5]
+    assert sorted(proposed) == list(frontier.KNOBS['proposed'].values)
     assert proposed[Params().oval.b1]['default']
     assert (out / 'frontier.png').read_bytes()[:8] == PNG_MAGIC
     table = (out / 'frontier.md').read_text()
@@ -116,7 +116,7 @@ def test_proposed_knob_keeps_the_oval_shape():
 def test_the_shipped_value_is_swept_even_off_the_grid():
     params = Params().with_values({'b1': 2.2, 'x_t': 1.1})
     assert 2.2 in frontier.knob_values('proposed', params)
-    assert frontier.knob_values('proposed', Params()) == [1.5, 2.0, 2.5, 3.0, 3.5]
+    assert frontier.knob_values('proposed', Params()) == list(frontier.KNOBS['proposed'].values)
 
 
 def test_frontier_on_the_several_humans_protocol_with_mixed_humans(tmp_path):

@@ -16,7 +16,7 @@ from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
 from friwalk_socnav.core.types import BodyState
-from friwalk_socnav.pose_filter import PoseRules
+from friwalk_socnav.pose_filter import PoseRules, VelocityEstimator
 import numpy as np
 import pytest
 import yaml
@@ -61,13 +61,22 @@ def test_open_loop_commands_are_the_cores(sim, tmp_path):
     run, bag = sim
     result = replay(bag, ReplayOptions())
     # the same poses straight through the core controller, at the same 50 Hz steps
+    # (velocities estimated from the poses by the same rule as replay's tracks)
     ctrl = make_controller(Params())
+    rules = PoseRules()
+    estimators = [VelocityEstimator(rules.velocity_tau, rules.velocity_max_gap)
+                  for _ in range(1 + run.humans.shape[1])]
     expected = []
     for k in range(len(run.t)):
         x, y, yaw, _v = run.robot[k]
-        humans = [BodyState(*run.humans[k, i]) for i in range(run.humans.shape[1])
-                  if np.isfinite(run.humans[k, i, 0])]
-        cmd, internals = ctrl.step(BodyState(x, y, yaw), humans, run.scenario.goal, 0.02)
+        robot = BodyState(x, y, yaw, *estimators[0].update(x, y, run.t[k]))
+        humans = []
+        for i in range(run.humans.shape[1]):
+            hx, hy, hyaw = run.humans[k, i]
+            if np.isfinite(hx):
+                humans.append(BodyState(hx, hy, hyaw,
+                                        *estimators[1 + i].update(hx, hy, run.t[k])))
+        cmd, internals = ctrl.step(robot, humans, run.scenario.goal, 0.02)
         expected.append((0.0, 0.0, cmd.steering) if internals.at_goal else
                         (cmd.v, cmd.omega, cmd.steering))
     n = min(len(expected), len(result.command))

@@ -47,7 +47,9 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
         from ..core.controller import make_controller
         from ..core.simulation import with_method
         from ..core.types import BodyState
+        from ..core.velocity import Perception
         shadow = make_controller(with_method(params, run.method))
+        perception = Perception()      # the velocities simulate() handed its controller
     goal = run.scenario.goal
     with BagRecorder(path, custom_data={'scenario': run.scenario.name,
                                         'method': run.method,
@@ -84,8 +86,10 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
             if shadow is not None:
                 present = [i for i in range(len(names)) if np.isfinite(run.humans[k, i, 0])]
                 x, y, yaw, _v = run.robot[k]
+                t = float(run.t[k])
                 _cmd, internals = shadow.step(
-                    BodyState(x, y, yaw), [BodyState(*run.humans[k, i]) for i in present],
+                    perception.see('robot', BodyState(x, y, yaw), t),
+                    [perception.see(i, BodyState(*run.humans[k, i]), t) for i in present],
                     goal, float(run.t[1] - run.t[0]) if len(run.t) > 1 else 0.02, ids=present)
                 rec.write(it['rho'][0], m.FLOAT64_ARRAY,
                           m.float_array(list(internals.rho),

@@ -80,7 +80,7 @@ def margin_knob(values=(0.0, 0.2, 0.4, 0.6, 0.8)):
 
 # method -> its knob; the order is the order of the tables and the plot.
 KNOBS = {
-    'proposed': parameter_knob('b1', 'm', (1.5, 2.0, 2.5, 3.0, 3.5), scaled=('x_t',)),
+    'proposed': parameter_knob('b1', 'm', (2.5, 3.0, 3.5, 4.0, 4.5), scaled=('x_t',)),
     'orca': margin_knob(),
     'hl': margin_knob(),
     'hrvo': margin_knob(),

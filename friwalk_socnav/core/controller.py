@@ -249,7 +249,9 @@ class ProposedController(ControllerBase):
         """
         Humans with low-pass filtered velocities: v <- v + dt / (tau + dt) (v_meas - v) [m/s].
 
-        A human seen for the first time starts at the measured velocity; tau = 0 passes it on.
+        A human seen for the first time starts at the measured velocity, and so does one whose
+        velocity was exactly zero so far (a tracker reports 0 until it has two positions: the
+        filter must not crawl up from that); tau = 0 passes the velocity on.
         """
         tau = self.params.controller.velocity_filter_tau
         if tau <= 0.0:
@@ -258,7 +260,7 @@ class ProposedController(ControllerBase):
         out, seen = [], {}
         for key, h in zip(keys, humans):
             old = self._velocity.get(key)
-            if old is None:
+            if old is None or old == (0.0, 0.0):
                 v = (h.vx, h.vy)
             else:
                 v = (old[0] + a * (h.vx - old[0]), old[1] + a * (h.vy - old[1]))
@@ -321,10 +323,10 @@ class ProposedController(ControllerBase):
             level = rho(x1, x2, own)
             if enc is None and level > 0.0 and closing_speed(robot, h) > 0.0:
                 enc = self.encounters[key] = Encounter(ex, ey, own)
-            elif enc is not None and level <= 0.0 and (
-                    d2 >= reach2 or closing_speed(robot, h) <= 0.0):
-                del self.encounters[key]
-                enc = None
+            elif enc is not None and level <= 0.0:
+                if d2 >= reach2 or closing_speed(robot, h) <= 0.0:
+                    del self.encounters[key]
+                    enc = None
             # no held oval, no field: a receding human's candidate level is capped at 0
             levels.append(level if enc is not None else min(level, 0.0))
             axes.append((ex, ey) if enc is not None else None)
@@ -407,6 +409,15 @@ class ProposedController(ControllerBase):
             cy += share * cy_i
         rx, ry = bounded(rx, ry, c.vortex_bound * c.k_att)
         ax, ay = goal_attraction(robot, goal, c.k_att)
+        if c.vortex_back_bound < 1.0:
+            # the part of the vortex against the goal direction is capped: the summed field
+            # keeps a forward share, so the heading stays well defined at the oval's tip,
+            # where the axis push and the attraction would otherwise nearly cancel
+            back = -(rx * ax + ry * ay) / c.k_att
+            limit = c.vortex_back_bound * c.k_att
+            if back > limit:
+                rx += (back - limit) * ax / c.k_att
+                ry += (back - limit) * ay / c.k_att
         heading = math.atan2(ay + ry, ax + rx)
         speed_cap = math.inf
         if c.velocity_compensation > 0.0 and (cx or cy):

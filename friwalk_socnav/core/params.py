@@ -189,6 +189,9 @@ class ControllerParams(_Validated):
                              'vortex_bound k_att, so the desired heading never points away from '
                              "the goal (Boldrer's code clips at 0.99 k_a; 0 disables: the paper)",
                              '-', 0.0, 1.0, high_open=True)
+    vortex_back_bound: float = _p(1.0, 'cap on the part of the summed vortex against the goal '
+                                  'direction, as a share of k_att (1: only vortex_bound)', '-',
+                                  0.0, 1.0)
     hold_sense: bool = _p(True, 'keep the rotation sense of each held oval once the opinion has '
                           'committed (|z| >= z_commit) for the rest of the encounter')
     vortex_while_closing: bool = _p(True, 'a vortex acts only while its human is closing in '

@@ -17,6 +17,7 @@ from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
 from .types import BodyState
+from .velocity import Perception
 from .world import step_world
 
 
@@ -56,12 +57,27 @@ class Run:
     attended: np.ndarray
     inside: np.ndarray         # robot inside some human's limit cycle
     metrics: dict
+    ovals: np.ndarray = None   # (T, N, 3): held oval per human, axis yaw [rad], b1, x_t [m]; NaN
 
 
 def _opinion_of(controller):
     """Return the opinion z a controller shares in the two-agent mode (None: ovals baseline)."""
     state = getattr(controller, 'opinion', None)
     return None if state is None else state.z
+
+
+def _held_ovals(ctrl, ids, n):
+    """Rows (axis yaw [rad], b1 [m], x_t [m]) of the held ovals by human row (NaN: none)."""
+    rows = [(math.nan, math.nan, math.nan)] * n
+    encounters = getattr(ctrl, 'encounters', None)
+    if encounters:
+        offset = 1 if 'agent' in ids else 0        # the second walker is row 0
+        for key in ids:
+            held = encounters.get(key)
+            if held is not None:
+                rows[0 if key == 'agent' else key + offset] = (
+                    math.atan2(held.ey, held.ex), held.shape.b1, held.shape.x_t)
+    return rows
 
 
 def _two_agent_params(params):
@@ -80,6 +96,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     ids, opinions) -> (Command, Internals)`, `.reset()`, attribute `method`) that drives the
     robot instead of make_controller(params), e.g. a peer planner; it is reset first. The humans
     and the metrics are exactly those of the built-in methods.
+
+    Every controller sees the bodies as the planner node does: true poses, velocities
+    estimated from the positions (core.velocity.Perception, the tracks' rule).
     """
     params = params if params is not None else Params()
     two = scenario.second_agent is not None
@@ -103,8 +122,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     offset = 1 if two else 0
     replayed = [i for i, m in enumerate(models) if hasattr(m, 'present')]
     absent = (math.nan, math.nan, math.nan)
-    rob, hum, cmd, opi, att, inside = [], [], [], [], [], []
+    rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
+    perception, perception_other = Perception(), Perception()
     ids_all = list(range(len(models)))
     for k in range(steps):
         t = k * dt
@@ -125,18 +145,22 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
             ids = ['agent'] + ids
             opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
         hum.append(row)
-        command, internals = ctrl.step(robot, visible, scenario.goal, dt, ids=ids,
-                                       opinions=opinions)
+        # the controller sees poses and velocities estimated from them, as on the robot
+        seen = [perception.see(key, h, t) for key, h in zip(ids, visible)]
+        command, internals = ctrl.step(perception.see('robot', robot, t), seen, scenario.goal,
+                                       dt, ids=ids, opinions=opinions)
         cmd.append((command.v, command.omega, command.steering))
         opi.append((internals.z, internals.u, internals.gamma))
         a = internals.attended
         att.append(ids[a] if a >= 0 and not two else a)
         inside.append(any(level > 0.0 for level in internals.rho))
+        ovals.append(_held_ovals(ctrl, ids, len(row)))
         if internals.at_goal:
             reached, t_goal = True, t
             break
         if two:
-            c2, _ = other_ctrl.step(other, [robot], other_goal, dt, ids=['robot'],
+            c2, _ = other_ctrl.step(seen[0], [perception_other.see('robot', robot, t)],
+                                    other_goal, dt, ids=['robot'],
                                     opinions=[_opinion_of(ctrl)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
@@ -154,7 +178,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     method = params.controller.method if controller is None else controller.method
     return Run(scenario, method, t_arr, rob, hum, cmd, opi[:, 0], opi[:, 1],
                opi[:, 2].astype(int), np.array(att, dtype=int), np.array(inside, dtype=bool),
-               metrics)
+               metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3))
 
 
 def with_method(params, method):

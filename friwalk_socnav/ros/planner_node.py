@@ -426,8 +426,16 @@ class PlannerNode(Node):
                                                (1.0, 0.6, 0.0) if inside else (0.6, 0.6, 0.6))
             m.color.a = 1.0
             m.text = name
-            axis = math.atan2(r.y - h.y, r.x - h.x)
-            xs, ys = boundary(h.x, h.y, axis, shape, samples=MARKER_SAMPLES)
+            # the held oval where an encounter holds one, else the frame of this step
+            held = getattr(controller, 'encounters', {}).get(name)
+            own = shape
+            if held is not None:
+                axis, own = math.atan2(held.ey, held.ex), held.shape
+            elif k < len(internals.axes) and math.isfinite(internals.axes[k]):
+                axis = internals.axes[k]
+            else:
+                axis = math.atan2(r.y - h.y, r.x - h.x)
+            xs, ys = boundary(h.x, h.y, axis, own, samples=MARKER_SAMPLES)
             m.points = [_point(x, y) for x, y in zip(xs, ys)]
             arr.markers.append(m)
         self.pub_markers.publish(arr)
