@@ -69,7 +69,7 @@ def test_frontier_writes_the_interface_the_checks_read(tiny):
     assert proposed[Params().oval.b1]['default']
     assert (out / 'frontier.png').read_bytes()[:8] == PNG_MAGIC
     table = (out / 'frontier.md').read_text()
-    assert 'front-steered' in table and '| **2.5** |' in table
+    assert 'front-steered' in table and f'| **{Params().oval.b1}** |' in table
 
 
 def test_frontier_is_byte_identical_on_a_second_run(tiny, tmp_path):

@@ -16,7 +16,6 @@ import sys
 import textwrap
 
 from friwalk_socnav.core.controller import make_controller
-from friwalk_socnav.core.kinematics import KinematicLimits
 from friwalk_socnav.core.params import parameter_index, ParameterError, Params
 from friwalk_socnav.core.scenarios import paper_scenarios, random_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
@@ -233,16 +232,7 @@ def test_peer_drives_the_friwalk_within_its_limits_to_the_goal(peer):
     scenario = Scenario('empty', (-2.0, 0.0, 0.0), (2.0, 0.5), [], 30.0)
     run = simulate(scenario, params, controller=NavgroundController(peer, params))
     assert run.method == peer
-    if peer == 'social_force':
-        # SocialForce overshoots, then asks to turn on the spot (v = 0), which the
-        # front-steered walker cannot do: it stops 0.2 m short. The unicycle gets there.
-        assert not run.metrics['reached_goal']
-        assert np.all(run.command[-50:, 0] == 0.0)
-        free = simulate(scenario, params, limits=KinematicLimits(),
-                        controller=NavgroundController(peer, params))
-        assert free.metrics['reached_goal']
-    else:
-        assert run.metrics['reached_goal']
+    assert run.metrics['reached_goal']
     assert np.all(run.command[:, 0] >= 0.0) and np.all(run.command[:, 0] <= c.v_max + 1e-9)
     assert np.all(np.abs(run.command[:, 1]) <= c.omega_max + 1e-9)
     assert np.all(np.abs(run.command[:, 2]) <= c.steering_max + 1e-9)
