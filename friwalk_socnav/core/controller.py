@@ -305,16 +305,19 @@ class ProposedController(ControllerBase):
                 continue
             enc = self.encounters.get(key)
             if enc is None:
-                own = shape
+                # cheap test first: farther than the (stretched) tip plus the width is outside
+                reach = shape.reach
                 if lookahead > 0.0:
-                    own = stretched(shape, math.hypot(h.vx - robot.vx, h.vy - robot.vy),
-                                    lookahead)
-                reach2 = (own.reach + own.b2) ** 2
+                    relative_speed = math.hypot(h.vx - robot.vx, h.vy - robot.vy)
+                    reach = max(reach, lookahead * relative_speed)
+                reach2 = (reach + shape.b2) ** 2
                 if d2 >= reach2:
                     levels.append(-1.0)
                     axes.append(None)
-                    shapes.append(own)
+                    shapes.append(shape)
                     continue
+                own = shape if reach == shape.reach else stretched(shape, relative_speed,
+                                                                   lookahead)
                 ex, ey = encounter_axis(self.params.oval.axis, robot, h, goal)
             else:
                 ex, ey, own = enc.ex, enc.ey, enc.shape
