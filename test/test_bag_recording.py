@@ -38,7 +38,10 @@ def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0)
 
 def test_live_run_is_recorded_and_replays(tmp_path):
     bag = tmp_path / 'live'
-    result, sf = record_live(bag)
+    # at 2x real time the planner keeps its 50 Hz grid of simulated time (at 5x it misses
+    # ticks here); replay ticks on that grid, and a held oval depends on the tick the robot
+    # entered it, so the recomputed commands only agree when the live ticks were regular
+    result, sf = record_live(bag, rtf=2.0)
     assert result['done'] == 'goal reached'
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert info['version'] == 9 and info['storage_identifier'] == 'mcap'

@@ -66,17 +66,22 @@ def test_simulator_and_planner_processes_reach_goal(name, tmp_path):
     assert 'published a zero command' in log
 
 
+def _robot_probe(ros):
+    """Return a probe node publishing robot poses and the cmd_vel messages it receives."""
+    probe = ros.add(probe_node(ros.context))
+    pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                 topics.sensor_qos())
+    cmds = []
+    probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append, topics.reliable_qos())
+    return probe, pub, cmds
+
+
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_signal_leaves_zero_command_last(sig):
     with RosContext() as ros:
         planner = _start('planner', ros.domain, '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0')
         try:
-            probe = ros.add(probe_node(ros.context))
-            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
-                                         topics.sensor_qos())
-            cmds = []
-            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
-                                      topics.reliable_qos())
+            probe, pub, cmds = _robot_probe(ros)
 
             def feed(seconds, until=lambda: False):
                 end = time.monotonic() + seconds
@@ -152,12 +157,7 @@ def test_malformed_robot_pose_is_dropped_and_the_planner_drives_on():
     with RosContext() as ros:
         planner = _start('planner', ros.domain, '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0')
         try:
-            probe = ros.add(probe_node(ros.context))
-            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
-                                         topics.sensor_qos())
-            cmds = []
-            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
-                                      topics.reliable_qos())
+            probe, pub, cmds = _robot_probe(ros)
             assert _drive(ros, probe, pub, cmds, lambda: sum(
                 not is_zero(c.twist) for c in cmds) >= 5), 'planner never drove'
             n = len(cmds)
@@ -196,12 +196,7 @@ def test_exception_in_a_callback_publishes_zero_then_exits_1():
                                  'goal_x:=5.0', '-p', 'goal_y:=0.0'], env=_env(ros.domain),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            probe = ros.add(probe_node(ros.context))
-            pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
-                                         topics.sensor_qos())
-            cmds = []
-            probe.create_subscription(TwistStamped, topics.CMD_VEL, cmds.append,
-                                      topics.reliable_qos())
+            probe, pub, cmds = _robot_probe(ros)
             _drive(ros, probe, pub, cmds, lambda: proc.poll() is not None, seconds=20.0)
             ros.spin_for(0.3)
         finally:
