@@ -17,7 +17,7 @@ from .opinion import closing_speed, OpinionState, wrap
 from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, to_frame,
                    vortex_field_along)
 from .params import Params
-from .types import Command, Internals
+from .types import BodyState, Command, Internals
 
 
 def goal_attraction(robot, goal, k_att):
@@ -158,15 +158,17 @@ def stretched(shape, relative_speed, lookahead_time):
     return replace(shape, b1=shape.b1 * s, x_t=shape.x_t * s)
 
 
-def urgency(robot, human):
+def urgency(robot, human, closing=None):
     """
     Sort key of how urgent a human is: (not closing, time to contact [s]) or (True, distance).
 
     A human closing in along the line of sight (closing speed > 0) comes before any other, the
     sooner the contact chi / closing speed the more urgent; the others by distance [m].
+    closing: the closing speed [m/s] if already known.
     """
     chi = math.hypot(human.x - robot.x, human.y - robot.y)
-    closing = closing_speed(robot, human)
+    if closing is None:
+        closing = closing_speed(robot, human)
     if closing > 1e-6:
         return (False, chi / closing)
     return (True, chi)
@@ -265,7 +267,7 @@ class ProposedController(ControllerBase):
             else:
                 v = (old[0] + a * (h.vx - old[0]), old[1] + a * (h.vy - old[1]))
             seen[key] = v
-            out.append(h._replace(vx=v[0], vy=v[1]))
+            out.append(BodyState(h.x, h.y, h.yaw, v[0], v[1], h.stamp))
         self._velocity = seen
         return out
 
@@ -279,7 +281,7 @@ class ProposedController(ControllerBase):
         frac = min(max(frac, 0.0), 1.0)
         return OvalShape.from_params(p, p.b1_min + (p.b1_max - p.b1_min) * frac)
 
-    def _levels(self, robot, humans, goal, keys, shape):
+    def _levels(self, robot, humans, goal, keys, shape, closing):
         """
         Level rho_i of the robot in each human's oval and the unit axis used [-, (ex, ey)].
 
@@ -292,7 +294,7 @@ class ProposedController(ControllerBase):
         lookahead = self.params.oval.lookahead_time
         levels, axes, shapes = [], [], []
         seen = set()
-        for key, h in zip(keys, humans):
+        for key, h, closing_i in zip(keys, humans, closing):
             seen.add(key)
             d2 = (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2
             if not held:
@@ -324,10 +326,10 @@ class ProposedController(ControllerBase):
                 reach2 = (own.reach + own.b2) ** 2
             x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, own.x_t)
             level = rho(x1, x2, own)
-            if enc is None and level > 0.0 and closing_speed(robot, h) > 0.0:
+            if enc is None and level > 0.0 and closing_i > 0.0:
                 enc = self.encounters[key] = Encounter(ex, ey, own)
             elif enc is not None and level <= 0.0:
-                if d2 >= reach2 or closing_speed(robot, h) <= 0.0:
+                if d2 >= reach2 or closing_i <= 0.0:
                     del self.encounters[key]
                     enc = None
             # no held oval, no field: a receding human's candidate level is capped at 0
@@ -338,7 +340,7 @@ class ProposedController(ControllerBase):
             del self.encounters[key]
         return levels, axes, shapes
 
-    def _attend(self, robot, humans, keys, inside):
+    def _attend(self, robot, humans, keys, inside, closing):
         """Index of the attended human (SPEC 3 step 1, or the most urgent in view), or -1."""
         c = self.params.controller
         if c.attend == 'in_oval':
@@ -348,7 +350,8 @@ class ProposedController(ControllerBase):
             near = [i for i, h in enumerate(humans)
                     if (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2 < r2
                     and abs(bearing(robot, h)) < c.fov_half_angle]
-            attended = min(near, key=lambda i: urgency(robot, humans[i]), default=-1)
+            attended = min(near, key=lambda i: urgency(robot, humans[i], closing[i]),
+                           default=-1)
             if self._attended_id in keys:
                 held = keys.index(self._attended_id)
                 if held in inside or held in near:
@@ -366,11 +369,12 @@ class ProposedController(ControllerBase):
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
         humans = self._filtered(humans, keys, dt)
-        levels, axes, shapes = self._levels(robot, humans, goal, keys, shape)
+        closing = [closing_speed(robot, h) for h in humans]
+        levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
         inside = [i for i, level in enumerate(levels) if level > 0.0]
-        attended = self._attend(robot, humans, keys, inside)
+        attended = self._attend(robot, humans, keys, inside, closing)
         if c.vortex_while_closing:
-            inside = [i for i in inside if closing_speed(robot, humans[i]) > 0.0]
+            inside = [i for i in inside if closing[i] > 0.0]
         self._attended_id = None if attended < 0 else keys[attended]
         if attended < 0:
             self.opinion.reset()
