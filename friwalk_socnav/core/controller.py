@@ -390,7 +390,7 @@ class ProposedController(ControllerBase):
         cx, cy = 0.0, 0.0
         for i in inside:
             gamma = sense
-            enc = self.encounters.get(keys[i]) if self.params.oval.frame == 'held' else None
+            enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
                 if enc.gamma is None and abs(z) >= c.z_commit:
                     enc.gamma = sense
