@@ -3,7 +3,9 @@ The combined controller of the paper's Algorithm 1 (SPEC 3), and what all method
 
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> cone attraction + one vortex per human whose oval holds the robot ->
-desired heading -> turn rate, speed and the FriWalk's front steering angle.
+desired heading -> turn rate, speed and the FriWalk's front steering angle -> clearance guard
+(core/guard.py: the arc that keeps the most clearance when the command would come within
+guard_radius of a human within guard_horizon; off in the paper preset).
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
@@ -12,6 +14,9 @@ import copy
 from dataclasses import replace
 import math
 
+import numpy as np
+
+from .guard import guarded
 from .kinematics import steering_angle
 from .opinion import closing_speed, OpinionState, wrap
 from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, to_frame,
@@ -441,8 +446,25 @@ class ProposedController(ControllerBase):
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
-        return (self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap),
-                internals)
+        previous_steering = self.steering
+        command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
+        if c.guard_radius > 0.0 and measured:
+            command, active = self._guard(robot, command, measured, previous_steering)
+            internals = internals._replace(guarded=active)
+        return command, internals
+
+    def _guard(self, robot, command, humans, previous_steering):
+        """Apply the clearance guard (core/guard.py): (command, active), steering recomputed."""
+        c = self.params.controller
+        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
+                          else math.inf)
+        v, omega, active = guarded(robot, command.v, command.omega, rows, c.guard_radius,
+                                   c.guard_horizon, c.v_max, c.omega_max, turn_per_speed)
+        if not active:
+            return command, False
+        self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)
+        return Command(v, omega, self.steering), True
 
 
 def make_controller(params=None):

@@ -210,6 +210,13 @@ class ControllerParams(_Validated):
                                   'view (a human coming from behind or beside is avoided, not '
                                   'followed; 19 against 16 of 50 zara01 windows, but 10.8 % '
                                   'head-on in the lab)')
+    guard_radius: float = _p(0.7, 'clearance guard: when the command, driven for '
+                             'guard_horizon with each human at its current velocity, would come '
+                             'closer than this to a human, the arc that keeps the most clearance '
+                             'is driven instead, stopping included (0 disables: the paper)', 'm',
+                             0.0)
+    guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
+                              low_open=True)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
@@ -289,7 +296,7 @@ PRESETS = {
         'frame': 'per_step', 'attend': 'in_oval', 'vortex_bound': 0.0, 'hold_sense': False,
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
-        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5,
+        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
     },
 }
 

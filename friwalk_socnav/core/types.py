@@ -54,7 +54,8 @@ class Internals(NamedTuple):
     k_rep: repulsion gain used [-]; heading_desired: atan2 of the total field [rad];
     at_goal: robot within the goal tolerance;
     axes: per human, the direction [rad] of the oval's axis e (world frame) used this step, NaN
-    where the human has no oval frame (held frames exist only during an encounter).
+    where the human has no oval frame (held frames exist only during an encounter);
+    guarded: the clearance guard replaced the field's command this step (core/guard.py).
     """
 
     z: float = 0.0
@@ -66,3 +67,4 @@ class Internals(NamedTuple):
     heading_desired: float = 0.0
     at_goal: bool = False
     axes: tuple = ()
+    guarded: bool = False

@@ -1,0 +1,101 @@
+"""
+Clearance guard: a last-resort safety filter on the motion command (no ROS, numpy only).
+
+The vortex fields shape a smooth pass, but they are bounded below the attraction and hold
+their sense for the encounter, so a human who turns into the walker, a crowd closing from both
+sides or a faster pedestrian from behind is not always escaped by them. The guard predicts,
+over a horizon T [s], the walker driving the arc of a command (v [m/s], omega [rad/s]) from
+its pose and each human walking at its current velocity, and the smallest distance between
+them over the prediction samples t_k in (0, T]:
+
+    d(v, omega) = min_h min_k | p_r(t_k; v, omega) - (p_h + v_h t_k) |          [m]
+
+with the arc p_r(t) = p_0 + (v / omega) (sin(yaw_0 + omega t) - sin(yaw_0),
+-cos(yaw_0 + omega t) + cos(yaw_0)). A nominal command whose d is at least the guard radius r
+passes unchanged. Otherwise the guard takes, among arcs the walker can drive (speeds from 0 to
+v_max, turn rates within omega_max and v tan(delta_max) / L), the one that maximises
+min(d, r), and among those within 1 cm of the best the one closest to the nominal command.
+Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human pass.
+"""
+import math
+
+import numpy as np
+
+# candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
+SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+TURN_SHARES = np.linspace(-1.0, 1.0, 9)
+TIE = 0.01          # clearances within this of the best count as equal [m]
+
+
+def arc_points(x, y, yaw, v, omega, times):
+    """
+    Positions [m] of the walker on the arcs (v, omega) at the given times [s].
+
+    v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S).
+    """
+    v = np.asarray(v, dtype=float)[:, None]
+    w = np.asarray(omega, dtype=float)[:, None]
+    t = np.asarray(times, dtype=float)[None, :]
+    straight = np.abs(w) < 1e-6
+    w_safe = np.where(straight, 1.0, w)
+    heading = yaw + w * t
+    px = np.where(straight, x + v * t * math.cos(yaw),
+                  x + v / w_safe * (np.sin(heading) - math.sin(yaw)))
+    py = np.where(straight, y + v * t * math.sin(yaw),
+                  y - v / w_safe * (np.cos(heading) - math.cos(yaw)))
+    return px, py
+
+
+def predicted_clearance(robot, v, omega, humans, times):
+    """
+    d(v, omega) [m] of each candidate arc: the least distance to any human over the times.
+
+    humans: array (N, 4) of x, y, vx, vy (world frame, m and m/s). Returns an array (K,);
+    +inf with no human.
+    """
+    if len(humans) == 0:
+        return np.full(len(v), math.inf)
+    px, py = arc_points(robot.x, robot.y, robot.yaw, v, omega, times)
+    hx = humans[:, 0, None] + humans[:, 2, None] * times[None, :]       # (N, S)
+    hy = humans[:, 1, None] + humans[:, 3, None] * times[None, :]
+    d = np.hypot(px[:, None, :] - hx[None], py[:, None, :] - hy[None])  # (K, N, S)
+    return d.min(axis=(1, 2))
+
+
+def relevant(robot, humans, radius, horizon, v_max):
+    """Rows of humans (N, 4) that could come within radius [m] of the walker within horizon."""
+    if len(humans) == 0:
+        return humans
+    reach = radius + horizon * (v_max + np.hypot(humans[:, 2], humans[:, 3]))
+    d = np.hypot(humans[:, 0] - robot.x, humans[:, 1] - robot.y)
+    return humans[d <= reach]
+
+
+def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
+            samples=12):
+    """
+    Filter a command (v [m/s], omega [rad/s]): return (v, omega, active).
+
+    The nominal command if its d >= radius, else the arc that keeps the most clearance (see
+    the module docstring); active tells which.
+
+    humans: (N, 4) array of x, y, vx, vy; turn_per_speed: tan(delta_max) / L [rad/m] for the
+    front-steered walker (math.inf for a unicycle that may turn on the spot).
+    """
+    humans = relevant(robot, humans, radius, horizon, v_max)
+    if len(humans) == 0:
+        return v, omega, False
+    times = np.linspace(horizon / samples, horizon, samples)
+    if predicted_clearance(robot, [v], [omega], humans, times)[0] >= radius:
+        return v, omega, False
+    speeds = np.repeat(SPEED_SHARES * v_max, len(TURN_SHARES))
+    limits = (np.full_like(speeds, omega_max) if math.isinf(turn_per_speed)
+              else np.minimum(omega_max, speeds * turn_per_speed))
+    turns = np.tile(TURN_SHARES, len(SPEED_SHARES)) * limits
+    speeds = np.append(speeds, v)
+    turns = np.append(turns, omega)
+    clear = np.minimum(predicted_clearance(robot, speeds, turns, humans, times), radius)
+    best = clear >= clear.max() - TIE
+    cost = ((turns - omega) / max(omega_max, 1e-9)) ** 2 + ((speeds - v) / v_max) ** 2
+    k = int(np.argmin(np.where(best, cost, math.inf)))
+    return float(speeds[k]), float(turns[k]), True

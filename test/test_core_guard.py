@@ -1,0 +1,108 @@
+"""The clearance guard: a last-resort safety filter on the proposed controller's command."""
+import math
+
+from friwalk_socnav.core.controller import ProposedController
+from friwalk_socnav.core.guard import arc_points, guarded, predicted_clearance
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.scenarios import protocol_scenarios
+from friwalk_socnav.core.simulation import simulate
+from friwalk_socnav.core.types import BodyState
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+C = Params().controller
+TURN_PER_SPEED = math.tan(C.steering_max) / C.wheelbase
+TIMES = np.linspace(2.5 / 12, 2.5, 12)
+
+
+def guard(robot, v, omega, humans, radius=0.7):
+    return guarded(robot, v, omega, np.asarray(humans, dtype=float).reshape(-1, 4), radius,
+                   2.5, C.v_max, C.omega_max, TURN_PER_SPEED)
+
+
+@given(st.floats(-3.0, 3.0), st.floats(0.0, 0.7), st.floats(-1.2, 1.2))
+def test_arc_points_follow_the_unicycle(yaw, v, omega):
+    limits = KinematicLimits(accel_max=1e9, omega_max=10.0, v_max=10.0)
+    state = BodyState(0.3, -0.2, yaw, v * math.cos(yaw), v * math.sin(yaw))
+    for _ in range(50):
+        state = unicycle_step(state, v, omega, 0.02, limits)
+    px, py = arc_points(0.3, -0.2, yaw, [v], [omega], [1.0])
+    assert px[0, 0] == pytest.approx(state.x, abs=1e-9)
+    assert py[0, 0] == pytest.approx(state.y, abs=1e-9)
+
+
+def test_a_command_that_keeps_its_distance_passes_unchanged():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    beside = [(3.0, 2.0, -1.0, 0.0)]           # walks past 2 m to the left
+    assert guard(robot, 0.5, 0.0, beside) == (0.5, 0.0, False)
+    assert guard(robot, 0.5, 0.0, []) == (0.5, 0.0, False)
+    far = [(20.0, 0.0, -1.0, 0.0)]             # on the line, but out of reach for 2.5 s
+    assert guard(robot, 0.5, 0.0, far) == (0.5, 0.0, False)
+
+
+def test_a_human_crossing_just_ahead_makes_the_walker_give_way():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    crossing = [(1.0, -1.0, 0.0, 1.0)]         # crosses the path 1 m ahead in 1 s
+    v, omega, active = guard(robot, 0.5, 0.0, crossing)
+    assert active
+    nominal = predicted_clearance(robot, [0.5], [0.0], np.array(crossing), TIMES)[0]
+    chosen = predicted_clearance(robot, [v], [omega], np.array(crossing), TIMES)[0]
+    assert nominal < 0.5 and chosen >= 0.7 - 0.01
+
+
+def test_a_human_walking_into_a_standing_walker_makes_it_move_aside():
+    robot = BodyState(0.0, 0.0, 0.0)
+    oncoming = [(2.0, 0.1, -1.0, 0.0)]         # walks into the walker in 2 s
+    v, omega, active = guard(robot, 0.0, 0.0, oncoming)
+    assert active and v > 0.0 and omega != 0.0
+    assert predicted_clearance(robot, [v], [omega], np.array(oncoming), TIMES)[0] > 0.3
+
+
+humans_st = st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
+                               st.floats(-1.5, 1.5)), min_size=1, max_size=6)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
+def test_the_guard_never_lowers_the_clearance_and_stays_within_the_walkers_limits(
+        yaw, v, omega, humans):
+    robot = BodyState(0.0, 0.0, yaw, v * math.cos(yaw), v * math.sin(yaw))
+    omega = max(-v * TURN_PER_SPEED, min(v * TURN_PER_SPEED, omega))
+    gv, gomega, active = guard(robot, v, omega, humans)
+    rows = np.array(humans, dtype=float)
+    before = predicted_clearance(robot, [v], [omega], rows, TIMES)[0]
+    after = predicted_clearance(robot, [gv], [gomega], rows, TIMES)[0]
+    assert after >= min(before, 0.7) - 0.01 - 1e-9
+    assert 0.0 <= gv <= C.v_max
+    assert abs(gomega) <= min(C.omega_max, gv * TURN_PER_SPEED) + 1e-9
+    if not active:
+        assert (gv, gomega) == (v, omega)
+
+
+def several_case():
+    """Return a several-humans draw (seed 7, index 12) in which the vortices alone hit a human."""
+    return protocol_scenarios('several', 30, 7, 'unaware')[12]
+
+
+def test_the_guard_avoids_the_collision_the_vortices_alone_run_into():
+    scenario = several_case()
+    unguarded = simulate(scenario, Params().with_values({'guard_radius': 0.0}),
+                         limits=FRIWALK_LIMITS)
+    guarded_run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    assert unguarded.metrics['collision']
+    assert not guarded_run.metrics['collision'] and guarded_run.metrics['success']
+    assert guarded_run.metrics['min_distance'] > 0.5
+
+
+def test_the_guard_reports_itself_and_is_off_in_the_paper_preset():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    human = BodyState(1.5, 0.0, math.pi, -1.0, 0.0)
+    ctrl = ProposedController(Params())
+    _, internals = ctrl.step(robot, [human], (5.0, 0.0), 0.02)
+    assert internals.guarded
+    paper = Params().with_values({'preset': 'paper'})
+    assert paper.controller.guard_radius == 0.0
+    _, internals = ProposedController(paper).step(robot, [human], (5.0, 0.0), 0.02)
+    assert not internals.guarded
