@@ -17,6 +17,7 @@ v_max, turn rates within omega_max and v tan(delta_max) / L), the one that maxim
 min(d, r), and among those within 1 cm of the best the one closest to the nominal command.
 Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human pass.
 """
+import functools
 import math
 
 import numpy as np
@@ -31,19 +32,14 @@ def arc_points(x, y, yaw, v, omega, times):
     """
     Positions [m] of the walker on the arcs (v, omega) at the given times [s].
 
-    v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S).
+    v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S). The arc in the form
+    that holds for omega = 0 too: p(t) = p_0 + v t sinc(omega t / 2) (cos, sin)(yaw + omega t / 2).
     """
     v = np.asarray(v, dtype=float)[:, None]
-    w = np.asarray(omega, dtype=float)[:, None]
-    t = np.asarray(times, dtype=float)[None, :]
-    straight = np.abs(w) < 1e-6
-    w_safe = np.where(straight, 1.0, w)
-    heading = yaw + w * t
-    px = np.where(straight, x + v * t * math.cos(yaw),
-                  x + v / w_safe * (np.sin(heading) - math.sin(yaw)))
-    py = np.where(straight, y + v * t * math.sin(yaw),
-                  y - v / w_safe * (np.cos(heading) - math.cos(yaw)))
-    return px, py
+    half = 0.5 * np.asarray(omega, dtype=float)[:, None] * np.asarray(times, dtype=float)[None, :]
+    reach = v * np.asarray(times, dtype=float)[None, :] * np.sinc(half / math.pi)
+    heading = yaw + half
+    return x + reach * np.cos(heading), y + reach * np.sin(heading)
 
 
 def predicted_clearance(robot, v, omega, humans, times):
@@ -71,6 +67,23 @@ def relevant(robot, humans, radius, horizon, v_max):
     return humans[d <= reach]
 
 
+@functools.lru_cache(maxsize=8)
+def candidate_arcs(v_max, omega_max, turn_per_speed):
+    """
+    The guard's candidate arcs: speeds [m/s] and turn rates [rad/s], arrays (K,).
+
+    Every pair of SPEED_SHARES of v_max and TURN_SHARES of the turn-rate limit at that speed,
+    min(omega_max, v tan(delta_max) / L) (omega_max with turn_per_speed = inf). Read-only.
+    """
+    speeds = np.repeat(SPEED_SHARES * v_max, len(TURN_SHARES))
+    limits = (np.full_like(speeds, omega_max) if math.isinf(turn_per_speed)
+              else np.minimum(omega_max, speeds * turn_per_speed))
+    turns = np.tile(TURN_SHARES, len(SPEED_SHARES)) * limits
+    speeds.flags.writeable = False
+    turns.flags.writeable = False
+    return speeds, turns
+
+
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
             samples=12):
     """
@@ -88,10 +101,7 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     times = np.linspace(horizon / samples, horizon, samples)
     if predicted_clearance(robot, [v], [omega], humans, times)[0] >= radius:
         return v, omega, False
-    speeds = np.repeat(SPEED_SHARES * v_max, len(TURN_SHARES))
-    limits = (np.full_like(speeds, omega_max) if math.isinf(turn_per_speed)
-              else np.minimum(omega_max, speeds * turn_per_speed))
-    turns = np.tile(TURN_SHARES, len(SPEED_SHARES)) * limits
+    speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
     speeds = np.append(speeds, v)
     turns = np.append(turns, omega)
     clear = np.minimum(predicted_clearance(robot, speeds, turns, humans, times), radius)

@@ -119,6 +119,7 @@ class PlannerNode(Node):
         self.present_names = ()
         self.last_command = Command()
         self.steps = 0
+        self.guarded_steps = 0        # steps whose command the clearance guard replaced
         self.robot_arrival = None
         self._last_marker = -math.inf
         self.latency = deque(maxlen=2000)     # newest robot pose arrival -> command out [s]
@@ -335,6 +336,7 @@ class PlannerNode(Node):
         if self.intake and pose_triggered:
             self._take_humans()     # after the command: off the pose-to-command path
         if tick.internals is not None:
+            self.guarded_steps += bool(getattr(tick.internals, 'guarded', False))
             self._publish_internals(tick.internals, tick.names)
             rate = self.node_params.marker_rate_hz
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
@@ -469,6 +471,7 @@ class PlannerNode(Node):
             'rejected_poses': str(sum(sum(s.values()) for s in skipped.values())),
             'undecodable_messages': str(sum(self.loop.undecodable_counts.values())),
             'steps': str(self.steps),
+            'guarded_steps': str(self.guarded_steps),
         }
         for k, v in self.stats().items():
             if k != 'steps':
