@@ -29,8 +29,9 @@ def test_arc_points_follow_the_unicycle(yaw, v, omega):
     for _ in range(50):
         state = unicycle_step(state, v, omega, 0.02, limits)
     px, py = arc_points(0.3, -0.2, yaw, [v], [omega], [1.0])
-    assert px[0, 0] == pytest.approx(state.x, abs=1e-9)
-    assert py[0, 0] == pytest.approx(state.y, abs=1e-9)
+    # 0.1 um: unicycle_step's v / omega form loses digits for tiny non-zero omega (50 steps)
+    assert px[0, 0] == pytest.approx(state.x, abs=1e-7)
+    assert py[0, 0] == pytest.approx(state.y, abs=1e-7)
 
 
 def test_a_command_that_keeps_its_distance_passes_unchanged():

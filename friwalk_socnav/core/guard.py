@@ -70,7 +70,7 @@ def relevant(robot, humans, radius, horizon, v_max):
 @functools.lru_cache(maxsize=8)
 def candidate_arcs(v_max, omega_max, turn_per_speed):
     """
-    The guard's candidate arcs: speeds [m/s] and turn rates [rad/s], arrays (K,).
+    Return the guard's candidate arcs: speeds [m/s] and turn rates [rad/s], arrays (K,).
 
     Every pair of SPEED_SHARES of v_max and TURN_SHARES of the turn-rate limit at that speed,
     min(omega_max, v tan(delta_max) / L) (omega_max with turn_per_speed = inf). Read-only.
