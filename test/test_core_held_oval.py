@@ -188,3 +188,17 @@ def test_paper_preset_keeps_the_table_one_ordering():
     dist = {m: s['min_distance_mean'] for m, s in means.items()}
     assert path['opinion'] < path['proposed'] < path['ovals']
     assert dist['opinion'] < dist['proposed'] < dist['ovals']
+
+
+def test_entering_beside_the_axis_keeps_that_side():
+    # the indecisive human's sway tilts the held axis: the robot enters 0.5 m to its left, and
+    # the opinion's sign at entry (the sway's phase) points the other way
+    scenario = paper_scenarios()['indecisive']
+    keeps = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    by_opinion = simulate(scenario, Params().with_values({'entry_side_offset': 0.0}),
+                          limits=FRIWALK_LIMITS)
+    assert keeps.metrics['path_increase_pct'] <= 10.0
+    assert keeps.metrics['min_distance'] >= 0.8
+    assert by_opinion.metrics['path_increase_pct'] > 15.0
+    passing = np.argmin(np.hypot(*(keeps.robot[:, :2] - keeps.humans[:, 0, :2]).T))
+    assert keeps.robot[passing, 1] > keeps.humans[passing, 0, 1] + 0.8     # on its left

@@ -399,6 +399,13 @@ class ProposedController(ControllerBase):
             if enc is not None and c.hold_sense:
                 if enc.gamma is None and abs(z) >= c.z_commit:
                     enc.gamma = sense
+                    if c.entry_side_offset > 0.0 and i == attended:
+                        # entering well to one side of the held axis, the robot keeps that
+                        # side: against it, the bounded vortex only widens the pass
+                        _, x2 = to_frame(robot.x, robot.y, humans[i].x, humans[i].y, enc.ex,
+                                         enc.ey, enc.shape.x_t)
+                        if abs(x2) > c.entry_side_offset:
+                            enc.gamma = 1 if x2 > 0.0 else -1
                 if enc.gamma is not None:
                     gamma = enc.gamma
                 else:

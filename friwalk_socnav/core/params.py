@@ -217,6 +217,11 @@ class ControllerParams(_Validated):
                              0.0)
     guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
                               low_open=True)
+    entry_side_offset: float = _p(0.2, 'when the robot enters the held oval of the attended '
+                                  'human more than this far to one side of its axis, the held '
+                                  'rotation sense is the one that passes on that side; closer '
+                                  "to the axis, the opinion's sign decides (0: always the "
+                                  'opinion)', 'm', 0.0)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
