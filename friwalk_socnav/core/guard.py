@@ -28,18 +28,42 @@ TURN_SHARES = np.linspace(-1.0, 1.0, 9)
 TIE = 0.01          # clearances within this of the best count as equal [m]
 
 
+def arc_offsets(v, omega, times):
+    """
+    Return the arcs' shape, independent of the pose: (half, reach), arrays (K, S).
+
+    half = omega t / 2 [rad] and reach = v t sinc(omega t / 2) [m], so that the arc from
+    (x, y, yaw) is p(t) = (x, y) + reach (cos, sin)(yaw + half), exact for omega = 0 too.
+    """
+    t = np.asarray(times, dtype=float)[None, :]
+    half = 0.5 * np.asarray(omega, dtype=float)[:, None] * t
+    turning = half != 0.0
+    safe = np.where(turning, half, 1.0)
+    reach = np.asarray(v, dtype=float)[:, None] * t * np.where(turning, np.sin(safe) / safe, 1.0)
+    return half, reach
+
+
 def arc_points(x, y, yaw, v, omega, times):
     """
     Positions [m] of the walker on the arcs (v, omega) at the given times [s].
 
-    v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S). The arc in the form
-    that holds for omega = 0 too: p(t) = p_0 + v t sinc(omega t / 2) (cos, sin)(yaw + omega t / 2).
+    v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S) (see arc_offsets).
     """
-    v = np.asarray(v, dtype=float)[:, None]
-    half = 0.5 * np.asarray(omega, dtype=float)[:, None] * np.asarray(times, dtype=float)[None, :]
-    reach = v * np.asarray(times, dtype=float)[None, :] * np.sinc(half / math.pi)
+    half, reach = arc_offsets(v, omega, times)
     heading = yaw + half
     return x + reach * np.cos(heading), y + reach * np.sin(heading)
+
+
+def _clearance(robot, half, reach, humans, times):
+    """Least distance [m] to any human (N, 4) of each arc given by arc_offsets: array (K,)."""
+    heading = robot.yaw + half
+    px = robot.x + reach * np.cos(heading)
+    py = robot.y + reach * np.sin(heading)
+    hx = humans[:, 0, None] + humans[:, 2, None] * times[None, :]       # (N, S)
+    hy = humans[:, 1, None] + humans[:, 3, None] * times[None, :]
+    dx = px[:, None, :] - hx[None]
+    dy = py[:, None, :] - hy[None]
+    return np.sqrt((dx * dx + dy * dy).min(axis=(1, 2)))               # (K, N, S) -> (K,)
 
 
 def predicted_clearance(robot, v, omega, humans, times):
@@ -51,11 +75,9 @@ def predicted_clearance(robot, v, omega, humans, times):
     """
     if len(humans) == 0:
         return np.full(len(v), math.inf)
-    px, py = arc_points(robot.x, robot.y, robot.yaw, v, omega, times)
-    hx = humans[:, 0, None] + humans[:, 2, None] * times[None, :]       # (N, S)
-    hy = humans[:, 1, None] + humans[:, 3, None] * times[None, :]
-    d = np.hypot(px[:, None, :] - hx[None], py[:, None, :] - hy[None])  # (K, N, S)
-    return d.min(axis=(1, 2))
+    times = np.asarray(times, dtype=float)
+    half, reach = arc_offsets(v, omega, times)
+    return _clearance(robot, half, reach, humans, times)
 
 
 def relevant(robot, humans, radius, horizon, v_max):
@@ -84,6 +106,27 @@ def candidate_arcs(v_max, omega_max, turn_per_speed):
     return speeds, turns
 
 
+@functools.lru_cache(maxsize=8)
+def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
+    """Sample times (S,) and the candidate arcs with their arc_offsets, read-only."""
+    times = np.linspace(horizon / samples, horizon, samples)
+    speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
+    half, reach = arc_offsets(speeds, turns, times)
+    for a in (times, half, reach):
+        a.flags.writeable = False
+    return times, speeds, turns, half, reach
+
+
+def _one_arc(v, omega, times):
+    """Return arc_offsets of a single arc, arrays (1, S), computed in plain floats."""
+    half, reach = [], []
+    for t in times.tolist():
+        h = 0.5 * omega * t
+        half.append(h)
+        reach.append(v * t * (math.sin(h) / h if h != 0.0 else 1.0))
+    return np.array([half]), np.array([reach])
+
+
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
             samples=12):
     """
@@ -98,13 +141,16 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     humans = relevant(robot, humans, radius, horizon, v_max)
     if len(humans) == 0:
         return v, omega, False
-    times = np.linspace(horizon / samples, horizon, samples)
-    if predicted_clearance(robot, [v], [omega], humans, times)[0] >= radius:
+    times, speeds, turns, half, reach = _grid(v_max, omega_max, turn_per_speed, horizon,
+                                              samples)
+    nominal_half, nominal_reach = _one_arc(v, omega, times)
+    if _clearance(robot, nominal_half, nominal_reach, humans, times)[0] >= radius:
         return v, omega, False
-    speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
     speeds = np.append(speeds, v)
     turns = np.append(turns, omega)
-    clear = np.minimum(predicted_clearance(robot, speeds, turns, humans, times), radius)
+    clear = _clearance(robot, np.vstack((half, nominal_half)), np.vstack((reach, nominal_reach)),
+                       humans, times)
+    clear = np.minimum(clear, radius)
     best = clear >= clear.max() - TIE
     cost = ((turns - omega) / max(omega_max, 1e-9)) ** 2 + ((speeds - v) / v_max) ** 2
     k = int(np.argmin(np.where(best, cost, math.inf)))
