@@ -10,12 +10,13 @@ them over the prediction samples t_k in (0, T]:
 
     d(v, omega) = min_h min_k | p_r(t_k; v, omega) - (p_h + v_h t_k) |          [m]
 
-with the arc p_r(t) = p_0 + (v / omega) (sin(yaw_0 + omega t) - sin(yaw_0),
--cos(yaw_0 + omega t) + cos(yaw_0)). A nominal command whose d is at least the guard radius r
-passes unchanged. Otherwise the guard takes, among arcs the walker can drive (speeds from 0 to
-v_max, turn rates within omega_max and v tan(delta_max) / L), the one that maximises
-min(d, r), and among those within 1 cm of the best the one closest to the nominal command.
-Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human pass.
+with the arc p_r(t) = p_0 + v t sinc(omega t / 2) (cos, sin)(yaw_0 + omega t / 2), exact for
+omega = 0 too (the unicycle's arc of kinematics.unicycle_step). A nominal command whose d is at
+least the guard radius r passes unchanged. Otherwise the guard takes, among arcs the walker can
+drive (speeds from 0 to v_max, turn rates within omega_max and v tan(delta_max) / L), the one
+that maximises min(d, r), and among those within 1 cm of the best the one closest to the
+nominal command. Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human
+pass.
 """
 import functools
 import math
@@ -50,15 +51,18 @@ def arc_points(x, y, yaw, v, omega, times):
     v, omega: arrays (K,); times: (S,). Returns px, py of shape (K, S) (see arc_offsets).
     """
     half, reach = arc_offsets(v, omega, times)
+    return _placed(x, y, yaw, half, reach)
+
+
+def _placed(x, y, yaw, half, reach):
+    """Positions [m] of the arcs of shape (half, reach) (arc_offsets) from the pose (x, y, yaw)."""
     heading = yaw + half
     return x + reach * np.cos(heading), y + reach * np.sin(heading)
 
 
 def _clearance(robot, half, reach, humans, times):
     """Least distance [m] to any human (N, 4) of each arc given by arc_offsets: array (K,)."""
-    heading = robot.yaw + half
-    px = robot.x + reach * np.cos(heading)
-    py = robot.y + reach * np.sin(heading)
+    px, py = _placed(robot.x, robot.y, robot.yaw, half, reach)
     hx = humans[:, 0, None] + humans[:, 2, None] * times[None, :]       # (N, S)
     hy = humans[:, 1, None] + humans[:, 3, None] * times[None, :]
     dx = px[:, None, :] - hx[None]
@@ -89,42 +93,29 @@ def relevant(robot, humans, radius, horizon, v_max):
     return humans[d <= reach]
 
 
-@functools.lru_cache(maxsize=8)
 def candidate_arcs(v_max, omega_max, turn_per_speed):
     """
     Return the guard's candidate arcs: speeds [m/s] and turn rates [rad/s], arrays (K,).
 
     Every pair of SPEED_SHARES of v_max and TURN_SHARES of the turn-rate limit at that speed,
-    min(omega_max, v tan(delta_max) / L) (omega_max with turn_per_speed = inf). Read-only.
+    min(omega_max, v tan(delta_max) / L) (omega_max with turn_per_speed = inf).
     """
     speeds = np.repeat(SPEED_SHARES * v_max, len(TURN_SHARES))
     limits = (np.full_like(speeds, omega_max) if math.isinf(turn_per_speed)
               else np.minimum(omega_max, speeds * turn_per_speed))
     turns = np.tile(TURN_SHARES, len(SPEED_SHARES)) * limits
-    speeds.flags.writeable = False
-    turns.flags.writeable = False
     return speeds, turns
 
 
 @functools.lru_cache(maxsize=8)
 def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
-    """Sample times (S,) and the candidate arcs with their arc_offsets, read-only."""
+    """Sample times (S,) and the candidate arcs with their arc_offsets, cached, read-only."""
     times = np.linspace(horizon / samples, horizon, samples)
     speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
     half, reach = arc_offsets(speeds, turns, times)
-    for a in (times, half, reach):
+    for a in (times, speeds, turns, half, reach):
         a.flags.writeable = False
     return times, speeds, turns, half, reach
-
-
-def _one_arc(v, omega, times):
-    """Return arc_offsets of a single arc, arrays (1, S), computed in plain floats."""
-    half, reach = [], []
-    for t in times.tolist():
-        h = 0.5 * omega * t
-        half.append(h)
-        reach.append(v * t * (math.sin(h) / h if h != 0.0 else 1.0))
-    return np.array([half]), np.array([reach])
 
 
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
@@ -143,7 +134,7 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
         return v, omega, False
     times, speeds, turns, half, reach = _grid(v_max, omega_max, turn_per_speed, horizon,
                                               samples)
-    nominal_half, nominal_reach = _one_arc(v, omega, times)
+    nominal_half, nominal_reach = arc_offsets([v], [omega], times)
     if _clearance(robot, nominal_half, nominal_reach, humans, times)[0] >= radius:
         return v, omega, False
     speeds = np.append(speeds, v)

@@ -336,7 +336,7 @@ class PlannerNode(Node):
         if self.intake and pose_triggered:
             self._take_humans()     # after the command: off the pose-to-command path
         if tick.internals is not None:
-            self.guarded_steps += bool(getattr(tick.internals, 'guarded', False))
+            self.guarded_steps += tick.internals.guarded
             self._publish_internals(tick.internals, tick.names)
             rate = self.node_params.marker_rate_hz
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
