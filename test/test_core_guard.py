@@ -2,7 +2,8 @@
 import math
 
 from friwalk_socnav.core.controller import ProposedController
-from friwalk_socnav.core.guard import arc_points, guarded, predicted_clearance
+from friwalk_socnav.core.guard import (arc_points, guarded, heading_turns, HEADING_GAIN,
+                                       predicted_clearance)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import protocol_scenarios
@@ -18,6 +19,12 @@ TIMES = np.linspace(2.5 / 12, 2.5, 12)
 
 
 def guard(robot, v, omega, humans, radius=0.7):
+    """(v, omega, active) of the guard with the shipped limits."""
+    return guard_plan(robot, v, omega, humans, radius)[:3]
+
+
+def guard_plan(robot, v, omega, humans, radius=0.7):
+    """(v, omega, active, predicted clearance of the plan chosen) with the shipped limits."""
     return guarded(robot, v, omega, np.asarray(humans, dtype=float).reshape(-1, 4), radius,
                    2.5, C.v_max, C.omega_max, TURN_PER_SPEED)
 
@@ -34,6 +41,41 @@ def test_arc_points_follow_the_unicycle(yaw, v, omega):
     assert py[0, 0] == pytest.approx(state.y, abs=1e-7)
 
 
+def test_turns_to_a_new_heading_follow_the_unicycle():
+    speeds, turns, half, reach = heading_turns(C.v_max, C.omega_max, TURN_PER_SPEED, TIMES)
+    assert len(speeds) == 24 and np.all(speeds > 0.0)
+    limits = KinematicLimits(accel_max=1e9, omega_max=10.0, v_max=10.0)
+    for k in (0, 5, 14, 20, 23):
+        limit = min(C.omega_max, speeds[k] * TURN_PER_SPEED)
+        target = math.atan2(*reversed(_final_direction(half[k], reach[k])))
+        state = BodyState(0.0, 0.0, 0.0, speeds[k], 0.0)
+        t, points = 0.0, []
+        for sample in TIMES:
+            steps = math.ceil((sample - t) / 0.001)
+            for _ in range(steps):
+                w = max(-limit, min(limit, HEADING_GAIN * (_target(k) - state.yaw)))
+                state = unicycle_step(state, speeds[k], w, (sample - t) / steps, limits)
+            t = sample
+            points.append((state.x, state.y))
+        points = np.array(points)
+        assert np.allclose(reach[k] * np.cos(half[k]), points[:, 0], atol=5e-4)
+        assert np.allclose(reach[k] * np.sin(half[k]), points[:, 1], atol=5e-4)
+        assert abs(turns[k]) == pytest.approx(min(limit, HEADING_GAIN * abs(_target(k))))
+        if k >= 18:     # at v_max the turn is done within the horizon: then straight on
+            assert target == pytest.approx(_target(k), abs=0.02)
+
+
+def _target(k):
+    """Heading offset [rad] of candidate k of heading_turns (speeds outer, offsets inner)."""
+    return math.radians((-90.0, -60.0, -30.0, 30.0, 60.0, 90.0)[k % 6])
+
+
+def _final_direction(half, reach):
+    """Direction (dx, dy) of the last leg of a sampled candidate."""
+    x, y = reach * np.cos(half), reach * np.sin(half)
+    return x[-1] - x[-2], y[-1] - y[-2]
+
+
 def test_a_command_that_keeps_its_distance_passes_unchanged():
     robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
     beside = [(3.0, 2.0, -1.0, 0.0)]           # walks past 2 m to the left
@@ -46,19 +88,18 @@ def test_a_command_that_keeps_its_distance_passes_unchanged():
 def test_a_human_crossing_just_ahead_makes_the_walker_give_way():
     robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
     crossing = [(1.0, -1.0, 0.0, 1.0)]         # crosses the path 1 m ahead in 1 s
-    v, omega, active = guard(robot, 0.5, 0.0, crossing)
+    v, omega, active, chosen = guard_plan(robot, 0.5, 0.0, crossing)
     assert active
     nominal = predicted_clearance(robot, [0.5], [0.0], np.array(crossing), TIMES)[0]
-    chosen = predicted_clearance(robot, [v], [omega], np.array(crossing), TIMES)[0]
     assert nominal < 0.5 and chosen >= 0.7 - 0.01
 
 
 def test_a_human_walking_into_a_standing_walker_makes_it_move_aside():
     robot = BodyState(0.0, 0.0, 0.0)
     oncoming = [(2.0, 0.1, -1.0, 0.0)]         # walks into the walker in 2 s
-    v, omega, active = guard(robot, 0.0, 0.0, oncoming)
+    v, omega, active, chosen = guard_plan(robot, 0.0, 0.0, oncoming)
     assert active and v > 0.0 and omega != 0.0
-    assert predicted_clearance(robot, [v], [omega], np.array(oncoming), TIMES)[0] > 0.3
+    assert chosen > 0.3
 
 
 humans_st = st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
@@ -71,10 +112,9 @@ def test_the_guard_never_lowers_the_clearance_and_stays_within_the_walkers_limit
         yaw, v, omega, humans):
     robot = BodyState(0.0, 0.0, yaw, v * math.cos(yaw), v * math.sin(yaw))
     omega = max(-v * TURN_PER_SPEED, min(v * TURN_PER_SPEED, omega))
-    gv, gomega, active = guard(robot, v, omega, humans)
+    gv, gomega, active, after = guard_plan(robot, v, omega, humans)
     rows = np.array(humans, dtype=float)
     before = predicted_clearance(robot, [v], [omega], rows, TIMES)[0]
-    after = predicted_clearance(robot, [gv], [gomega], rows, TIMES)[0]
     assert after >= min(before, 0.7) - 0.01 - 1e-9
     assert 0.0 <= gv <= C.v_max
     assert abs(gomega) <= min(C.omega_max, gv * TURN_PER_SPEED) + 1e-9

@@ -466,8 +466,8 @@ class ProposedController(ControllerBase):
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
         turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
                           else math.inf)
-        v, omega, active = guarded(robot, command.v, command.omega, rows, c.guard_radius,
-                                   c.guard_horizon, c.v_max, c.omega_max, turn_per_speed)
+        v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.guard_radius,
+                                      c.guard_horizon, c.v_max, c.omega_max, turn_per_speed)
         if not active:
             return command, False
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)

@@ -16,7 +16,10 @@ least the guard radius r passes unchanged. Otherwise the guard takes, among arcs
 drive (speeds from 0 to v_max, turn rates within omega_max and v tan(delta_max) / L), the one
 that maximises min(d, r), and among those within 1 cm of the best the one closest to the
 nominal command. Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human
-pass.
+pass. Beside the arcs of constant (v, omega), which curl back within the horizon when sharp,
+the candidates include turns to a new heading: the walker turns toward a heading offset
+psi_target at omega = sat(k (psi_target - psi)) within the same turn-rate limit, then drives
+straight, so stepping aside by 30-90 deg and walking on is an option, not only a circle.
 """
 import functools
 import math
@@ -27,6 +30,9 @@ import numpy as np
 SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
 TURN_SHARES = np.linspace(-1.0, 1.0, 9)
 TIE = 0.01          # clearances within this of the best count as equal [m]
+# heading offsets of the turn-then-straight candidates [rad], and their turn gain k [1/s]
+HEADING_OFFSETS = np.radians([-90.0, -60.0, -30.0, 30.0, 60.0, 90.0])
+HEADING_GAIN = 5.0
 
 
 def arc_offsets(v, omega, times):
@@ -107,12 +113,48 @@ def candidate_arcs(v_max, omega_max, turn_per_speed):
     return speeds, turns
 
 
+def heading_turns(v_max, omega_max, turn_per_speed, times, dt=0.01):
+    """
+    Turn-then-straight candidates: speeds, first turn rates (K,) and their shape (half, reach).
+
+    For each moving speed of SPEED_SHARES and each of HEADING_OFFSETS psi_t, the heading
+    follows d psi/dt = sat(k (psi_t - psi)) within the turn-rate limit at that speed (k =
+    HEADING_GAIN), integrated in steps of at most dt [s] from psi = 0 at the walker's pose; the position's offset
+    at each sample time [s] is returned in the polar form of arc_offsets (angle from the yaw,
+    distance), so that _placed puts it at any pose.
+    """
+    speeds, turns, half, reach = [], [], [], []
+    for v in SPEED_SHARES[SPEED_SHARES > 0.0] * v_max:
+        limit = omega_max if math.isinf(turn_per_speed) else min(omega_max, v * turn_per_speed)
+        for target in HEADING_OFFSETS:
+            x = y = psi = t = 0.0
+            offsets = []
+            for sample in times:
+                steps = max(1, math.ceil((sample - t) / dt))
+                h = (sample - t) / steps        # land on the sample time exactly
+                for _ in range(steps):
+                    omega = max(-limit, min(limit, HEADING_GAIN * (target - psi)))
+                    x += v * h * math.cos(psi + 0.5 * omega * h)
+                    y += v * h * math.sin(psi + 0.5 * omega * h)
+                    psi += omega * h
+                t = sample
+                offsets.append((math.atan2(y, x), math.hypot(x, y)))
+            speeds.append(v)
+            turns.append(max(-limit, min(limit, HEADING_GAIN * target)))
+            half.append([a for a, _ in offsets])
+            reach.append([r for _, r in offsets])
+    return np.array(speeds), np.array(turns), np.array(half), np.array(reach)
+
+
 @functools.lru_cache(maxsize=8)
 def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
-    """Sample times (S,) and the candidate arcs with their arc_offsets, cached, read-only."""
+    """Sample times (S,) and every candidate with its shape (half, reach), cached, read-only."""
     times = np.linspace(horizon / samples, horizon, samples)
     speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
     half, reach = arc_offsets(speeds, turns, times)
+    more = heading_turns(v_max, omega_max, turn_per_speed, times)
+    speeds, turns = np.concatenate((speeds, more[0])), np.concatenate((turns, more[1]))
+    half, reach = np.vstack((half, more[2])), np.vstack((reach, more[3]))
     for a in (times, speeds, turns, half, reach):
         a.flags.writeable = False
     return times, speeds, turns, half, reach
@@ -121,28 +163,31 @@ def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
             samples=12):
     """
-    Filter a command (v [m/s], omega [rad/s]): return (v, omega, active).
+    Filter a command (v [m/s], omega [rad/s]): return (v, omega, active, clearance).
 
-    The nominal command if its d >= radius, else the arc that keeps the most clearance (see
-    the module docstring); active tells which.
+    The nominal command if its d >= radius, else the first step of the candidate that keeps
+    the most clearance (see the module docstring); active tells which, and clearance [m] is
+    the predicted d of the plan chosen (the nominal arc or the candidate; inf with no human in
+    reach).
 
     humans: (N, 4) array of x, y, vx, vy; turn_per_speed: tan(delta_max) / L [rad/m] for the
     front-steered walker (math.inf for a unicycle that may turn on the spot).
     """
     humans = relevant(robot, humans, radius, horizon, v_max)
     if len(humans) == 0:
-        return v, omega, False
+        return v, omega, False, math.inf
     times, speeds, turns, half, reach = _grid(v_max, omega_max, turn_per_speed, horizon,
                                               samples)
     nominal_half, nominal_reach = arc_offsets([v], [omega], times)
-    if _clearance(robot, nominal_half, nominal_reach, humans, times)[0] >= radius:
-        return v, omega, False
+    nominal = _clearance(robot, nominal_half, nominal_reach, humans, times)[0]
+    if nominal >= radius:
+        return v, omega, False, float(nominal)
     speeds = np.append(speeds, v)
     turns = np.append(turns, omega)
     clear = _clearance(robot, np.vstack((half, nominal_half)), np.vstack((reach, nominal_reach)),
                        humans, times)
-    clear = np.minimum(clear, radius)
-    best = clear >= clear.max() - TIE
+    capped = np.minimum(clear, radius)
+    best = capped >= capped.max() - TIE
     cost = ((turns - omega) / max(omega_max, 1e-9)) ** 2 + ((speeds - v) / v_max) ** 2
     k = int(np.argmin(np.where(best, cost, math.inf)))
-    return float(speeds[k]), float(turns[k]), True
+    return float(speeds[k]), float(turns[k]), True, float(clear[k])
