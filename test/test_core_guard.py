@@ -2,7 +2,7 @@
 import math
 
 from friwalk_socnav.core.controller import ProposedController
-from friwalk_socnav.core.guard import (arc_points, guarded, heading_turns, HEADING_GAIN,
+from friwalk_socnav.core.guard import (arc_points, guarded, HEADING_GAIN, heading_turns,
                                        predicted_clearance)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params

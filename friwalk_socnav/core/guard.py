@@ -119,9 +119,9 @@ def heading_turns(v_max, omega_max, turn_per_speed, times, dt=0.01):
 
     For each moving speed of SPEED_SHARES and each of HEADING_OFFSETS psi_t, the heading
     follows d psi/dt = sat(k (psi_t - psi)) within the turn-rate limit at that speed (k =
-    HEADING_GAIN), integrated in steps of at most dt [s] from psi = 0 at the walker's pose; the position's offset
-    at each sample time [s] is returned in the polar form of arc_offsets (angle from the yaw,
-    distance), so that _placed puts it at any pose.
+    HEADING_GAIN), integrated in steps of at most dt [s] from psi = 0 at the walker's pose;
+    the position's offset at each sample time [s] is returned in the polar form of
+    arc_offsets (angle from the yaw, distance), so that _placed puts it at any pose.
     """
     speeds, turns, half, reach = [], [], [], []
     for v in SPEED_SHARES[SPEED_SHARES > 0.0] * v_max:
