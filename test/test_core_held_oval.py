@@ -1,13 +1,13 @@
 """The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
 import math
 
-from friwalk_socnav.core.controller import compensated, ProposedController
+from friwalk_socnav.core.controller import compensated, lane_limited, ProposedController
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.metrics import summarize
 from friwalk_socnav.core.opinion import wrap
 from friwalk_socnav.core.oval import encounter_axis, OvalShape, to_frame
 from friwalk_socnav.core.params import Params, PRESETS
-from friwalk_socnav.core.scenarios import paper_scenarios, random_scenarios
+from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios, random_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
@@ -197,8 +197,53 @@ def test_entering_beside_the_axis_keeps_that_side():
     keeps = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
     by_opinion = simulate(scenario, Params().with_values({'entry_side_offset': 0.0}),
                           limits=FRIWALK_LIMITS)
+    neither = simulate(scenario, Params().with_values({'entry_side_offset': 0.0,
+                                                       'lane_push_share': 1.0}),
+                       limits=FRIWALK_LIMITS)
     assert keeps.metrics['path_increase_pct'] <= 10.0
     assert keeps.metrics['min_distance'] >= 0.8
-    assert by_opinion.metrics['path_increase_pct'] > 15.0
+    # cutting the push along the human's lane does part of the work; the rule keeps the target
+    assert by_opinion.metrics['path_increase_pct'] > 10.0
+    assert neither.metrics['path_increase_pct'] > 15.0
     passing = np.argmin(np.hypot(*(keeps.robot[:, :2] - keeps.humans[:, 0, :2]).T))
     assert keeps.robot[passing, 1] > keeps.humans[passing, 0, 1] + 0.8     # on its left
+
+
+def test_lane_limited_cuts_only_the_push_ahead_along_a_moving_humans_lane():
+    human = BodyState(0.0, 0.0, 0.0, 1.0, 0.0)            # walks along +x at 1 m/s
+    ahead = BodyState(2.0, 0.5, math.pi)
+    assert lane_limited(1.0, 1.0, ahead, human, 0.0) == (0.0, 1.0)
+    assert lane_limited(1.0, 1.0, ahead, human, 0.5) == (0.5, 1.0)
+    assert lane_limited(1.0, 1.0, ahead, human, 1.0) == (1.0, 1.0)
+    assert lane_limited(-1.0, 1.0, ahead, human, 0.0) == (-1.0, 1.0)    # a push against it
+    behind = BodyState(-2.0, 0.5, 0.0)
+    assert lane_limited(1.0, 1.0, behind, human, 0.0) == (1.0, 1.0)
+    standing = BodyState(0.0, 0.0, 0.0, 0.1, 0.0)
+    assert lane_limited(1.0, 1.0, ahead, standing, 0.0) == (1.0, 1.0)
+
+
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-3, 3), st.floats(-3, 3),
+       st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(0.0, 1.0))
+def test_lane_limited_never_strengthens_the_field(fx, fy, rx, ry, hvx, hvy, share):
+    human = BodyState(0.0, 0.0, 0.0, hvx, hvy)
+    gx, gy = lane_limited(fx, fy, BodyState(rx, ry, 0.0), human, share)
+    assert math.hypot(gx, gy) <= math.hypot(fx, fy) + 1e-12
+    speed = math.hypot(hvx, hvy)
+    if speed > 0.2:
+        # the part across the lane is untouched
+        ux, uy = hvx / speed, hvy / speed
+        assert -gx * uy + gy * ux == pytest.approx(-fx * uy + fy * ux, abs=1e-9)
+
+
+def test_steep_crossings_are_passed_behind_not_run_ahead_of():
+    # two humans crossing at +65 deg (0.8 m/s): pushed along the first one's lane, the walker
+    # turns with it and runs ahead before it passes behind both
+    scenario = protocol_scenarios('several', 8, 0, 'unaware')[7]
+    stepped_out = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    ran_ahead = simulate(scenario, Params().with_values({'lane_push_share': 1.0}),
+                         limits=FRIWALK_LIMITS)
+    assert stepped_out.metrics['success'] and not stepped_out.metrics['collision']
+    assert stepped_out.metrics['path_increase_pct'] < 5.0
+    assert stepped_out.metrics['min_distance'] >= 0.7
+    assert ran_ahead.metrics['path_increase_pct'] > 10.0
+    assert PAPER.controller.lane_push_share == 1.0

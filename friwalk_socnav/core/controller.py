@@ -189,6 +189,30 @@ def bounded(fx, fy, limit):
     return fx * limit / norm, fy * limit / norm
 
 
+MOVING_SPEED = 0.2     # a human slower than this [m/s] has no walking direction to speak of
+
+
+def lane_limited(fx, fy, robot, human, share):
+    """
+    Return the vortex (fx, fy) with only `share` of its push along a moving human's lane.
+
+    With u = v_i / |v_i| and the robot ahead of the human ((p_r - p_i) . u > 0), a forward
+    part F . u > 0 is scaled: F <- F - (1 - share) (F . u) u. Pushed along the lane, the walker
+    (0.5 m/s) runs ahead of a faster pedestrian for as long as the encounter lasts; the part
+    across the lane steps it out. Humans slower than MOVING_SPEED [m/s], a robot behind or
+    beside-behind the human and a push against the walking direction are left as they are.
+    """
+    speed = math.hypot(human.vx, human.vy)
+    if share >= 1.0 or speed <= MOVING_SPEED:
+        return fx, fy
+    ux, uy = human.vx / speed, human.vy / speed
+    forward = fx * ux + fy * uy
+    if forward <= 0.0 or (robot.x - human.x) * ux + (robot.y - human.y) * uy <= 0.0:
+        return fx, fy
+    cut = (1.0 - share) * forward
+    return fx - cut * ux, fy - cut * uy
+
+
 def toward_robot_part(human, robot):
     """
     Return the human's velocity (vx, vy) [m/s] less any part pointing from the robot to it.
@@ -418,6 +442,7 @@ class ProposedController(ControllerBase):
             h = humans[i]
             fx, fy, _ = vortex_field_along(robot.x, robot.y, h.x, h.y, ex, ey, gamma, k_rep,
                                            shapes[i])
+            fx, fy = lane_limited(fx, fy, robot, h, c.lane_push_share)
             rx += fx
             ry += fy
             if c.compensate_in_view and abs(bearing(robot, h)) >= c.fov_half_angle:

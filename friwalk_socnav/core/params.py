@@ -202,6 +202,11 @@ class ControllerParams(_Validated):
                                       "then shapes the robot's path relative to the human "
                                       '(0: the paper, the vortex acts on the heading alone)',
                                       '-', 0.0, 1.0)
+    lane_push_share: float = _p(0.0, "share kept of a vortex's push along a moving human's "
+                                'walking direction while the robot is ahead of that human '
+                                "(0: only the part across the human's lane acts, so the walker "
+                                'steps out of the lane instead of fleeing ahead of a faster '
+                                'pedestrian; 1: the whole field, the paper)', '-', 0.0, 1.0)
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
                                     'velocity used for the held axis, the closing test and the '
                                     'compensation (a swaying gait is not a course change; 0: '
@@ -302,6 +307,7 @@ PRESETS = {
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
+        'lane_push_share': 1.0,
     },
 }
 
