@@ -2,8 +2,8 @@
 import math
 
 from friwalk_socnav.core.controller import ProposedController
-from friwalk_socnav.core.guard import (arc_points, guarded, HEADING_GAIN, heading_turns,
-                                       predicted_clearance)
+from friwalk_socnav.core.guard import (arc_points, candidate_arcs, guarded, HEADING_GAIN,
+                                       heading_turns, predicted_clearance)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import protocol_scenarios
@@ -74,6 +74,16 @@ def _final_direction(half, reach):
     """Direction (dx, dy) of the last leg of a sampled candidate."""
     x, y = reach * np.cos(half), reach * np.sin(half)
     return x[-1] - x[-2], y[-1] - y[-2]
+
+
+def test_between_two_closing_humans_a_turn_keeps_more_than_any_arc():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    pincer = np.array([(1.06, -1.94, -0.39, 1.08), (1.64, 1.74, -0.44, -1.14)])
+    speeds, turns = candidate_arcs(C.v_max, C.omega_max, TURN_PER_SPEED)
+    best_arc = predicted_clearance(robot, speeds, turns, pincer, TIMES).max()
+    v, omega, active, chosen = guard_plan(robot, 0.5, 0.0, pincer)
+    assert active and best_arc < 0.55
+    assert chosen > best_arc + 0.05
 
 
 def test_a_command_that_keeps_its_distance_passes_unchanged():
