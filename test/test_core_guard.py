@@ -3,7 +3,7 @@ import math
 
 from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.guard import (arc_points, candidate_arcs, guarded, HEADING_GAIN,
-                                       heading_turns, predicted_clearance)
+                                       HEADING_OFFSETS, heading_turns, predicted_clearance)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import protocol_scenarios
@@ -61,13 +61,13 @@ def test_turns_to_a_new_heading_follow_the_unicycle():
         assert np.allclose(reach[k] * np.cos(half[k]), points[:, 0], atol=5e-4)
         assert np.allclose(reach[k] * np.sin(half[k]), points[:, 1], atol=5e-4)
         assert abs(turns[k]) == pytest.approx(min(limit, HEADING_GAIN * abs(_target(k))))
-        if k >= 18:     # at v_max the turn is done within the horizon: then straight on
+        if k >= len(speeds) - len(HEADING_OFFSETS):    # at v_max: turned, then straight on
             assert target == pytest.approx(_target(k), abs=0.02)
 
 
 def _target(k):
     """Heading offset [rad] of candidate k of heading_turns (speeds outer, offsets inner)."""
-    return math.radians((-90.0, -60.0, -30.0, 30.0, 60.0, 90.0)[k % 6])
+    return float(HEADING_OFFSETS[k % len(HEADING_OFFSETS)])
 
 
 def _final_direction(half, reach):

@@ -12,9 +12,9 @@ them over the prediction samples t_k in (0, T]:
 
 with the arc p_r(t) = p_0 + v t sinc(omega t / 2) (cos, sin)(yaw_0 + omega t / 2), exact for
 omega = 0 too (the unicycle's arc of kinematics.unicycle_step). A nominal command whose d is at
-least the guard radius r passes unchanged. Otherwise the guard takes, among arcs the walker can
-drive (speeds from 0 to v_max, turn rates within omega_max and v tan(delta_max) / L), the one
-that maximises min(d, r), and among those within 1 cm of the best the one closest to the
+least the guard radius r passes unchanged. Otherwise the guard takes, among plans the walker
+can drive (speeds from 0 to v_max, turn rates within omega_max and v tan(delta_max) / L), the
+one that maximises min(d, r), and among those within 1 cm of the best the one closest to the
 nominal command. Stopping (v = 0) is one of the arcs: a stopped walker lets a crossing human
 pass. Beside the arcs of constant (v, omega), which curl back within the horizon when sharp,
 the candidates include turns to a new heading: the walker turns toward a heading offset
@@ -113,6 +113,11 @@ def candidate_arcs(v_max, omega_max, turn_per_speed):
     return speeds, turns
 
 
+def _toward(target, psi, limit):
+    """Turn rate [rad/s] toward a heading offset: sat(k (psi_target - psi)) within limit."""
+    return max(-limit, min(limit, HEADING_GAIN * (target - psi)))
+
+
 def heading_turns(v_max, omega_max, turn_per_speed, times, dt=0.01):
     """
     Turn-then-straight candidates: speeds, first turn rates (K,) and their shape (half, reach).
@@ -133,14 +138,14 @@ def heading_turns(v_max, omega_max, turn_per_speed, times, dt=0.01):
                 steps = max(1, math.ceil((sample - t) / dt))
                 h = (sample - t) / steps        # land on the sample time exactly
                 for _ in range(steps):
-                    omega = max(-limit, min(limit, HEADING_GAIN * (target - psi)))
+                    omega = _toward(target, psi, limit)
                     x += v * h * math.cos(psi + 0.5 * omega * h)
                     y += v * h * math.sin(psi + 0.5 * omega * h)
                     psi += omega * h
                 t = sample
                 offsets.append((math.atan2(y, x), math.hypot(x, y)))
             speeds.append(v)
-            turns.append(max(-limit, min(limit, HEADING_GAIN * target)))
+            turns.append(_toward(target, 0.0, limit))
             half.append([a for a, _ in offsets])
             reach.append([r for _, r in offsets])
     return np.array(speeds), np.array(turns), np.array(half), np.array(reach)

@@ -217,8 +217,9 @@ class ControllerParams(_Validated):
                                   'head-on in the lab)')
     guard_radius: float = _p(0.7, 'clearance guard: when the command, driven for '
                              'guard_horizon with each human at its current velocity, would come '
-                             'closer than this to a human, the arc that keeps the most clearance '
-                             'is driven instead, stopping included (0 disables: the paper)', 'm',
+                             'closer than this to a human, the arc or turn that keeps the most '
+                             'clearance is driven instead, stopping included (0 disables: the '
+                             'paper)', 'm',
                              0.0)
     guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
                               low_open=True)
