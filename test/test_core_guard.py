@@ -133,8 +133,8 @@ def test_the_guard_never_lowers_the_clearance_and_stays_within_the_walkers_limit
 
 
 def several_case():
-    """Return a several-humans draw (seed 7, index 12) in which the vortices alone hit a human."""
-    return protocol_scenarios('several', 30, 7, 'unaware')[12]
+    """Return a several-humans draw (seed 7, index 1) in which the vortices alone hit a human."""
+    return protocol_scenarios('several', 30, 7, 'unaware')[1]
 
 
 def test_the_guard_avoids_the_collision_the_vortices_alone_run_into():

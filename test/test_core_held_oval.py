@@ -71,10 +71,18 @@ def test_held_frame_and_sense_do_not_flip_mid_encounter(name):
     log = encounter_log(paper_scenarios()[name])
     held = [entry[0] for entry in log if 0 in entry]
     assert held, 'the robot never entered the oval'
-    ex, ey, gamma = held[0]
-    assert gamma in (-1, 1)
-    for axis_x, axis_y, g in held:
-        assert (axis_x, axis_y) == (ex, ey) and g == gamma
+    ex, ey, _ = held[0]
+    # the sense is fixed when the human's vortex first acts (once it is in conflict with the
+    # walker's plan), and from then on it never changes
+    senses = [g for _, _, g in held]
+    first = next((k for k, g in enumerate(senses) if g is not None), None)
+    if name == 'crossing':
+        assert first is None                # let through by speed: no vortex ever acts
+    else:
+        assert first is not None and senses[first] in (-1, 1)
+        assert all(g == senses[first] for g in senses[first:])
+    for axis_x, axis_y, _ in held:
+        assert (axis_x, axis_y) == (ex, ey)
 
 
 def test_sense_follows_the_opinion_human_drifting_to_the_robots_right():
@@ -193,11 +201,14 @@ def test_paper_preset_keeps_the_table_one_ordering():
 def test_entering_beside_the_axis_keeps_that_side():
     # the indecisive human's sway tilts the held axis: the robot enters 0.5 m to its left, and
     # the opinion's sign at entry (the sway's phase) points the other way
+    # (every oval acting, conflict_clearance 0: with the conflict test the vortex acts only
+    # later, from wherever the walker then is, and the default passes at 7.8 %)
     scenario = paper_scenarios()['indecisive']
-    keeps = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
-    by_opinion = simulate(scenario, Params().with_values({'entry_side_offset': 0.0}),
+    every = {'conflict_clearance': 0.0}
+    keeps = simulate(scenario, Params().with_values(every), limits=FRIWALK_LIMITS)
+    by_opinion = simulate(scenario, Params().with_values({**every, 'entry_side_offset': 0.0}),
                           limits=FRIWALK_LIMITS)
-    neither = simulate(scenario, Params().with_values({'entry_side_offset': 0.0,
+    neither = simulate(scenario, Params().with_values({**every, 'entry_side_offset': 0.0,
                                                        'lane_push_share': 1.0}),
                        limits=FRIWALK_LIMITS)
     assert keeps.metrics['path_increase_pct'] <= 10.0

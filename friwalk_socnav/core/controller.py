@@ -2,9 +2,11 @@
 The combined controller of the paper's Algorithm 1 (SPEC 3), and what all methods share.
 
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
-repulsion k_rep -> cone attraction + one vortex per human whose oval holds the robot ->
+repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
+only one in conflict with the plan straight at the goal keeps its vortex, and the walker
+yields by speed to the others; off in the paper preset) -> cone attraction + the vortices ->
 desired heading -> turn rate, speed and the FriWalk's front steering angle -> clearance guard
-(core/guard.py: the arc that keeps the most clearance when the command would come within
+(core/guard.py: the plan that keeps the most clearance when the command would come within
 guard_radius of a human within guard_horizon; off in the paper preset).
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
@@ -23,6 +25,7 @@ from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, t
                    vortex_field_along)
 from .params import Params
 from .types import BodyState, Command, Internals
+from .yielding import conflicts
 
 
 def goal_attraction(robot, goal, k_att):
@@ -262,8 +265,9 @@ class ProposedController(ControllerBase):
     With oval.frame 'held' (default) each human's oval is oriented once, when the robot enters
     it (oval.axis), and keeps that orientation and its rotation sense for the encounter; the
     summed vortex is bounded below the attraction (vortex_bound), so the desired heading stays
-    within 90 deg of the goal. 'per_step' is the paper's reading: the oval re-oriented along the
-    human-robot line every step, the sense following z every step.
+    within 90 deg of the goal; with conflict_clearance > 0 a vortex acts only for a human in
+    conflict with the walker's plan (_in_conflict). 'per_step' is the paper's reading: the
+    oval re-oriented along the human-robot line every step, the sense following z every step.
     """
 
     method = 'proposed'
@@ -415,6 +419,9 @@ class ProposedController(ControllerBase):
         z, u = self.opinion.z, self.opinion.u
         k_rep = c.k_0 + c.k_u * u
         sense = rotation_sense(z)
+        speed_cap = math.inf
+        if c.conflict_clearance > 0.0 and inside:
+            inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended)
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
         for i in inside:
@@ -463,10 +470,10 @@ class ProposedController(ControllerBase):
                 rx += (back - limit) * ax / c.k_att
                 ry += (back - limit) * ay / c.k_att
         heading = math.atan2(ay + ry, ax + rx)
-        speed_cap = math.inf
         if c.velocity_compensation > 0.0 and (cx or cy):
-            heading, speed_cap = compensated(heading, c.v_max, c.velocity_compensation * cx,
-                                             c.velocity_compensation * cy, ax, ay)
+            heading, speed = compensated(heading, c.v_max, c.velocity_compensation * cx,
+                                         c.velocity_compensation * cy, ax, ay)
+            speed_cap = min(speed_cap, speed)
         gamma_out = 0
         if attended >= 0:
             enc = self.encounters.get(keys[attended])
@@ -484,6 +491,26 @@ class ProposedController(ControllerBase):
             command, active = self._guard(robot, command, measured, previous_steering)
             internals = internals._replace(guarded=active)
         return command, internals
+
+    def _in_conflict(self, robot, humans, goal, inside, attended):
+        """
+        Humans whose vortex acts, and the speed cap [m/s] (core/yielding.py).
+
+        Of the humans whose oval holds the robot, only those in conflict with the plan straight
+        at the goal at the yield speed keep a vortex; with vortex_for 'attended' only one of
+        them: the attended human, else the one whose closest approach comes first. When the
+        test takes a vortex away, the walker drives at most at the yield speed: it lets the
+        human through instead of swerving.
+        """
+        c = self.params.controller
+        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        speed, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_min, rows,
+                                          c.conflict_clearance, c.conflict_horizon,
+                                          c.yield_heading_spread)
+        acting = [i for i in inside if conflict[i]]
+        if c.vortex_for == 'attended' and len(acting) > 1:
+            acting = [attended if attended in acting else min(acting, key=lambda i: when[i])]
+        return acting, (speed if len(acting) < len(inside) else math.inf)
 
     def _guard(self, robot, command, humans, previous_steering):
         """Apply the clearance guard (core/guard.py): (command, active), steering recomputed."""

@@ -223,6 +223,23 @@ class ControllerParams(_Validated):
                              0.0)
     guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
                               low_open=True)
+    conflict_clearance: float = _p(1.2, 'a human whose oval holds the robot gets a vortex only '
+                                   'while its predicted closest approach to the plan straight '
+                                   'at the goal is below this; else the walker keeps its line '
+                                   'and yields by speed: the fastest speed keeping every human '
+                                   'this far (core/yielding.py; 0 disables: the paper, every '
+                                   'oval acts)', 'm', 0.0)
+    conflict_horizon: float = _p(4.0, 'prediction horizon of the conflict test and the yield '
+                                 'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
+                                 low_open=True)
+    yield_heading_spread: float = _p(0.3, 'the yield speed must also keep the clearance with '
+                                     "each human's heading turned by +- this (a wandering "
+                                     'walker may not keep its course)', 'rad', 0.0, math.pi / 2)
+    vortex_for: str = _p('attended', 'with conflict_clearance > 0, whose vortex acts: '
+                         "'attended' (one: the attended human if in conflict, else the "
+                         'earliest conflict; measured: 11.3 against 18.0 % path with several '
+                         "humans) or 'every' human in conflict", '',
+                         choices=('attended', 'every'))
     entry_side_offset: float = _p(0.2, 'when the robot enters the held oval of the attended '
                                   'human more than this far to one side of its axis, the held '
                                   'rotation sense is the one that passes on that side; closer '
@@ -308,7 +325,7 @@ PRESETS = {
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
-        'lane_push_share': 1.0,
+        'lane_push_share': 1.0, 'conflict_clearance': 0.0,
     },
 }
 

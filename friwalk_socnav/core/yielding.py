@@ -1,0 +1,87 @@
+"""
+Conflict test and yielding by speed (no ROS, numpy only).
+
+A human whose oval holds the robot is not always in the robot's way: a pedestrian crossing
+ahead is past by the time the walker gets there, and the walker can let them through by
+slowing down instead of swerving. The undisturbed plan is to drive straight at the goal,
+along psi_g [rad], at a speed s [m/s]; with each human keeping its velocity v_h, the relative
+position is q(t) = (p_r - p_h) + w t with w = s e_psi - v_h, and the closest approach over the
+horizon T [s] is
+
+    c(s) = |q(t*)|,   t* = clamp(-q(0) . w / |w|^2, 0, T)                          [m]
+
+The yield speed is the fastest s in [v_min, v_max] for which every human, with its heading
+also turned by +-spread [rad] (a wandering walker may not keep its course), has c(s) at least
+the conflict clearance d_c [m]; v_max when none reaches it (a human coming head-on is passed,
+not waited for). A human is in conflict when c at the yield speed, for its measured heading,
+is below d_c: only a human in conflict needs a vortex. A human slower than 0.2 m/s is
+predicted without a horizon: waiting does not move a standing human out of the way, so the
+walker is not slowed to a crawl toward one; it passes it.
+"""
+import math
+
+import numpy as np
+
+YIELD_SPEEDS = 9        # speeds tried, from v_max down to v_min
+STANDING_SPEED = 0.2    # a human this slow [m/s] is predicted without a horizon
+
+
+def closest_approach(x, y, heading, speeds, humans, horizon):
+    """
+    c(s) [m] and t* [s] for each speed (S,) and each human (N, 4): two arrays (S, N).
+
+    (x, y) [m], heading [rad]: where the walker is and the direction it drives; humans: rows
+    x, y, vx, vy in the world frame (m, m/s); horizon T [s], none for a human slower than
+    STANDING_SPEED.
+    """
+    speeds = np.asarray(speeds, dtype=float)
+    qx = (x - humans[:, 0])[None, :]
+    qy = (y - humans[:, 1])[None, :]
+    wx = speeds[:, None] * math.cos(heading) - humans[None, :, 2]
+    wy = speeds[:, None] * math.sin(heading) - humans[None, :, 3]
+    w2 = wx * wx + wy * wy
+    # a standing human stays in the way however slowly the walker comes: no horizon for it
+    until = np.where(np.hypot(humans[:, 2], humans[:, 3]) <= STANDING_SPEED, np.inf, horizon)
+    t = np.clip(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0, until[None, :])
+    dx, dy = qx + wx * t, qy + wy * t
+    return np.sqrt(dx * dx + dy * dy), t
+
+
+def turned(humans, angle):
+    """Return the rows (N, 4) with each velocity rotated by angle [rad] (positions kept)."""
+    c, s = math.cos(angle), math.sin(angle)
+    out = np.array(humans, dtype=float)
+    out[:, 2] = c * humans[:, 2] - s * humans[:, 3]
+    out[:, 3] = s * humans[:, 2] + c * humans[:, 3]
+    return out
+
+
+def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0):
+    """
+    Return the fastest speed [m/s] along heading that keeps every human >= clearance away.
+
+    clearance [m]; speeds from v_max down to v_min (YIELD_SPEEDS of them) are tried against
+    each human and, with spread > 0 [rad], against its velocity turned by +-spread; v_max when
+    none keeps the clearance (see the module docstring).
+    """
+    if len(humans) == 0 or v_max <= v_min:
+        return v_max
+    if spread > 0.0:
+        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+    speeds = np.linspace(v_max, v_min, YIELD_SPEEDS)
+    c, _ = closest_approach(x, y, heading, speeds, humans, horizon)
+    ok = np.nonzero(c.min(axis=1) >= clearance)[0]
+    return v_max if len(ok) == 0 else float(speeds[ok[0]])
+
+
+def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
+    """
+    Return (speed [m/s], in_conflict (N,) bool, t* (N,) [s]) for the plan straight at goal.
+
+    speed is the yield speed toward goal (x, y) [m]; a human is in conflict when its closest
+    approach at that speed, at its measured velocity, is below clearance [m]; t* is when.
+    """
+    heading = math.atan2(goal[1] - y, goal[0] - x)
+    speed = yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)
+    c, t = closest_approach(x, y, heading, [speed], humans, horizon)
+    return speed, c[0] < clearance, t[0]
