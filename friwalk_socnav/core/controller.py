@@ -139,8 +139,9 @@ class Encounter:
     """
     The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
 
-    gamma is None until the opinion commits (|z| >= z_commit); the frame translates with the
-    human and keeps its orientation and shape until the encounter ends.
+    gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
+    the frame translates with the human and keeps its orientation and shape until the
+    encounter ends.
     """
 
     __slots__ = ('ex', 'ey', 'shape', 'gamma')
