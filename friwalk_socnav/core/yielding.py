@@ -56,6 +56,26 @@ def turned(humans, angle):
     return out
 
 
+def _hypotheses(humans, spread):
+    """Return the rows (N, 4) and, with spread > 0 [rad], the rows turned by +-spread."""
+    if spread <= 0.0:
+        return humans
+    return np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+
+
+def _speeds(v_max, v_min):
+    """Return the speeds [m/s] tried, fastest first: YIELD_SPEEDS from v_max to v_min."""
+    if v_max <= v_min:
+        return np.array([v_max], dtype=float)
+    return np.linspace(v_max, v_min, YIELD_SPEEDS)
+
+
+def _fastest(c, clearance):
+    """Return the first row of c (S, M) [m] whose every entry is >= clearance, or 0."""
+    ok = np.nonzero(c.min(axis=1) >= clearance)[0]
+    return int(ok[0]) if len(ok) else 0
+
+
 def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0):
     """
     Return the fastest speed [m/s] along heading that keeps every human >= clearance away.
@@ -64,14 +84,11 @@ def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=
     each human and, with spread > 0 [rad], against its velocity turned by +-spread; v_max when
     none keeps the clearance (see the module docstring).
     """
-    if len(humans) == 0 or v_max <= v_min:
+    if len(humans) == 0:
         return v_max
-    if spread > 0.0:
-        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
-    speeds = np.linspace(v_max, v_min, YIELD_SPEEDS)
-    c, _ = closest_approach(x, y, heading, speeds, humans, horizon)
-    ok = np.nonzero(c.min(axis=1) >= clearance)[0]
-    return v_max if len(ok) == 0 else float(speeds[ok[0]])
+    speeds = _speeds(v_max, v_min)
+    c, _ = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
+    return float(speeds[_fastest(c, clearance)])
 
 
 def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
@@ -79,9 +96,12 @@ def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
     Return (speed [m/s], in_conflict (N,) bool, t* (N,) [s]) for the plan straight at goal.
 
     speed is the yield speed toward goal (x, y) [m]; a human is in conflict when its closest
-    approach at that speed, at its measured velocity, is below clearance [m]; t* is when.
+    approach at that speed, at its measured velocity, is below clearance [m]; t* is when. One
+    prediction serves both: the first N columns are the humans at their measured velocities.
     """
     heading = math.atan2(goal[1] - y, goal[0] - x)
-    speed = yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)
-    c, t = closest_approach(x, y, heading, [speed], humans, horizon)
-    return speed, c[0] < clearance, t[0]
+    speeds = _speeds(v_max, v_min)
+    c, t = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
+    k = _fastest(c, clearance)
+    n = len(humans)
+    return float(speeds[k]), c[k, :n] < clearance, t[k, :n]
