@@ -20,14 +20,25 @@ velocity = st.floats(-1.5, 1.5)
 def test_closest_approach_is_the_least_sampled_distance(x, y, heading, s, hx, hy, hvx, hvy):
     humans = np.array([[hx, hy, hvx, hvy]])
     c, t = closest_approach(x, y, heading, [s], humans, 4.0)
-    # a standing human (<= 0.2 m/s) is predicted without a horizon: 60 s covers its approach
-    until = 60.0 if math.hypot(hvx, hvy) <= STANDING_SPEED else 4.0
-    times = np.linspace(0.0, until, int(until * 1000) + 1)
+    assert t[0, 0] >= 0.0
+    if math.hypot(hvx, hvy) <= STANDING_SPEED:
+        # a (nearly) standing human is predicted without a horizon: the distance from the
+        # origin to the ray q0 + w t, t >= 0, of the relative motion, however long it takes
+        qx, qy = x - hx, y - hy
+        wx, wy = s * math.cos(heading) - hvx, s * math.sin(heading) - hvy
+        w = math.hypot(wx, wy)
+        if w > 1e-6 and qx * wx + qy * wy < 0.0:
+            expected = abs(qx * wy - qy * wx) / w
+        else:
+            expected = math.hypot(qx, qy)
+        assert c[0, 0] == pytest.approx(expected, abs=1e-6)
+        return
+    times = np.linspace(0.0, 4.0, 4001)
     rx, ry = x + s * math.cos(heading) * times, y + s * math.sin(heading) * times
     sampled = np.hypot(rx - (hx + hvx * times), ry - (hy + hvy * times))
     assert c[0, 0] <= sampled.min() + 1e-9
     assert c[0, 0] >= sampled.min() - 2e-3         # the samples are 1 ms apart, |w| < 2.2 m/s
-    assert 0.0 <= t[0, 0] <= until
+    assert t[0, 0] <= 4.0
 
 
 def test_turned_rotates_the_velocity_only():
