@@ -5,7 +5,7 @@ from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
 from friwalk_socnav.core.simulation import simulate
-from friwalk_socnav.core.yielding import (closest_approach, conflicts, STANDING_SPEED, turned,
+from friwalk_socnav.core.yielding import (closest_approach, conflicts, MOVING_SPEED, turned,
                                           yield_speed)
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -21,7 +21,7 @@ def test_closest_approach_is_the_least_sampled_distance(x, y, heading, s, hx, hy
     humans = np.array([[hx, hy, hvx, hvy]])
     c, t = closest_approach(x, y, heading, [s], humans, 4.0)
     assert t[0, 0] >= 0.0
-    if math.hypot(hvx, hvy) <= STANDING_SPEED:
+    if math.hypot(hvx, hvy) <= MOVING_SPEED:
         # a (nearly) standing human is predicted without a horizon: the distance from the
         # origin to the ray q0 + w t, t >= 0, of the relative motion, however long it takes
         qx, qy = x - hx, y - hy

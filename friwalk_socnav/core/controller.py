@@ -25,7 +25,7 @@ from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, t
                    vortex_field_along)
 from .params import Params
 from .types import BodyState, Command, Internals
-from .yielding import conflicts
+from .yielding import conflicts, MOVING_SPEED
 
 
 def goal_attraction(robot, goal, k_att):
@@ -191,9 +191,6 @@ def bounded(fx, fy, limit):
     if norm <= limit:
         return fx, fy
     return fx * limit / norm, fy * limit / norm
-
-
-MOVING_SPEED = 0.2     # a human slower than this [m/s] has no walking direction to speak of
 
 
 def lane_limited(fx, fy, robot, human, share):

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 YIELD_SPEEDS = 9        # speeds tried, from v_max down to v_min
-STANDING_SPEED = 0.2    # a human this slow [m/s] is predicted without a horizon
+MOVING_SPEED = 0.2      # a human slower than this [m/s] has no walking direction to speak of
 
 
 def closest_approach(x, y, heading, speeds, humans, horizon):
@@ -31,8 +31,8 @@ def closest_approach(x, y, heading, speeds, humans, horizon):
     c(s) [m] and t* [s] for each speed (S,) and each human (N, 4): two arrays (S, N).
 
     (x, y) [m], heading [rad]: where the walker is and the direction it drives; humans: rows
-    x, y, vx, vy in the world frame (m, m/s); horizon T [s], none for a human slower than
-    STANDING_SPEED.
+    x, y, vx, vy in the world frame (m, m/s); horizon T [s], none for a human not faster
+    than MOVING_SPEED (a standing human).
     """
     speeds = np.asarray(speeds, dtype=float)
     qx = (x - humans[:, 0])[None, :]
@@ -41,7 +41,7 @@ def closest_approach(x, y, heading, speeds, humans, horizon):
     wy = speeds[:, None] * math.sin(heading) - humans[None, :, 3]
     w2 = wx * wx + wy * wy
     # a standing human stays in the way however slowly the walker comes: no horizon for it
-    until = np.where(np.hypot(humans[:, 2], humans[:, 3]) <= STANDING_SPEED, np.inf, horizon)
+    until = np.where(np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED, np.inf, horizon)
     t = np.clip(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0, until[None, :])
     dx, dy = qx + wx * t, qy + wy * t
     return np.sqrt(dx * dx + dy * dy), t
@@ -76,6 +76,14 @@ def _fastest(c, clearance):
     return int(ok[0]) if len(ok) else 0
 
 
+def _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread):
+    """Return (yield speed [m/s], c (M,) [m], t* (M,) [s]) at it, the hypotheses' columns."""
+    speeds = _speeds(v_max, v_min)
+    c, t = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
+    k = _fastest(c, clearance)
+    return float(speeds[k]), c[k], t[k]
+
+
 def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0):
     """
     Return the fastest speed [m/s] along heading that keeps every human >= clearance away.
@@ -86,9 +94,7 @@ def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=
     """
     if len(humans) == 0:
         return v_max
-    speeds = _speeds(v_max, v_min)
-    c, _ = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
-    return float(speeds[_fastest(c, clearance)])
+    return _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)[0]
 
 
 def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
@@ -100,8 +106,6 @@ def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
     prediction serves both: the first N columns are the humans at their measured velocities.
     """
     heading = math.atan2(goal[1] - y, goal[0] - x)
-    speeds = _speeds(v_max, v_min)
-    c, t = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
-    k = _fastest(c, clearance)
+    speed, c, t = _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)
     n = len(humans)
-    return float(speeds[k]), c[k, :n] < clearance, t[k, :n]
+    return speed, c[:n] < clearance, t[:n]
