@@ -12,7 +12,8 @@ time offline). As in the planner node, ages are ``now - stamp``.
 
 Rules (in this order), each with the reason code counted when a pose is skipped:
 
-- ``nan``: a position or quaternion component (or the stamp) is not finite;
+- ``nan``: a position or quaternion component (or the stamp) is not finite, or a position
+  component is beyond MAX_COORDINATE (no tracked volume is 1000 km wide: a corrupt value);
 - ``quaternion``: ``| |q| - 1 | > quaternion_tolerance`` (1e-3 by default; a zero
   quaternion included);
 - ``frame``: the frame id is not the expected one (an empty expected frame accepts any);
@@ -39,6 +40,7 @@ from .core.velocity import (  # noqa: F401  (VelocityEstimator: part of this mod
     VELOCITY_MAX_GAP, VELOCITY_TAU, VelocityEstimator)
 
 REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards', 'future')
+MAX_COORDINATE = 1e6     # [m]; a position beyond this is corrupt, not a place
 UP_AXES = ('z', 'y')
 QUATERNION_TOLERANCE = 1e-3
 """Largest accepted | |q| - 1 | of an orientation quaternion."""
@@ -126,6 +128,8 @@ def check_pose(stamp, position, quaternion, frame_id, expected_frame, last_stamp
     if not (finite(x) and finite(y) and finite(z) and finite(qx) and finite(qy)
             and finite(qz) and finite(qw) and finite(stamp)):
         return 'nan'
+    if abs(x) > MAX_COORDINATE or abs(y) > MAX_COORDINATE or abs(z) > MAX_COORDINATE:
+        return 'nan'
     norm = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
     if abs(norm - 1.0) > quaternion_tolerance:
         return 'quaternion'
@@ -142,7 +146,7 @@ def check_pose(stamp, position, quaternion, frame_id, expected_frame, last_stamp
 def explain(reason, stamp, quaternion, frame_id, expected_frame, last_stamp):
     """One-line text of a check_pose reason code, for logs and error messages."""
     if reason == 'nan':
-        return 'position or orientation is NaN or infinite'
+        return 'position or orientation is NaN or infinite (or a position beyond 1000 km)'
     if reason == 'quaternion':
         norm = math.sqrt(sum(q * q for q in quaternion))
         return f'orientation quaternion is not unit (norm {norm:.4g})'

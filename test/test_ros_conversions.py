@@ -142,3 +142,10 @@ def test_parse_pose_cdr_refuses_other_bytes():
     for data in (b'', b'\x00\x01\x00\x00' + b'\x00' * 8, serialize_message(TwistStamped())):
         with pytest.raises(PoseDecodeError):
             decode_pose_stamped(data)
+
+
+def test_a_position_beyond_1000_km_is_rejected_as_corrupt():
+    # a flipped exponent bit gives a finite but absurd coordinate; squared it overflows
+    assert _check(_pose(x=1e200), 'world').startswith('position or orientation is NaN')
+    assert _check(_pose(y=-2e6), 'world') is not None
+    assert _check(_pose(x=999_999.0), 'world') is None
