@@ -456,8 +456,14 @@ def test_two_agents_share_opinions_over_topics():
         assert 'agent' in planner.agent_opinions
     m = sim.result['metrics']
     assert sim.result['done'] == 'goal reached' and not m['collision']
-    # SPEC 5: coupled opinions agree in sign, so the two vortices turn the same way
-    pairs = [(zr, min(z_agent, key=lambda a: abs(a[0] - t))[1]) for t, zr in z_robot]
+    # SPEC 5: coupled opinions agree in sign while the two approach, so the two vortices turn
+    # the same way. Once they have passed, each opinion relaxes to 0 on its own and may cross
+    # it a moment apart from the other: that release is not a disagreement about the pass.
+    log = sim.result['trajectory']
+    gaps = [math.dist(r[:2], h[0][:2]) for r, h in zip(log['robot'], log['humans'])]
+    passed_at = log['t'][gaps.index(min(gaps))]
+    pairs = [(zr, min(z_agent, key=lambda a: abs(a[0] - t))[1])
+             for t, zr in z_robot if t <= passed_at]
     committed = [(a, b) for a, b in pairs if abs(a) > 0.05 and abs(b) > 0.05]
     assert committed, 'the two agents never committed to a side'
     assert all((a > 0) == (b > 0) for a, b in committed)
