@@ -1,7 +1,8 @@
 """The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
 import math
 
-from friwalk_socnav.core.controller import compensated, lane_limited, ProposedController
+from friwalk_socnav.core.controller import (behind_sense, compensated, lane_limited,
+                                            ProposedController, side_sense)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.metrics import summarize
 from friwalk_socnav.core.opinion import wrap
@@ -248,13 +249,57 @@ def test_lane_limited_never_strengthens_the_field(fx, fy, rx, ry, hvx, hvy, shar
 
 def test_steep_crossings_are_passed_behind_not_run_ahead_of():
     # two humans crossing at +65 deg (0.8 m/s): pushed along the first one's lane, the walker
-    # turns with it and runs ahead before it passes behind both
+    # turns with it and runs ahead before it passes behind both. The second one's vortex
+    # passing behind it (unattended_sense) also avoids this run on its own, so the lane cut
+    # is pinned with that vortex borrowing the opinion, as before that rule
     scenario = protocol_scenarios('several', 8, 0, 'unaware')[7]
-    stepped_out = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
-    ran_ahead = simulate(scenario, Params().with_values({'lane_push_share': 1.0}),
+    borrowed = Params().with_values({'unattended_sense': 'opinion'})
+    stepped_out = simulate(scenario, borrowed, limits=FRIWALK_LIMITS)
+    ran_ahead = simulate(scenario, borrowed.with_values({'lane_push_share': 1.0}),
                          limits=FRIWALK_LIMITS)
     assert stepped_out.metrics['success'] and not stepped_out.metrics['collision']
     assert stepped_out.metrics['path_increase_pct'] < 5.0
     assert stepped_out.metrics['min_distance'] >= 0.7
     assert ran_ahead.metrics['path_increase_pct'] > 10.0
     assert PAPER.controller.lane_push_share == 1.0
+
+
+def test_behind_sense_passes_a_crossing_human_on_the_side_it_comes_from():
+    robot, goal = BodyState(0.0, 0.0, 0.0), (6.0, 0.0)
+    # from the robot's right, walking left (+y): the robot keeps right (gamma +1), behind it
+    assert behind_sense(robot, BodyState(2.0, -2.0, math.pi / 2, 0.0, 0.8), goal, -0.5) == 1
+    # from its left, walking right: the robot keeps left (gamma -1)
+    assert behind_sense(robot, BodyState(2.0, 2.0, -math.pi / 2, 0.0, -0.8), goal, 0.5) == -1
+    # along the goal line (head-on, or a slow sideways drift): the side of the held axis
+    head_on = BodyState(3.0, 0.1, math.pi, -0.8, 0.15)
+    assert behind_sense(robot, head_on, goal, 0.3) == side_sense(0.3) == 1
+    assert behind_sense(robot, head_on, goal, -0.3) == side_sense(-0.3) == -1
+
+
+@given(st.floats(-math.pi, math.pi), st.floats(-4.0, 4.0), st.floats(-4.0, 4.0),
+       st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(-1.0, 1.0))
+def test_behind_sense_turns_with_the_scene_and_flips_in_its_mirror(angle, hx, hy, vx, vy, x2):
+    """Rotating robot, goal and human together keeps the sense; mirroring the scene flips it."""
+    def rot(x, y):
+        return (math.cos(angle) * x - math.sin(angle) * y,
+                math.sin(angle) * x + math.cos(angle) * y)
+    goal = (5.0, 0.0)
+    lateral = vy          # the goal line is +x: v . n = vy
+    if abs(abs(lateral) - 0.2) < 1e-6 or abs(x2) < 1e-6:
+        return            # on a threshold, rounding may decide
+    sense = behind_sense(BodyState(0.0, 0.0, 0.0), BodyState(hx, hy, 0.0, vx, vy), goal, x2)
+    turned = behind_sense(BodyState(0.0, 0.0, angle), BodyState(*rot(hx, hy), 0.0, *rot(vx, vy)),
+                          rot(*goal), x2)
+    mirrored = behind_sense(BodyState(0.0, 0.0, 0.0), BodyState(hx, -hy, 0.0, vx, -vy), goal,
+                            -x2)
+    assert turned == sense and mirrored == -sense
+
+
+def test_the_lab_several_humans_pass_shorter_with_unattended_vortices_passing_behind():
+    """The crossing human's vortex no longer borrows the opinion about the head-on one."""
+    scenario = paper_scenarios()['several_humans']
+    behind = simulate(scenario, Params(), limits=FRIWALK_LIMITS).metrics
+    borrowed = simulate(scenario, Params().with_values({'unattended_sense': 'opinion'}),
+                        limits=FRIWALK_LIMITS).metrics
+    assert behind['success'] and not behind['collision'] and behind['min_distance'] >= 0.6
+    assert behind['path_increase_pct'] < borrowed['path_increase_pct'] - 0.5

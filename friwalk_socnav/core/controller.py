@@ -58,6 +58,30 @@ def rotation_sense(z):
     return -1 if z >= 0.0 else 1
 
 
+def side_sense(x2):
+    """Return the sense gamma passing on the robot's side of the held axis: +1 for x2 > 0 [m]."""
+    return 1 if x2 > 0.0 else -1
+
+
+def behind_sense(robot, human, goal, x2):
+    """
+    Rotation sense of a vortex the opinion is not about: pass behind a crossing human.
+
+    With n the left normal of the robot->goal direction, a human crossing the goal line
+    (|v_i . n| > MOVING_SPEED [m/s]) is passed on the side it comes from: gamma = -1 (robot
+    to its left) when v_i . n < 0, +1 when > 0, so the human walks out of the robot's way
+    instead of racing it sideways. Otherwise (a human along the line) side_sense(x2), with
+    x2 [m] the robot's offset from the held axis.
+    """
+    gx, gy = goal[0] - robot.x, goal[1] - robot.y
+    norm = math.hypot(gx, gy)
+    if norm > 1e-9:
+        lateral = (gx * human.vy - gy * human.vx) / norm
+        if abs(lateral) > MOVING_SPEED:
+            return -1 if lateral < 0.0 else 1
+    return side_sense(x2)
+
+
 class ControllerBase:
     """What every method shares: goal test, speed law, turn-rate limit and steering."""
 
@@ -426,6 +450,11 @@ class ProposedController(ControllerBase):
             gamma = sense
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
+                if enc.gamma is None and i != attended and c.unattended_sense == 'behind':
+                    # the opinion is about another human: its sign says nothing about this one
+                    _, x2 = to_frame(robot.x, robot.y, humans[i].x, humans[i].y, enc.ex,
+                                     enc.ey, enc.shape.x_t)
+                    enc.gamma = behind_sense(robot, humans[i], goal, x2)
                 if enc.gamma is None and abs(z) >= c.z_commit:
                     enc.gamma = sense
                     if c.entry_side_offset > 0.0 and i == attended:
@@ -434,7 +463,7 @@ class ProposedController(ControllerBase):
                         _, x2 = to_frame(robot.x, robot.y, humans[i].x, humans[i].y, enc.ex,
                                          enc.ey, enc.shape.x_t)
                         if abs(x2) > c.entry_side_offset:
-                            enc.gamma = 1 if x2 > 0.0 else -1
+                            enc.gamma = side_sense(x2)
                 if enc.gamma is not None:
                     gamma = enc.gamma
                 else:

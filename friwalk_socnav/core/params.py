@@ -247,6 +247,14 @@ class ControllerParams(_Validated):
                                   'opinion)', 'm', 0.0)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
+    unattended_sense: str = _p('behind', 'rotation sense held for the vortex of a human other '
+                               'than the attended one (the opinion is about someone else): '
+                               "'behind' passes a human crossing the goal line (lateral speed "
+                               '> 0.2 m/s) on the side it comes from, and one walking along it '
+                               "on the side of the held axis the robot is on; 'opinion' takes "
+                               "the attended opinion's sign (several humans, seeds 0/1/3/7: "
+                               '10.4/10.7/10.7/10.3 against 11.3/13.1/14.6/12.1 % path)', '',
+                               choices=('behind', 'opinion'))
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
     v_min: float = _p(0.1, 'least forward speed while not at the goal (the front-steered '
                       'walker turns only while it moves)', 'm/s', 0.0)
@@ -325,7 +333,7 @@ PRESETS = {
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
-        'lane_push_share': 1.0, 'conflict_clearance': 0.0,
+        'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'unattended_sense': 'opinion',
     },
 }
 
