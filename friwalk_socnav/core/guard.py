@@ -68,12 +68,57 @@ def _placed(x, y, yaw, half, reach):
 
 def _clearance(robot, half, reach, humans, times):
     """Least distance [m] to any human (N, 4) of each arc given by arc_offsets: array (K,)."""
-    px, py = _placed(robot.x, robot.y, robot.yaw, half, reach)
-    hx = humans[:, 0, None] + humans[:, 2, None] * times[None, :]       # (N, S)
-    hy = humans[:, 1, None] + humans[:, 3, None] * times[None, :]
-    dx = px[:, None, :] - hx[None]
-    dy = py[:, None, :] - hy[None]
+    return _clearance_local(robot, reach * np.cos(half), reach * np.sin(half), humans, times)
+
+
+def _local_humans(robot, humans, times):
+    """Humans' predicted positions [m] in the walker's frame at the times: hx, hy (N, S)."""
+    c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+    t = times[None, :]
+    wx = humans[:, 0, None] - robot.x + humans[:, 2, None] * t     # world offsets (N, S)
+    wy = humans[:, 1, None] - robot.y + humans[:, 3, None] * t
+    return c * wx + s * wy, -s * wx + c * wy
+
+
+def _clearance_local(robot, ox, oy, humans, times):
+    """
+    Least distance [m] to any human of each arc given in the walker's frame: array (K,).
+
+    ox, oy (K, S): the arcs' positions [m] at the times, relative to the walker's pose and
+    along its heading (x forward, y left); the humans are taken to that frame instead.
+    """
+    hx, hy = _local_humans(robot, humans, times)
+    dx = ox[:, None, :] - hx[None]
+    dy = oy[:, None, :] - hy[None]
     return np.sqrt((dx * dx + dy * dy).min(axis=(1, 2)))               # (K, N, S) -> (K,)
+
+
+def relevant(robot, humans, radius, horizon, v_max):
+    """
+    Rows (x, y, vx, vy) of humans that could come within radius [m] within horizon [s].
+
+    humans: rows in the world frame (m, m/s), a list or an (N, 4) array; returns a list (plain
+    floats are faster than numpy for the few humans near a walker).
+    """
+    if hasattr(humans, 'tolist'):
+        humans = humans.tolist()
+    x, y = robot.x, robot.y
+    return [h for h in humans if math.hypot(h[0] - x, h[1] - y)
+            <= radius + horizon * (v_max + math.hypot(h[2], h[3]))]
+
+
+def _nominal_clearance(robot, v, omega, humans, times):
+    """d(v, omega) [m] of one arc against rows (x, y, vx, vy), in plain floats (see module)."""
+    least = math.inf
+    for t in times:
+        half = 0.5 * omega * t
+        reach = v * t * (math.sin(half) / half if half != 0.0 else 1.0)
+        px = robot.x + reach * math.cos(robot.yaw + half)
+        py = robot.y + reach * math.sin(robot.yaw + half)
+        for hx, hy, hvx, hvy in humans:
+            dx, dy = px - (hx + hvx * t), py - (hy + hvy * t)
+            least = min(least, dx * dx + dy * dy)
+    return math.sqrt(least)
 
 
 def predicted_clearance(robot, v, omega, humans, times):
@@ -88,15 +133,6 @@ def predicted_clearance(robot, v, omega, humans, times):
     times = np.asarray(times, dtype=float)
     half, reach = arc_offsets(v, omega, times)
     return _clearance(robot, half, reach, humans, times)
-
-
-def relevant(robot, humans, radius, horizon, v_max):
-    """Rows of humans (N, 4) that could come within radius [m] of the walker within horizon."""
-    if len(humans) == 0:
-        return humans
-    reach = radius + horizon * (v_max + np.hypot(humans[:, 2], humans[:, 3]))
-    d = np.hypot(humans[:, 0] - robot.x, humans[:, 1] - robot.y)
-    return humans[d <= reach]
 
 
 def candidate_arcs(v_max, omega_max, turn_per_speed):
@@ -153,16 +189,23 @@ def heading_turns(v_max, omega_max, turn_per_speed, times, dt=0.01):
 
 @functools.lru_cache(maxsize=8)
 def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
-    """Sample times (S,) and every candidate with its shape (half, reach), cached, read-only."""
+    """
+    Sample times (S,), every candidate's speed and turn rate (K,), and its positions (K, S).
+
+    The positions are in the walker's frame (ox forward, oy left, m), so that one rotation of
+    the humans places every candidate; cached and read-only. Last, the times as a tuple of
+    floats for the plain-float nominal test.
+    """
     times = np.linspace(horizon / samples, horizon, samples)
     speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
     half, reach = arc_offsets(speeds, turns, times)
     more = heading_turns(v_max, omega_max, turn_per_speed, times)
     speeds, turns = np.concatenate((speeds, more[0])), np.concatenate((turns, more[1]))
     half, reach = np.vstack((half, more[2])), np.vstack((reach, more[3]))
-    for a in (times, speeds, turns, half, reach):
+    ox, oy = reach * np.cos(half), reach * np.sin(half)
+    for a in (times, speeds, turns, ox, oy):
         a.flags.writeable = False
-    return times, speeds, turns, half, reach
+    return times, speeds, turns, ox, oy, tuple(times.tolist())
 
 
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
@@ -178,21 +221,21 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     humans: (N, 4) array of x, y, vx, vy; turn_per_speed: tan(delta_max) / L [rad/m] for the
     front-steered walker (math.inf for a unicycle that may turn on the spot).
     """
-    humans = relevant(robot, humans, radius, horizon, v_max)
-    if len(humans) == 0:
+    near = relevant(robot, humans, radius, horizon, v_max)
+    if not near:
         return v, omega, False, math.inf
-    times, speeds, turns, half, reach = _grid(v_max, omega_max, turn_per_speed, horizon,
-                                              samples)
-    nominal_half, nominal_reach = arc_offsets([v], [omega], times)
-    nominal = _clearance(robot, nominal_half, nominal_reach, humans, times)[0]
+    times, speeds, turns, ox, oy, floats = _grid(v_max, omega_max, turn_per_speed, horizon,
+                                                 samples)
+    nominal = _nominal_clearance(robot, v, omega, near, floats)
     if nominal >= radius:
-        return v, omega, False, float(nominal)
-    speeds = np.append(speeds, v)
-    turns = np.append(turns, omega)
-    clear = _clearance(robot, np.vstack((half, nominal_half)), np.vstack((reach, nominal_reach)),
-                       humans, times)
+        return v, omega, False, nominal
+    clear = _clearance_local(robot, ox, oy, np.array(near, dtype=float), times)
     capped = np.minimum(clear, radius)
-    best = capped >= capped.max() - TIE
+    top = max(float(capped.max()), min(nominal, radius)) - TIE
+    best = capped >= top
     cost = ((turns - omega) / max(omega_max, 1e-9)) ** 2 + ((speeds - v) / v_max) ** 2
     k = int(np.argmin(np.where(best, cost, math.inf)))
+    if min(nominal, radius) >= top and not (best[k] and cost[k] <= 0.0):
+        # the field's own arc keeps as much clearance as any: it costs nothing to keep it
+        return v, omega, True, nominal
     return float(speeds[k]), float(turns[k]), True, float(clear[k])

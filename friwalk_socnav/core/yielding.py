@@ -18,6 +18,7 @@ is below d_c: only a human in conflict needs a vortex. A human slower than 0.2 m
 predicted without a horizon: waiting does not move a standing human out of the way, so the
 walker is not slowed to a crawl toward one; it passes it.
 """
+import functools
 import math
 
 import numpy as np
@@ -42,7 +43,8 @@ def closest_approach(x, y, heading, speeds, humans, horizon):
     w2 = wx * wx + wy * wy
     # a standing human stays in the way however slowly the walker comes: no horizon for it
     until = np.where(np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED, np.inf, horizon)
-    t = np.clip(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0, until[None, :])
+    t = np.minimum(np.maximum(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0),
+                   until[None, :])
     dx, dy = qx + wx * t, qy + wy * t
     return np.sqrt(dx * dx + dy * dy), t
 
@@ -60,14 +62,28 @@ def _hypotheses(humans, spread):
     """Return the rows (N, 4) and, with spread > 0 [rad], the rows turned by +-spread."""
     if spread <= 0.0:
         return humans
-    return np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+    n = len(humans)
+    out = np.empty((3 * n, 4))
+    out[:n] = humans
+    c, s = math.cos(spread), math.sin(spread)
+    vx, vy = humans[:, 2], humans[:, 3]
+    for k, sign in ((1, 1.0), (2, -1.0)):
+        rows = out[k * n:(k + 1) * n]
+        rows[:, :2] = humans[:, :2]
+        rows[:, 2] = c * vx - sign * s * vy       # turned(humans, sign * spread)
+        rows[:, 3] = sign * s * vx + c * vy
+    return out
 
 
+@functools.lru_cache(maxsize=8)
 def _speeds(v_max, v_min):
     """Return the speeds [m/s] tried, fastest first: YIELD_SPEEDS from v_max to v_min."""
     if v_max <= v_min:
-        return np.array([v_max], dtype=float)
-    return np.linspace(v_max, v_min, YIELD_SPEEDS)
+        speeds = np.array([v_max], dtype=float)
+    else:
+        speeds = np.linspace(v_max, v_min, YIELD_SPEEDS)
+    speeds.flags.writeable = False      # cached: shared by every call
+    return speeds
 
 
 def _fastest(c, clearance):
