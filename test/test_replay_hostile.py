@@ -409,3 +409,26 @@ def test_truncated_sqlite3_storage(tmp_path, capsys):
         (bag / 'sq.db3').write_bytes(data[:cut])
         line = _refused(capsys, bag, tmp_path / 'out')
         assert str(bag) in line
+
+
+@pytest.mark.parametrize('stamp', [None, 1.5, 'ten', b'\x01'])
+def test_sqlite3_message_without_an_integer_log_time(tmp_path, capsys, stamp):
+    """A flipped byte can turn a row's timestamp into NULL, a real, text or a blob (CI fuzz)."""
+    import sqlite3
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    bag = tmp_path / 'sq'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        conns = {t: writer.add_connection(t, hb.POSE, typestore=hb.STORE)
+                 for t in (hb.GOAL, hb.ROBOT, hb.HUMAN)}
+        for topic, ns, data in hb.head_on():
+            writer.write(conns[topic], ns, data)
+    db = sqlite3.connect(bag / 'sq.db3')
+    with db:
+        # a copy of the table has no NOT NULL constraint, as a damaged file may not either
+        db.execute('CREATE TABLE loose AS SELECT * FROM messages')
+        db.execute('DROP TABLE messages')
+        db.execute('ALTER TABLE loose RENAME TO messages')
+        db.execute('UPDATE messages SET timestamp = ? WHERE id = 7', (stamp,))
+    db.close()
+    line = _refused(capsys, bag, tmp_path / 'out')
+    assert str(bag) in line and 'log time' in line

@@ -220,8 +220,15 @@ class Bag:
         found = {c.topic: 0 for c in conns}
         try:
             for conn, stamp, data in self._reader.messages(connections=conns):
+                if type(stamp) is not int:
+                    # SQLite keeps any type in any column: a damaged row's time can be NULL,
+                    # a real, text or a blob, and rosbags passes it on as it is
+                    raise BagError(f'bag {self.path} is corrupt: a message on {conn.topic} has '
+                                   f'no integer log time ({type(stamp).__name__})')
                 found[conn.topic] += 1
                 yield conn.topic, stamp, data
+        except BagError:
+            raise
         except Exception as exc:  # noqa: B902 - rosbags parses untrusted files: any failure
             raise BagError(f'bag {self.path} is truncated or corrupt: {_short(exc)}') from None
         if self._declared is not None:
