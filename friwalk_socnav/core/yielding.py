@@ -62,17 +62,7 @@ def _hypotheses(humans, spread):
     """Return the rows (N, 4) and, with spread > 0 [rad], the rows turned by +-spread."""
     if spread <= 0.0:
         return humans
-    n = len(humans)
-    out = np.empty((3 * n, 4))
-    out[:n] = humans
-    c, s = math.cos(spread), math.sin(spread)
-    vx, vy = humans[:, 2], humans[:, 3]
-    for k, sign in ((1, 1.0), (2, -1.0)):
-        rows = out[k * n:(k + 1) * n]
-        rows[:, :2] = humans[:, :2]
-        rows[:, 2] = c * vx - sign * s * vy       # turned(humans, sign * spread)
-        rows[:, 3] = sign * s * vx + c * vy
-    return out
+    return np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
 
 
 @functools.lru_cache(maxsize=8)
