@@ -394,14 +394,19 @@ def test_a_marker_replay_did_not_write_is_refused_and_kept(tmp_path, capsys):
     assert (out / '.replay-outputs.json').exists()
 
 
-def test_truncated_sqlite3_storage(tmp_path, capsys):
+def _sqlite_bag(bag):
+    """Write the head-on bag with rosbags' SQLite3 storage at bag (a directory); return it."""
     from rosbags.rosbag2 import StoragePlugin, Writer
-    bag = tmp_path / 'sq'
     with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
         conns = {t: writer.add_connection(t, hb.POSE, typestore=hb.STORE)
                  for t in (hb.GOAL, hb.ROBOT, hb.HUMAN)}
         for topic, ns, data in hb.head_on():
             writer.write(conns[topic], ns, data)
+    return bag
+
+
+def test_truncated_sqlite3_storage(tmp_path, capsys):
+    bag = _sqlite_bag(tmp_path / 'sq')
     assert main([str(bag), '--out', str(tmp_path / 'ok'), '--no-plot']) == 0
     capsys.readouterr()
     data = (bag / 'sq.db3').read_bytes()
@@ -415,13 +420,7 @@ def test_truncated_sqlite3_storage(tmp_path, capsys):
 def test_sqlite3_message_without_an_integer_log_time(tmp_path, capsys, stamp):
     """A flipped byte can turn a row's timestamp into NULL, a real, text or a blob (CI fuzz)."""
     import sqlite3
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    bag = tmp_path / 'sq'
-    with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
-        conns = {t: writer.add_connection(t, hb.POSE, typestore=hb.STORE)
-                 for t in (hb.GOAL, hb.ROBOT, hb.HUMAN)}
-        for topic, ns, data in hb.head_on():
-            writer.write(conns[topic], ns, data)
+    bag = _sqlite_bag(tmp_path / 'sq')
     db = sqlite3.connect(bag / 'sq.db3')
     with db:
         # a copy of the table has no NOT NULL constraint, as a damaged file may not either
