@@ -2,8 +2,9 @@
 import math
 
 from friwalk_socnav.core.controller import ProposedController
-from friwalk_socnav.core.guard import (arc_points, candidate_arcs, guarded, HEADING_GAIN,
-                                       HEADING_OFFSETS, heading_turns, predicted_clearance)
+from friwalk_socnav.core.guard import (_nominal_clearance, arc_points, candidate_arcs, guarded,
+                                       HEADING_GAIN, HEADING_OFFSETS, heading_turns,
+                                       predicted_clearance)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import protocol_scenarios
@@ -157,3 +158,15 @@ def test_the_guard_reports_itself_and_is_off_in_the_paper_preset():
     assert paper.controller.guard_radius == 0.0
     _, internals = ProposedController(paper).step(robot, [human], (5.0, 0.0), 0.02)
     assert not internals.guarded
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0),
+       st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
+                          st.floats(-1.5, 1.5)), min_size=1, max_size=4))
+def test_the_plain_float_test_of_the_fields_arc_matches_the_arrays(yaw, v, omega, rows):
+    """guarded() tests the field's own arc in plain floats: the same d as predicted_clearance."""
+    robot = BodyState(0.3, -0.2, yaw)
+    expected = predicted_clearance(robot, [v], [omega], np.array(rows), TIMES)[0]
+    assert _nominal_clearance(robot, v, omega, rows, tuple(TIMES)) == pytest.approx(
+        expected, abs=1e-9)

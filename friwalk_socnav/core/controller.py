@@ -450,20 +450,9 @@ class ProposedController(ControllerBase):
             gamma = sense
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
-                if enc.gamma is None and i != attended and c.unattended_sense == 'behind':
-                    # the opinion is about another human: its sign says nothing about this one
-                    _, x2 = to_frame(robot.x, robot.y, humans[i].x, humans[i].y, enc.ex,
-                                     enc.ey, enc.shape.x_t)
-                    enc.gamma = behind_sense(robot, humans[i], goal, x2)
-                if enc.gamma is None and abs(z) >= c.z_commit:
-                    enc.gamma = sense
-                    if c.entry_side_offset > 0.0 and i == attended:
-                        # entering well to one side of the held axis, the robot keeps that
-                        # side: against it, the bounded vortex only widens the pass
-                        _, x2 = to_frame(robot.x, robot.y, humans[i].x, humans[i].y, enc.ex,
-                                         enc.ey, enc.shape.x_t)
-                        if abs(x2) > c.entry_side_offset:
-                            enc.gamma = side_sense(x2)
+                if enc.gamma is None:
+                    enc.gamma = self._held_sense(robot, humans[i], goal, enc, i == attended,
+                                                 z, sense)
                 if enc.gamma is not None:
                     gamma = enc.gamma
                 else:
@@ -518,6 +507,25 @@ class ProposedController(ControllerBase):
             command, active = self._guard(robot, command, measured, previous_steering)
             internals = internals._replace(guarded=active)
         return command, internals
+
+    def _held_sense(self, robot, human, goal, enc, is_attended, z, sense):
+        """
+        Sense to hold for a vortex acting with no sense yet, or None while z is undecided.
+
+        The opinion is about the attended human: its sense, unless the robot enters well to
+        one side of the held axis (entry_side_offset), where it keeps that side (against it,
+        the bounded vortex only widens the pass). For any other human the opinion says
+        nothing: with unattended_sense 'behind', behind_sense.
+        """
+        c = self.params.controller
+        _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
+        if not is_attended and c.unattended_sense == 'behind':
+            return behind_sense(robot, human, goal, x2)
+        if abs(z) < c.z_commit:
+            return None
+        if is_attended and 0.0 < c.entry_side_offset < abs(x2):
+            return side_sense(x2)
+        return sense
 
     def _in_conflict(self, robot, humans, goal, inside, attended):
         """
