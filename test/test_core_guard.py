@@ -170,3 +170,74 @@ def test_the_plain_float_test_of_the_fields_arc_matches_the_arrays(yaw, v, omega
     expected = predicted_clearance(robot, [v], [omega], np.array(rows), TIMES)[0]
     assert _nominal_clearance(robot, v, omega, rows, tuple(TIMES)) == pytest.approx(
         expected, abs=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0),
+       st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
+                          st.floats(-1.5, 1.5), st.floats(0.0, 0.6)), min_size=1, max_size=4),
+       st.floats(0.0, 0.8))
+def test_the_widened_plain_float_test_matches_the_arrays(yaw, v, omega, rows, cap):
+    """With growth rates, d counts each distance less min(g t, cap), in both forms."""
+    robot = BodyState(0.3, -0.2, yaw)
+    humans, growth = [r[:4] for r in rows], [r[4] for r in rows]
+    expected = predicted_clearance(robot, [v], [omega], np.array(humans), TIMES, growth, cap)[0]
+    assert _nominal_clearance(robot, v, omega, humans, tuple(TIMES), growth, cap) == \
+        pytest.approx(expected, abs=1e-9)
+    plain = predicted_clearance(robot, [v], [omega], np.array(humans), TIMES)[0]
+    assert plain - cap - 1e-9 <= expected <= plain + 1e-9
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
+def test_zero_growth_is_the_constant_velocity_guard(yaw, v, omega, humans):
+    robot = BodyState(0.0, 0.0, yaw, v * math.cos(yaw), v * math.sin(yaw))
+    omega = max(-v * TURN_PER_SPEED, min(v * TURN_PER_SPEED, omega))
+    rows = np.asarray(humans, dtype=float)
+    plain = guarded(robot, v, omega, rows, 0.7, 2.5, C.v_max, C.omega_max, TURN_PER_SPEED)
+    zero = guarded(robot, v, omega, rows, 0.7, 2.5, C.v_max, C.omega_max, TURN_PER_SPEED,
+                   growth=[0.0] * len(humans), growth_cap=0.5)
+    assert zero == plain
+
+
+def test_a_human_whose_prediction_was_wrong_gets_a_wider_berth():
+    robot = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    passing = [(3.0, 0.9, -1.0, 0.0)]           # walks past 0.9 m to the left, head-on
+    limits = (0.7, 2.5, C.v_max, C.omega_max, TURN_PER_SPEED)
+    assert guarded(robot, 0.5, 0.0, np.array(passing), *limits)[2] is False
+    v, omega, active, chosen = guarded(robot, 0.5, 0.0, np.array(passing), *limits,
+                                       growth=[0.3], growth_cap=0.5)
+    assert active and omega < 0.0              # steps away to the right
+    assert chosen > predicted_clearance(robot, [0.5], [0.0], np.array(passing), TIMES,
+                                        [0.3], 0.5)[0]
+    # in a crowd (more humans within reach than growth_max_humans) the widening is off
+    crowd = passing + [(-1.4, -1.4, 0.0, 0.0), (-1.4, 1.4, 0.0, 0.0)]     # standing behind
+    plain = guarded(robot, 0.5, 0.0, np.array(crowd), *limits)
+    widened = [guarded(robot, 0.5, 0.0, np.array(crowd), *limits, growth=[0.3, 0.3, 0.3],
+                       growth_cap=0.5, growth_max_humans=most) for most in (2, 3)]
+    assert widened[0] == plain and widened[1] != plain
+
+
+def test_the_widening_only_acts_for_humans_who_leave_their_course():
+    """Unaware humans keep their course: the runs are the same with the widening on or off."""
+    off = Params().with_values({'guard_growth_gain': 0.0})
+    for scenario in (protocol_scenarios('single', 3, 0, 'unaware')
+                     + protocol_scenarios('several', 2, 0, 'unaware')):
+        on_run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+        off_run = simulate(scenario, off, limits=FRIWALK_LIMITS)
+        assert np.array_equal(on_run.robot, off_run.robot)
+
+
+def test_the_widening_escapes_the_wanderer_the_constant_velocity_guard_runs_into():
+    """
+    Erratic seed 0, draw 177: the human turns toward the walker's side after the sense is held.
+
+    Predicted at constant velocity, the guard stops the walker 1.1 m from it and then drives
+    across its front; with the widening from its observed prediction error it keeps away.
+    """
+    scenario = protocol_scenarios('single', 178, 0, 'erratic')[177]
+    plain = simulate(scenario, Params().with_values({'guard_growth_gain': 0.0}),
+                     limits=FRIWALK_LIMITS)
+    widened = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    assert plain.metrics['collision']
+    assert widened.metrics['success'] and widened.metrics['min_distance'] > 0.8

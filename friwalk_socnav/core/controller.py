@@ -7,7 +7,8 @@ only one in conflict with the plan straight at the goal keeps its vortex, and th
 yields by speed to the others; off in the paper preset) -> cone attraction + the vortices ->
 desired heading -> turn rate, speed and the FriWalk's front steering angle -> clearance guard
 (core/guard.py: the plan that keeps the most clearance when the command would come within
-guard_radius of a human within guard_horizon; off in the paper preset).
+guard_radius of a human within guard_horizon, a wider berth to a human whose constant-velocity
+prediction has been wrong, core/prediction.py; off in the paper preset).
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
@@ -24,6 +25,7 @@ from .opinion import closing_speed, OpinionState, wrap
 from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, to_frame,
                    vortex_field_along)
 from .params import Params
+from .prediction import PredictionError
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
 
@@ -301,6 +303,9 @@ class ProposedController(ControllerBase):
         self._attended_id = None
         self.encounters = {}
         self._velocity = {}
+        c = self.params.controller
+        self.prediction_error = PredictionError(c.prediction_error_lag,
+                                                c.prediction_error_window)
 
     def _filtered(self, humans, keys, dt):
         """
@@ -423,6 +428,10 @@ class ProposedController(ControllerBase):
         shape = self.shape()
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
+        growth = None
+        if c.guard_radius > 0.0 and c.guard_growth_gain > 0.0:
+            growth = [c.guard_growth_gain * r
+                      for r in self.prediction_error.update(keys, measured)]
         humans = self._filtered(humans, keys, dt)
         closing = [closing_speed(robot, h) for h in humans]
         levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
@@ -504,7 +513,7 @@ class ProposedController(ControllerBase):
         previous_steering = self.steering
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
         if c.guard_radius > 0.0 and measured:
-            command, active = self._guard(robot, command, measured, previous_steering)
+            command, active = self._guard(robot, command, measured, growth, previous_steering)
             internals = internals._replace(guarded=active)
         return command, internals
 
@@ -547,14 +556,21 @@ class ProposedController(ControllerBase):
             acting = [attended if attended in acting else min(acting, key=lambda i: when[i])]
         return acting, (speed if len(acting) < len(inside) else math.inf)
 
-    def _guard(self, robot, command, humans, previous_steering):
-        """Apply the clearance guard (core/guard.py): (command, active), steering recomputed."""
+    def _guard(self, robot, command, humans, growth, previous_steering):
+        """
+        Apply the clearance guard (core/guard.py): (command, active), steering recomputed.
+
+        growth: None, or per human the widening rate [m/s] of its clearance (gain times its
+        constant-velocity prediction error rate, core/prediction.py).
+        """
         c = self.params.controller
-        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
         turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
                           else math.inf)
         v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.guard_radius,
-                                      c.guard_horizon, c.v_max, c.omega_max, turn_per_speed)
+                                      c.guard_horizon, c.v_max, c.omega_max, turn_per_speed,
+                                      growth=growth, growth_cap=c.guard_growth_cap,
+                                      growth_max_humans=c.guard_growth_max_humans)
         if not active:
             return command, False
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)

@@ -20,6 +20,14 @@ pass. Beside the arcs of constant (v, omega), which curl back within the horizon
 the candidates include turns to a new heading: the walker turns toward a heading offset
 psi_target at omega = sat(k (psi_target - psi)) within the same turn-rate limit, then drives
 straight, so stepping aside by 30-90 deg and walking on is an option, not only a circle.
+
+A human whose constant-velocity prediction has been wrong gets a wider berth: with a growth
+rate g_h [m/s] per human (core/prediction.py: the gain times its observed error rate), the
+distance at sample t_k counts as |p_r(t_k) - p_h(t_k)| - min(g_h t_k, cap), a cone of
+uncertainty around the prediction that is zero for a human who keeps its course. Only while
+few humans are within reach (growth_max_humans): in a crowd, widening every pedestrian closes
+the gaps between them, the guard finds no plan but stopping, and a crowd that does not give
+way leaves the walker waiting (the freezing robot problem).
 """
 import functools
 import math
@@ -66,9 +74,10 @@ def _placed(x, y, yaw, half, reach):
     return x + reach * np.cos(heading), y + reach * np.sin(heading)
 
 
-def _clearance(robot, half, reach, humans, times):
+def _clearance(robot, half, reach, humans, times, margins=None):
     """Least distance [m] to any human (N, 4) of each arc given by arc_offsets: array (K,)."""
-    return _clearance_local(robot, reach * np.cos(half), reach * np.sin(half), humans, times)
+    return _clearance_local(robot, reach * np.cos(half), reach * np.sin(half), humans, times,
+                            margins)
 
 
 def _local_humans(robot, humans, times):
@@ -80,59 +89,77 @@ def _local_humans(robot, humans, times):
     return c * wx + s * wy, -s * wx + c * wy
 
 
-def _clearance_local(robot, ox, oy, humans, times):
+def _clearance_local(robot, ox, oy, humans, times, margins=None):
     """
     Least distance [m] to any human of each arc given in the walker's frame: array (K,).
 
     ox, oy (K, S): the arcs' positions [m] at the times, relative to the walker's pose and
     along its heading (x forward, y left); the humans are taken to that frame instead.
+    margins (N, S) [m] (_margins), if given, are taken off each human's distances.
     """
     hx, hy = _local_humans(robot, humans, times)
     dx = ox[:, None, :] - hx[None]
     dy = oy[:, None, :] - hy[None]
-    return np.sqrt((dx * dx + dy * dy).min(axis=(1, 2)))               # (K, N, S) -> (K,)
+    if margins is None:
+        return np.sqrt((dx * dx + dy * dy).min(axis=(1, 2)))           # (K, N, S) -> (K,)
+    return (np.sqrt(dx * dx + dy * dy) - margins[None]).min(axis=(1, 2))
 
 
 def relevant(robot, humans, radius, horizon, v_max):
     """
-    Rows (x, y, vx, vy) of humans that could come within radius [m] within horizon [s].
+    Return the indices of the humans (x, y, vx, vy) that may come within radius [m] soon.
 
-    humans: rows in the world frame (m, m/s), a list or an (N, 4) array; returns a list (plain
-    floats are faster than numpy for the few humans near a walker).
+    Soon: within horizon [s], each walking at its speed and the walker at v_max.
+
+    humans: rows in the world frame (m, m/s), a list of plain floats (plain floats are faster
+    than numpy for the few humans near a walker).
     """
-    if hasattr(humans, 'tolist'):
-        humans = humans.tolist()
     x, y = robot.x, robot.y
-    return [h for h in humans if math.hypot(h[0] - x, h[1] - y)
+    return [k for k, h in enumerate(humans) if math.hypot(h[0] - x, h[1] - y)
             <= radius + horizon * (v_max + math.hypot(h[2], h[3]))]
 
 
-def _nominal_clearance(robot, v, omega, humans, times):
-    """d(v, omega) [m] of one arc against rows (x, y, vx, vy), in plain floats (see module)."""
-    least = math.inf
+def _nominal_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
+    """
+    d(v, omega) [m] of one arc against rows (x, y, vx, vy), in plain floats (see module).
+
+    growth: None, or one growth rate [m/s] per row, each distance less min(g t, cap) [m].
+    """
+    least = math.inf            # squared distance without growth, else the distance
     for t in times:
         half = 0.5 * omega * t
         reach = v * t * (math.sin(half) / half if half != 0.0 else 1.0)
         px = robot.x + reach * math.cos(robot.yaw + half)
         py = robot.y + reach * math.sin(robot.yaw + half)
-        for hx, hy, hvx, hvy in humans:
+        for k, (hx, hy, hvx, hvy) in enumerate(humans):
             dx, dy = px - (hx + hvx * t), py - (hy + hvy * t)
-            least = min(least, dx * dx + dy * dy)
-    return math.sqrt(least)
+            if growth is None:
+                least = min(least, dx * dx + dy * dy)
+            else:
+                least = min(least, math.sqrt(dx * dx + dy * dy) - min(growth[k] * t, cap))
+    return math.sqrt(least) if growth is None else least
 
 
-def predicted_clearance(robot, v, omega, humans, times):
+def _margins(growth, cap, times):
+    """Widening min(g_h t_k, cap) [m] of each human's distance at each time: (N, S) or None."""
+    if growth is None:
+        return None
+    return np.minimum(np.asarray(growth, dtype=float)[:, None] * times[None, :], cap)
+
+
+def predicted_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
     """
     d(v, omega) [m] of each candidate arc: the least distance to any human over the times.
 
-    humans: array (N, 4) of x, y, vx, vy (world frame, m and m/s). Returns an array (K,);
-    +inf with no human.
+    humans: array (N, 4) of x, y, vx, vy (world frame, m and m/s); growth: None or (N,)
+    growth rates [m/s], each distance less min(g t, cap) [m]. Returns an array (K,); +inf
+    with no human.
     """
     if len(humans) == 0:
         return np.full(len(v), math.inf)
     times = np.asarray(times, dtype=float)
     half, reach = arc_offsets(v, omega, times)
-    return _clearance(robot, half, reach, humans, times)
+    return _clearance(robot, half, reach, humans, times, _margins(growth, cap, times))
 
 
 def candidate_arcs(v_max, omega_max, turn_per_speed):
@@ -209,7 +236,7 @@ def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
 
 
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
-            samples=12):
+            samples=12, growth=None, growth_cap=0.0, growth_max_humans=math.inf):
     """
     Filter a command (v [m/s], omega [rad/s]): return (v, omega, active, clearance).
 
@@ -219,17 +246,31 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     reach).
 
     humans: (N, 4) array of x, y, vx, vy; turn_per_speed: tan(delta_max) / L [rad/m] for the
-    front-steered walker (math.inf for a unicycle that may turn on the spot).
+    front-steered walker (math.inf for a unicycle that may turn on the spot); growth: None or
+    one growth rate [m/s] per human, widening its clearance by min(g t, growth_cap) [m] at
+    prediction time t, as long as at most growth_max_humans humans are within its reach (in a
+    denser crowd every human is predicted at constant velocity, see the module).
     """
-    near = relevant(robot, humans, radius, horizon, v_max)
+    rows = humans.tolist() if hasattr(humans, 'tolist') else [list(h) for h in humans]
+    if growth is not None and not any(g > 0.0 for g in growth):
+        growth = None
+    reach = radius + (growth_cap if growth is not None else 0.0)
+    near = relevant(robot, rows, reach, horizon, v_max)
+    if growth is not None and len(near) > growth_max_humans:
+        growth = None
+        near = relevant(robot, rows, radius, horizon, v_max)
     if not near:
         return v, omega, False, math.inf
+    rows = [rows[k] for k in near]
+    if growth is not None:
+        growth = [float(growth[k]) for k in near]
     times, speeds, turns, ox, oy, floats = _grid(v_max, omega_max, turn_per_speed, horizon,
                                                  samples)
-    nominal = _nominal_clearance(robot, v, omega, near, floats)
+    nominal = _nominal_clearance(robot, v, omega, rows, floats, growth, growth_cap)
     if nominal >= radius:
         return v, omega, False, nominal
-    clear = _clearance_local(robot, ox, oy, np.array(near, dtype=float), times)
+    clear = _clearance_local(robot, ox, oy, np.array(rows, dtype=float), times,
+                             _margins(growth, growth_cap, times))
     capped = np.minimum(clear, radius)
     top = max(float(capped.max()), min(nominal, radius)) - TIE
     best = capped >= top

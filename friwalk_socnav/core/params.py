@@ -223,6 +223,25 @@ class ControllerParams(_Validated):
                              0.0)
     guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
                               low_open=True)
+    guard_growth_gain: float = _p(0.5, 'the guard widens its clearance to a human whose '
+                                  'constant-velocity prediction has been wrong by min(gain r t, '
+                                  'guard_growth_cap) at prediction time t, r [m/s] being its '
+                                  'observed prediction error per second (core/prediction.py; 0 '
+                                  'disables: every human predicted at constant velocity)', '-',
+                                  0.0)
+    guard_growth_cap: float = _p(0.5, 'largest widening of the clearance guard for a human '
+                                 'whose prediction has been wrong', 'm', 0.0)
+    guard_growth_max_humans: int = _p(2, 'the guard widens its clearance only while at most '
+                                      'this many humans are within its reach: in a denser '
+                                      'crowd, widening every pedestrian leaves no plan but '
+                                      'stopping, and a crowd that does not give way keeps the '
+                                      'walker waiting', '-', 0)
+    prediction_error_lag: float = _p(2.0, 'age of the constant-velocity prediction of each '
+                                     'human checked against its measured position (the error '
+                                     'rate r is that error per second)', 's', 0.0,
+                                     low_open=True)
+    prediction_error_window: float = _p(3.0, "how long a human's largest prediction error "
+                                        'is remembered', 's', 0.0)
     conflict_clearance: float = _p(1.2, 'a human whose oval holds the robot gets a vortex only '
                                    'while its predicted closest approach to the plan straight '
                                    'at the goal is below this; else the walker keeps its line '

@@ -80,6 +80,7 @@ class _FriWalkMixin:
         self._controller = None
         self._state = nav.GeometricState()
         self._headings = {}
+        self._clock = 0.0       # [s], the stamp of each step's states (prediction error)
         self.last_internals = None
 
     def get_environment_state(self):
@@ -102,6 +103,7 @@ class _FriWalkMixin:
         if self._controller is not None:
             self._controller.reset()
         self._headings = {}
+        self._clock = 0.0
 
     def compute_cmd_internal(self, time_step):
         """One step of the core controller: twist in the agent's frame (v [m/s], omega [rad/s])."""
@@ -109,16 +111,17 @@ class _FriWalkMixin:
         goal = self.get_target_position(nav.Frame.absolute)
         if goal is None or time_step <= 0.0:
             return nav.Twist2((0.0, 0.0), 0.0, frame=nav.Frame.relative)
+        self._clock += float(time_step)
         p = self.position
         vel = self.velocity
         robot = BodyState(float(p[0]), float(p[1]), float(self.orientation),
-                          float(vel[0]), float(vel[1]))
+                          float(vel[0]), float(vel[1]), self._clock)
         humans, ids = [], []
         for i, n in enumerate(self._state.neighbors):
             key = int(n.id) if n.id else -(i + 1)
             yaw = _neighbour_heading(self._headings, key, n, robot)
             humans.append(BodyState(float(n.position[0]), float(n.position[1]), yaw,
-                                    float(n.velocity[0]), float(n.velocity[1])))
+                                    float(n.velocity[0]), float(n.velocity[1]), self._clock))
             ids.append(key)
         if len(set(ids)) != len(ids):
             ids = None
