@@ -18,7 +18,9 @@ The guard widens its clearance to that human by min(g r t, cap) at prediction ti
 around the prediction, zero for a human who walks straight (for whom the guard acts exactly as
 without it) and growing for one just seen to turn. A sample whose velocity is exactly zero does
 not start a prediction (a tracker reports 0 until it has two positions), a repeated stamp
-changes nothing, and a stamp older than the last restarts that human's history.
+changes nothing, and a stamp older than the last restarts that human's history. So the stamps
+must advance: states that all carry stamp 0 never age, and the widening then stays off (the
+navground behaviour stamps its states with its own clock for this reason).
 """
 from collections import deque
 import math
