@@ -105,18 +105,18 @@ def _clearance_local(robot, ox, oy, humans, times, margins=None):
     return (np.sqrt(dx * dx + dy * dy) - margins[None]).min(axis=(1, 2))
 
 
-def relevant(robot, humans, radius, horizon, v_max):
+def reach_slack(robot, humans, horizon, v_max):
     """
-    Return the indices of the humans (x, y, vx, vy) that may come within radius [m] soon.
+    For each human (x, y, vx, vy), how far [m] beyond any radius it stays within horizon [s].
 
-    Soon: within horizon [s], each walking at its speed and the walker at v_max.
-
+    slack = |p_h - p_r| - horizon (v_max + |v_h|): the human may come within a radius r in
+    that time only if slack <= r (each walking straight at its speed, the walker at v_max).
     humans: rows in the world frame (m, m/s), a list of plain floats (plain floats are faster
     than numpy for the few humans near a walker).
     """
     x, y = robot.x, robot.y
-    return [k for k, h in enumerate(humans) if math.hypot(h[0] - x, h[1] - y)
-            <= radius + horizon * (v_max + math.hypot(h[2], h[3]))]
+    return [math.hypot(h[0] - x, h[1] - y) - horizon * (v_max + math.hypot(h[2], h[3]))
+            for h in humans]
 
 
 def _nominal_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
@@ -251,14 +251,15 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     prediction time t, as long as at most growth_max_humans humans are within its reach (in a
     denser crowd every human is predicted at constant velocity, see the module).
     """
-    rows = humans.tolist() if hasattr(humans, 'tolist') else [list(h) for h in humans]
+    rows = humans.tolist() if hasattr(humans, 'tolist') else humans
     if growth is not None and not any(g > 0.0 for g in growth):
         growth = None
+    slack = reach_slack(robot, rows, horizon, v_max)
     reach = radius + (growth_cap if growth is not None else 0.0)
-    near = relevant(robot, rows, reach, horizon, v_max)
+    near = [k for k, s in enumerate(slack) if s <= reach]
     if growth is not None and len(near) > growth_max_humans:
         growth = None
-        near = relevant(robot, rows, radius, horizon, v_max)
+        near = [k for k in near if slack[k] <= radius]
     if not near:
         return v, omega, False, math.inf
     rows = [rows[k] for k in near]
