@@ -291,11 +291,12 @@ def test_make_results_shows_the_frontiers_in_the_readme(tmp_path, monkeypatch):
     assert results.main(['--n', '3', '--jobs', '1', '--crowd', str(crowd), '--out', str(out),
                          '--readme', str(readme)]) == 0
     frontiers = [a for a in ran if a[0] == 'frontier']
-    assert len(frontiers) == 2 and ['--humans', 'mix'] == frontiers[1][3:5]
+    assert len(frontiers) == 3 and ['--humans', 'mix'] == frontiers[1][3:5]
+    assert ['--humans', 'mix', '--tracking-noise', '0.02,0.002'] == frontiers[2][3:7]
     text = readme.read_text()
     assert text.startswith('# title\n\nbefore\n') and text.endswith('after\n')
     assert '#### frontier frontier\n' in text and '#### frontier frontier_mix\n' in text
-    for name in ('frontier', 'frontier_mix'):
+    for name in ('frontier', 'frontier_mix', 'frontier_mix_noise'):
         assert f'](doc/results/{name}.png)' in text
         assert (tmp_path / 'doc' / 'results' / f'{name}.png').read_bytes() == \
             PNG_MAGIC + name.encode()

@@ -310,6 +310,23 @@ def test_simulator_pose_latency_and_noise():
     assert 0.015 < (sum(y * y for y in ys) / len(ys)) ** 0.5 < 0.025
 
 
+def test_simulator_gait_sway_moves_humans_across_their_walk_only():
+    with RosContext() as ros:
+        sim = ros.add(SimulatorNode(context=ros.context, parameter_overrides=_params(
+            scenario='head_on', sway_amplitude=0.03, sway_frequency=1.0,
+            wait_for_planner=False)))
+        seen = {'human': [], 'robot': []}
+        sim.humans[0].publisher.publish = lambda m: seen['human'].append(
+            (m.pose.position.y, sim.humans[0].state.y))
+        sim.robot.publisher.publish = lambda m: seen['robot'].append(
+            (m.pose.position.y, sim.robot.state.y))
+        for _ in range(240):        # 2 s at 120 Hz: two strides
+            sim._step()
+    sway = [abs(y - true) for y, true in seen['human']]    # the human walks along x
+    assert 0.029 < max(sway) <= 0.03 + 1e-9
+    assert max(abs(y - true) for y, true in seen['robot']) == 0.0
+
+
 @pytest.mark.parametrize('name', ['indecisive'])
 def test_other_paper_scenarios_over_topics(name):
     result, _, _ = _run_scenario(name)

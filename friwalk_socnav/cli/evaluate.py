@@ -11,7 +11,9 @@
 compare, peers and frontier take --humans unaware|reactive|erratic|mix and --protocol
 single|several (core.scenarios). Common options: --params FILE (planner YAML,
 `planner: ros__parameters:`), --dt [s], --jobs (worker processes, default: the number of
-CPUs). Every method drives the same front-steered FriWalk (core.kinematics.FRIWALK_LIMITS).
+CPUs), --tracking-noise SWAY[,SIGMA[,FREQ]] (every method sees the humans through mocap
+noise, core.tracking_noise). Every method drives the same front-steered FriWalk
+(core.kinematics.FRIWALK_LIMITS).
 Outputs are deterministic: the same arguments give byte-identical JSON (sorted keys, floats
 rounded to ROUND_DIGITS decimals, no timestamps). Errors print one line naming the problem
 and exit with status 2.
@@ -131,13 +133,54 @@ def protocol_title(protocol, humans, n, seed):
     return f'{kind}: {n} random scenarios, seed {seed}{who}'
 
 
-def walker_note():
-    """One line on the simulated walker, for the tables: the same for every method."""
+def walker_note(doc=None):
+    """
+    One line on the simulated walker, for the tables: the same for every method.
+
+    With doc (a results or frontier document) recording a tracking noise, a second sentence
+    says what the planners saw.
+    """
     from friwalk_socnav.core.kinematics import FRIWALK_LIMITS as walker
-    return (f'Every method drives the same front-steered FriWalk: |omega| <= v '
+    note = (f'Every method drives the same front-steered FriWalk: |omega| <= v '
             f'tan({walker.steering_max:g} rad) / {walker.wheelbase:g} m, no turning on the '
             f'spot, v <= {walker.v_max:g} m/s, |dv/dt| <= {walker.accel_max:g} m/s^2, '
             f'|omega| <= {walker.omega_max:g} rad/s.')
+    noise = (doc or {}).get('tracking_noise')
+    if noise:
+        from friwalk_socnav.core.tracking_noise import TrackingNoise
+        note += (f' Every method sees the humans with tracking noise ('
+                 f'{TrackingNoise(**noise).describe()}); the metrics use the true positions.')
+    return note
+
+
+def tracking_noise_argument(text):
+    """Parse --tracking-noise: SWAY[,SIGMA[,FREQUENCY]] (m, m, Hz) -> TrackingNoise."""
+    from friwalk_socnav.core.tracking_noise import parse_tracking_noise
+    try:
+        return parse_tracking_noise(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def with_tracking_noise(scenarios, noise, seed=None):
+    """
+    Return the scenarios with their humans tracked through `noise` (None: as they are).
+
+    seed: the noise's seed (the command's --seed, so that another scenario seed also draws
+    other noise), or None to keep noise.seed.
+    """
+    if noise is None:
+        return scenarios
+    from dataclasses import replace
+    if seed is not None:
+        noise = replace(noise, seed=seed)
+    return [replace(sc, tracking_noise=noise) for sc in scenarios]
+
+
+def noise_document(noise):
+    """Return the tracking_noise field of a results document: the model's fields, or None."""
+    from dataclasses import asdict
+    return None if noise is None else asdict(noise)
 
 
 def load_params(path):
@@ -197,6 +240,7 @@ def results_document(scenarios, per_method, params, extra):
     doc = {
         'package_version': installed_version(),
         'parameters': params.flat(),
+        'tracking_noise': noise_document(scenarios[0].tracking_noise if scenarios else None),
         'methods': {m: summarize(runs) for m, runs in per_method.items()},
         'scenarios': [
             {'name': sc.name, 'description': sc.description,
@@ -213,7 +257,7 @@ def _fmt(value, digits=4):
 
 def table_markdown(doc, title, paper=None):
     """Markdown table of the methods' summaries (with the paper's numbers if given)."""
-    lines = [f'# {title}', '', walker_note(), '']
+    lines = [f'# {title}', '', walker_note(doc), '']
     head = '| method | runs | successes | collisions | path increase % | mean min distance m |'
     rule = '|---|---|---|---|---|---|'
     if paper:
@@ -248,6 +292,7 @@ def cmd_compare(args):
     params = load_params(args.params)
     out = prepare_out(args.out)
     scenarios, protocol = protocol_set(args.protocol, args.scenarios, args.seed, args.humans)
+    scenarios = with_tracking_noise(scenarios, args.tracking_noise, args.seed)
     per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
                            label='evaluate compare', min_tasks_per_job=COMPARE_TASKS_PER_JOB)
     doc = results_document(scenarios, per_method, params, {
@@ -284,10 +329,11 @@ def cmd_scenario(args):
         raise UsageError(f"{what}; available: {', '.join(scenarios)}")
     params = with_method(load_params(args.params), args.method)
     out = prepare_out(args.out)
-    scenario = scenarios[args.name]
+    scenario = with_tracking_noise([scenarios[args.name]], args.tracking_noise)[0]
     run = simulate(scenario, params, args.dt, limits=FRIWALK_LIMITS)
     doc = clean({
         'command': 'scenario', 'scenario': scenario.name, 'description': scenario.description,
+        'tracking_noise': noise_document(scenario.tracking_noise),
         'method': args.method, 'dt': args.dt, 'package_version': installed_version(),
         'parameters': params.flat(), 'metrics': run.metrics, 'steps': int(len(run.t)),
         'simulated_time': float(run.t[-1]) if len(run.t) else 0.0,
@@ -333,6 +379,7 @@ def cmd_crowd(args):
     excluded = {'few_pedestrians': 0, 'blocked_start': 0}
     scenarios = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source,
                                          stats=excluded)
+    scenarios = with_tracking_noise(scenarios, args.tracking_noise, args.seed)
     out = prepare_out(args.out)
     per_method = run_batch(scenarios, params, METHODS, args.dt, args.jobs,
                            label='evaluate crowd')
@@ -381,6 +428,11 @@ def build_parser():
     common.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                         help='at most this many worker processes (default: number of CPUs; '
                         'compare uses fewer for small sets)')
+    common.add_argument('--tracking-noise', type=tracking_noise_argument, default=None,
+                        metavar='SWAY[,SIGMA[,FREQ]]',
+                        help='every method sees the humans with mocap tracking noise: a gait '
+                        'sway of SWAY m across the walking direction at FREQ Hz (0.9) and white '
+                        'noise of SIGMA m per axis (0), e.g. 0.02,0.002 (default: exact poses)')
     parser = _Parser(prog='evaluate', description=__doc__.strip().split('\n\n')[0])
     sub = parser.add_subparsers(dest='command',
                                 metavar='{compare,scenario,crowd,peers,frontier}',

@@ -3,7 +3,7 @@
 
     evaluate frontier [--scenarios N] [--seed S] [--humans H] [--protocol P]
         [--crowd FILE --runs M] [--methods proposed,orca,hl,hrvo] [--jobs J]
-        [--params FILE] [--dt DT] --out DIR
+        [--params FILE] [--dt DT] [--tracking-noise SWAY[,SIGMA[,FREQ]]] --out DIR
 
 A planner that keeps more distance from people pays with a longer path; one setting says
 little, the curve of (mean minimum distance, path increase) through a method's knob values
@@ -27,8 +27,9 @@ from typing import Callable
 from friwalk_socnav import installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
-    _sha256, add_protocol_arguments, clean, load_params, METHOD_NAMES, prepare_out,
-    protocol_set, protocol_title, UsageError, walker_note, write_json)
+    _sha256, add_protocol_arguments, clean, load_params, METHOD_NAMES, noise_document,
+    prepare_out, protocol_set, protocol_title, UsageError, walker_note, with_tracking_noise,
+    write_json)
 from friwalk_socnav.cli.peers import (
     _require_navground, PEER_NAMES, PEER_SAFETY_MARGIN, PEERS, simulate_method)
 from friwalk_socnav.cli.progress import map_in_order
@@ -166,7 +167,7 @@ def _pct(value):
 
 def frontier_markdown(doc, title):
     """Write frontier.md's text: a table per method, a row per knob value, the shipped bold."""
-    lines = [f'# {title}', '', walker_note(), '',
+    lines = [f'# {title}', '', walker_note(doc), '',
              'Each method is swept over its own comfort knob on the same scenarios; '
              '**bold**: the setting the package runs with. Path increase, distances, time to '
              'goal and backing off (time the distance to the goal grows, > 0.02 m/s) are means '
@@ -260,6 +261,8 @@ def run(args):
         _require_navground()
     params = load_params(args.params)
     scenarios, extra, what = _scenario_set(args)
+    scenarios = with_tracking_noise(scenarios, args.tracking_noise, args.seed)
+    extra['tracking_noise'] = noise_document(scenarios[0].tracking_noise)
     out = prepare_out(args.out)
     per_method = sweep(scenarios, params, methods, args.dt, args.jobs)
     doc = frontier_document(per_method, params, dict(extra, seed=args.seed, dt=args.dt))

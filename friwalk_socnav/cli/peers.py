@@ -27,7 +27,7 @@ from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
     _sha256, add_protocol_arguments, load_params, METHOD_NAMES, METHODS, PAPER_TABLE,
     prepare_out, protocol_set, protocol_title, results_document, UsageError, walker_note,
-    write_json)
+    with_tracking_noise, write_json)
 from friwalk_socnav.cli.progress import map_in_order
 
 # result key -> navground behaviour type (the same table as navground_plugin.driver, kept here
@@ -118,7 +118,7 @@ def _fmt(value, digits=3):
 
 def peers_table(doc, title):
     """Markdown table of every method's summary, ours first, then the navground peers."""
-    lines = [f'### {title}', '', walker_note(), '',
+    lines = [f'### {title}', '', walker_note(doc), '',
              '| method | runs | successes | collisions | path increase % | '
              'mean min distance m | min distance m | mean time to goal s | '
              'personal-zone time % |',
@@ -164,6 +164,7 @@ def run(args):
         raise UsageError(f'pedestrian file {args.crowd} does not exist')
     out = prepare_out(args.out)
     scenarios, protocol = protocol_set(args.protocol, args.scenarios, args.seed, args.humans)
+    scenarios = with_tracking_noise(scenarios, args.tracking_noise, args.seed)
     table = _evaluate_set(
         scenarios, params, args, out,
         {'n': args.scenarios, 'protocol': args.protocol, 'protocol_parameters': protocol,
@@ -176,6 +177,7 @@ def run(args):
         peds = datasets.load_pedestrians(args.crowd)
         source = os.path.basename(args.crowd)
         windows = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)
+        windows = with_tracking_noise(windows, args.tracking_noise, args.seed)
         tables.append(_evaluate_set(
             windows, params, args, prepare_out(os.path.join(out, 'crowd')),
             {'n': args.runs, 'protocol': 'crowd', 'protocol_parameters': datasets.CROWD_PROTOCOL,

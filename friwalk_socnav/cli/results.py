@@ -11,6 +11,8 @@ Runs, with this interpreter (`make results` uses .venv):
     evaluate peers --scenarios N --seed S --crowd FILE --runs N --out OUT/peers
     evaluate frontier --scenarios N --seed S --out OUT/frontier
     evaluate frontier --scenarios N --seed S --humans mix --out OUT/frontier_mix
+    evaluate frontier --scenarios N --seed S --humans mix --tracking-noise 0.02,0.002
+        --out OUT/frontier_mix_noise
 
 then the per-step timing beside ORCA and HL (friwalk_socnav.navground_plugin.timing), and
 writes the tables between the `<!-- results:begin -->` and `<!-- results:end -->` markers of
@@ -35,7 +37,10 @@ FIGURES = os.path.join('doc', 'results')     # beside the README, tracked with i
 # (output folder, extra frontier arguments, what the figure shows)
 FRONTIERS = (('frontier', [], 'Table I protocol, unaware humans'),
              ('frontier_mix', ['--humans', 'mix'], 'Table I protocol, humans drawn from '
-              'unaware, reactive and erratic'))
+              'unaware, reactive and erratic'),
+             ('frontier_mix_noise', ['--humans', 'mix', '--tracking-noise', '0.02,0.002'],
+              'the same humans seen through mocap tracking noise (2 cm gait sway, 2 mm white '
+              'noise)'))
 
 
 def _fail(msg):

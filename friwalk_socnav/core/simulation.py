@@ -4,7 +4,7 @@ Deterministic fixed-step closed loop: controller + FriWalk kinematics + human mo
 `simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
 run plus its SPEC 6 metrics); `simulate_batch` runs many. Same inputs, same output: nothing
 here draws random numbers (scenarios are drawn beforehand in scenarios.py; an erratic human
-draws from the seed in its own spec).
+draws from the seed in its own spec, the tracking noise from its own seed).
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -16,6 +16,7 @@ from .humans import make_human
 from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
+from .tracking_noise import NoisyTracker
 from .types import BodyState
 from .velocity import Perception
 from .world import step_world
@@ -29,7 +30,9 @@ class Scenario:
     robot_start: (x, y, yaw) [m, m, rad]; goal: (x, y) [m]; humans: list of human-model dicts
     (see humans.make_human); duration: time limit [s]; second_agent: for the two-agent mode
     (SPEC 5), {'start': (x, y, yaw), 'goal': (x, y)} of another walker running the same
-    controller with an oval around the robot (and the robot one around it).
+    controller with an oval around the robot (and the robot one around it); tracking_noise:
+    None (the planner sees exact poses) or a tracking_noise.TrackingNoise on the humans'
+    positions as the planner sees them (the metrics always use the true positions).
     """
 
     name: str
@@ -39,6 +42,7 @@ class Scenario:
     duration: float = 30.0
     second_agent: dict = None
     description: str = ''
+    tracking_noise: object = None
 
 
 @dataclass
@@ -97,8 +101,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     robot instead of make_controller(params), e.g. a peer planner; it is reset first. The humans
     and the metrics are exactly those of the built-in methods.
 
-    Every controller sees the bodies as the planner node does: true poses, velocities
-    estimated from the positions (core.velocity.Perception, the tracks' rule).
+    Every controller sees the bodies as the planner node does: the poses (exact, or with the
+    scenario's tracking noise on the humans), velocities estimated from the positions
+    (core.velocity.Perception, the tracks' rule).
     """
     params = params if params is not None else Params()
     two = scenario.second_agent is not None
@@ -125,6 +130,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
     perception, perception_other = Perception(), Perception()
+    tracker = NoisyTracker(scenario.tracking_noise, scenario.name)
     ids_all = list(range(len(models)))
     for k in range(steps):
         t = k * dt
@@ -146,7 +152,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
             opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
         hum.append(row)
         # the controller sees poses and velocities estimated from them, as on the robot
-        seen = [perception.see(key, h, t) for key, h in zip(ids, visible)]
+        seen = [perception.see(key, tracker.seen(key, h, t), t) for key, h in zip(ids, visible)]
         command, internals = ctrl.step(perception.see('robot', robot, t), seen, scenario.goal,
                                        dt, ids=ids, opinions=opinions)
         cmd.append((command.v, command.omega, command.steering))

@@ -4,7 +4,8 @@ The `simulator` node: a stand-in for OptiTrack (vrpn_mocap) and the FriWalk.
 Integrates the walker's kinematics (speed, acceleration, turn-rate and steering limits, core
 kinematics) from `cmd_vel`, moves the humans of a scenario file (core human models) and
 publishes every body's PoseStamped on the vrpn_mocap topics with the mocap's QoS, at
-`mocap_rate_hz`, with optional noise, dropouts, latency and lost-tracking windows. Publishes
+`mocap_rate_hz`, with optional noise (white, and the humans' gait sway of
+core.tracking_noise), dropouts, latency and lost-tracking windows. Publishes
 the scenario's goal once on `goal_pose` (transient local). On simulated time (default) it is
 the clock: it publishes /clock and advances it at `real_time_factor` times the wall clock.
 
@@ -36,6 +37,7 @@ from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
 from ..core.metrics import evaluate_run
 from ..core.params import ControllerParams, Params
 from ..core.simulation import _two_agent_params
+from ..core.tracking_noise import NoisyTracker, TrackingNoise
 from ..core.types import BodyState, Command
 from ..core.world import step_world
 from ..loop.params import PHYSICAL_CAPS
@@ -87,6 +89,11 @@ def simulator_parameters():
                'stamp with the wall clock)'),
         _entry('noise_std', 0.0, 'std of the position noise of the poses [m]',
                floating_point_range=_range(0.0, 1.0)),
+        _entry('sway_amplitude', 0.0, "amplitude of each human's gait sway across its "
+               'walking direction (core.tracking_noise) [m]',
+               floating_point_range=_range(0.0, 1.0)),
+        _entry('sway_frequency', 0.9, 'stride frequency of the gait sway [Hz]',
+               floating_point_range=_range(0.01, 10.0)),
         _entry('yaw_noise_std', 0.0, 'std of the heading noise of the poses [rad]',
                floating_point_range=_range(0.0, 1.0)),
         _entry('dropout_prob', 0.0, 'probability that a pose message is not published',
@@ -181,6 +188,9 @@ class SimulatorNode(Node):
         self.latency = self._p('latency')
         import numpy as np
         self.rng = np.random.default_rng(self._p('seed'))
+        self.sway = NoisyTracker(TrackingNoise(sway=self._p('sway_amplitude'),
+                                               frequency=self._p('sway_frequency'),
+                                               sigma=0.0, seed=self._p('seed')), sc.name)
         qos_kind = self._p('mocap_qos')
         qos = topics.mocap_qos(qos_kind)
         prefix = self._p('mocap_prefix')
@@ -388,7 +398,7 @@ class SimulatorNode(Node):
                 continue
             if drop > 0.0 and self.rng.random() < drop:
                 continue
-            s = b.state
+            s = b.state if b.model is None else self.sway.seen(b.name, b.state, t)
             x, y, yaw = s.x, s.y, s.yaw
             if sn > 0.0:
                 x, y = x + self.rng.normal(0.0, sn), y + self.rng.normal(0.0, sn)
