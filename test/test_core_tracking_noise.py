@@ -124,6 +124,10 @@ def test_compare_with_tracking_noise_records_it_and_says_so(tmp_path, capsys):
     plain = json.loads((exact / 'results.json').read_text())
     assert plain['tracking_noise'] is None
     assert plain['methods'] != doc['methods']
+    zero = tmp_path / 'z'
+    assert evaluate.main(['compare', '--scenarios', '2', '--seed', '3', '--jobs', '1',
+                          '--tracking-noise', '0', '--out', str(zero)]) == 0
+    assert (zero / 'results.json').read_bytes() == (exact / 'results.json').read_bytes()
 
 
 def test_a_bad_tracking_noise_option_is_one_line_and_exit_2(tmp_path, capsys):

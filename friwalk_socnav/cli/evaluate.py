@@ -154,12 +154,13 @@ def walker_note(doc=None):
 
 
 def tracking_noise_argument(text):
-    """Parse --tracking-noise: SWAY[,SIGMA[,FREQUENCY]] (m, m, Hz) -> TrackingNoise."""
+    """Parse --tracking-noise: SWAY[,SIGMA[,FREQUENCY]] (m, m, Hz) -> TrackingNoise or None."""
     from friwalk_socnav.core.tracking_noise import parse_tracking_noise
     try:
-        return parse_tracking_noise(text)
+        noise = parse_tracking_noise(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    return noise if noise.active else None     # '0': exact poses, recorded as such
 
 
 def with_tracking_noise(scenarios, noise, seed=None):

@@ -268,6 +268,8 @@ def run(args):
     doc = frontier_document(per_method, params, dict(extra, seed=args.seed, dt=args.dt))
     write_json(os.path.join(out, 'frontier.json'), doc)
     title = f'Frontier, {what}'
+    if scenarios and scenarios[0].tracking_noise is not None:
+        title += ', tracking noise'
     table = frontier_markdown(doc, title)
     with open(os.path.join(out, 'frontier.md'), 'w', encoding='utf-8') as fh:
         fh.write(table)
