@@ -8,6 +8,7 @@ draws from the seed in its own spec, the tracking noise from its own seed).
 """
 from dataclasses import dataclass, field, replace
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -16,7 +17,7 @@ from .humans import make_human
 from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
 from .params import Params
-from .tracking_noise import NoisyTracker
+from .tracking_noise import NoisyTracker, TrackingNoise
 from .types import BodyState
 from .velocity import Perception
 from .world import step_world
@@ -42,7 +43,7 @@ class Scenario:
     duration: float = 30.0
     second_agent: dict = None
     description: str = ''
-    tracking_noise: object = None
+    tracking_noise: Optional[TrackingNoise] = None
 
 
 @dataclass
