@@ -262,13 +262,14 @@ def run(args):
     params = load_params(args.params)
     scenarios, extra, what = _scenario_set(args)
     scenarios = with_tracking_noise(scenarios, args.tracking_noise, args.seed)
-    extra['tracking_noise'] = noise_document(scenarios[0].tracking_noise)
+    noise = scenarios[0].tracking_noise
+    extra['tracking_noise'] = noise_document(noise)
     out = prepare_out(args.out)
     per_method = sweep(scenarios, params, methods, args.dt, args.jobs)
     doc = frontier_document(per_method, params, dict(extra, seed=args.seed, dt=args.dt))
     write_json(os.path.join(out, 'frontier.json'), doc)
     title = f'Frontier, {what}'
-    if scenarios and scenarios[0].tracking_noise is not None:
+    if noise is not None:
         title += ', tracking noise'
     table = frontier_markdown(doc, title)
     with open(os.path.join(out, 'frontier.md'), 'w', encoding='utf-8') as fh:

@@ -131,7 +131,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
     perception, perception_other = Perception(), Perception()
-    tracker = NoisyTracker(scenario.tracking_noise, scenario.name)
+    noise = scenario.tracking_noise
+    # no noise: the poses go to the estimator as they are, with no per-body call per step
+    tracker = NoisyTracker(noise, scenario.name) if noise is not None and noise.active else None
     ids_all = list(range(len(models)))
     for k in range(steps):
         t = k * dt
@@ -153,7 +155,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
             opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
         hum.append(row)
         # the controller sees poses and velocities estimated from them, as on the robot
-        seen = [perception.see(key, tracker.seen(key, h, t), t) for key, h in zip(ids, visible)]
+        if tracker is not None:
+            visible = [tracker.seen(key, h, t) for key, h in zip(ids, visible)]
+        seen = [perception.see(key, h, t) for key, h in zip(ids, visible)]
         command, internals = ctrl.step(perception.see('robot', robot, t), seen, scenario.goal,
                                        dt, ids=ids, opinions=opinions)
         cmd.append((command.v, command.omega, command.steering))

@@ -58,7 +58,7 @@ class TrackingNoise:
         return self.sway > 0.0 or self.sigma > 0.0
 
     def describe(self):
-        """One line for tables, e.g. 'gait sway 0.02 m at 0.9 Hz, white noise 0.002 m'."""
+        """One line for tables: 'gait sway 0.02 m at 0.9 Hz, white noise 0.002 m (seed 0)'."""
         return (f'gait sway {self.sway:g} m at {self.frequency:g} Hz, white noise '
                 f'{self.sigma:g} m (seed {self.seed})')
 
