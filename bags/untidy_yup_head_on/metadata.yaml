@@ -6,15 +6,15 @@ rosbag2_bagfile_information:
     scenario: head_on_drift_right
     source: friwalk_socnav untidy sample
   duration:
-    nanoseconds: 11120100000
+    nanoseconds: 11660000000
   files:
   - duration:
-      nanoseconds: 11120100000
-    message_count: 1274
+      nanoseconds: 11660000000
+    message_count: 1334
     path: untidy_yup_head_on.mcap
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
-  message_count: 1274
+  message_count: 1334
   relative_file_paths:
   - untidy_yup_head_on.mcap
   ros_distro: rosbags
@@ -22,7 +22,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1767225600000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 637
+  - message_count: 667
     topic_metadata:
       name: vrpn_mocap/friwalk/pose
       offered_qos_profiles:
@@ -45,7 +45,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 637
+  - message_count: 667
     topic_metadata:
       name: vrpn_mocap/human_1/pose
       offered_qos_profiles:
