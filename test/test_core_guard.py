@@ -140,7 +140,9 @@ def several_case():
 
 def test_the_guard_avoids_the_collision_the_vortices_alone_run_into():
     scenario = several_case()
-    unguarded = simulate(scenario, Params().with_values({'guard_radius': 0.0}),
+    # the vortices alone: no guard, and no speed plan (which keeps clear of this one too)
+    unguarded = simulate(scenario, Params().with_values({'guard_radius': 0.0,
+                                                         'plan_clearance': 0.0}),
                          limits=FRIWALK_LIMITS)
     guarded_run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
     assert unguarded.metrics['collision']

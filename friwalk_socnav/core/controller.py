@@ -26,6 +26,7 @@ from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, t
                    vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
+from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
 
@@ -452,7 +453,8 @@ class ProposedController(ControllerBase):
         sense = rotation_sense(z)
         speed_cap = math.inf
         if c.conflict_clearance > 0.0 and inside:
-            inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended)
+            inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
+                                                  (keys, axes, shapes, k_rep, sense))
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
         for i in inside:
@@ -536,25 +538,55 @@ class ProposedController(ControllerBase):
             return side_sense(x2)
         return sense
 
-    def _in_conflict(self, robot, humans, goal, inside, attended):
+    def _in_conflict(self, robot, humans, goal, inside, attended, fields):
         """
-        Humans whose vortex acts, and the speed cap [m/s] (core/yielding.py).
+        Humans whose vortex acts, and the speed cap [m/s] (core/yielding.py, core/speed_plan.py).
 
         Of the humans whose oval holds the robot, only those in conflict with the plan straight
         at the goal at the yield speed keep a vortex; with vortex_for 'attended' only one of
         them: the attended human, else the one whose closest approach comes first. When the
         test takes a vortex away, the walker drives at most at the yield speed: it lets the
-        human through instead of swerving.
+        human through instead of swerving. With plan_clearance > 0 and at least
+        plan_min_humans humans tracked, the speed and whether the vortex acts come from the
+        rollout plan instead (core/speed_plan.py).
+        fields: (keys, axes, shapes, k_rep, sense) of this step, for the plan's vortex.
         """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        if c.plan_clearance > 0.0 and len(humans) >= c.plan_min_humans:
+            return self._planned(robot, humans, goal, inside, attended, rows, fields)
         speed, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_min, rows,
                                           c.conflict_clearance, c.conflict_horizon,
                                           c.yield_heading_spread)
-        acting = [i for i in inside if conflict[i]]
-        if c.vortex_for == 'attended' and len(acting) > 1:
-            acting = [attended if attended in acting else min(acting, key=lambda i: when[i])]
+        acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
         return acting, (speed if len(acting) < len(inside) else math.inf)
+
+    def _one_vortex(self, acting, attended, when):
+        """With vortex_for 'attended': the attended human if acting, else the earliest [-]."""
+        if self.params.controller.vortex_for == 'attended' and len(acting) > 1:
+            return [attended if attended in acting else min(acting, key=lambda i: when[i])]
+        return acting
+
+    def _planned(self, robot, humans, goal, inside, attended, rows, fields):
+        """
+        Return (acting, speed cap [m/s]) from the rollout plan of core/speed_plan.py.
+
+        The vortex planned with is that of the humans in conflict with the straight line at
+        v_max (one of them with vortex_for 'attended'), with its held sense, else the
+        opinion's; a cap of v_max is no cap.
+        """
+        c = self.params.controller
+        keys, axes, shapes, k_rep, sense = fields
+        _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
+                                      c.conflict_clearance, c.conflict_horizon)
+        acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
+        vortices = []
+        for i in acting:
+            enc = self.encounters.get(keys[i])
+            gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
+            vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, vortex_field_along)
+        return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _guard(self, robot, command, humans, growth, previous_steering):
         """

@@ -254,6 +254,17 @@ class ControllerParams(_Validated):
     yield_heading_spread: float = _p(0.3, 'the yield speed must also keep the clearance with '
                                      "each human's heading turned by +- this (a wandering "
                                      'walker may not keep its course)', 'rad', 0.0, math.pi / 2)
+    plan_clearance: float = _p(0.9, 'with several humans, the speed cap and whether the '
+                               "conflicting human's vortex acts come from rollouts of the "
+                               'field (core/speed_plan.py): the fastest cap whose predicted '
+                               'path keeps every human this far over plan_horizon, else the '
+                               'straight-line yield test (0 disables: the yield test alone)',
+                               'm', 0.0)
+    plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
+                             low_open=True)
+    plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans '
+                              'are tracked (one human: the straight-line test, measured '
+                              'shorter on the single-human protocol)', '-', 1)
     vortex_for: str = _p('attended', 'with conflict_clearance > 0, whose vortex acts: '
                          "'attended' (one: the attended human if in conflict, else the "
                          'earliest conflict; measured: 11.3 against 18.0 % path with several '
@@ -352,7 +363,8 @@ PRESETS = {
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
-        'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'unattended_sense': 'opinion',
+        'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
+        'unattended_sense': 'opinion',
     },
 }
 

@@ -1,0 +1,115 @@
+"""
+Speed plan by rollout: yielding to several humans along the path the field will drive.
+
+The conflict test (core/yielding.py) asks for one speed that keeps every human clear of the
+straight line to the goal. With several humans that often fails because of one human no speed
+clears (a head-on walker is passed, not waited for), and the walker then drives at full speed
+into the vortex, across the others' paths. The plan instead predicts the closed loop itself:
+from the walker's pose, the desired heading of the cone attraction plus the vortex of the
+conflicting human (held axis and sense, its frame moving with the human), turn rate
+sat(k_theta err) within omega_max and v tan(delta_max) / L, speed min(cap, v_max
+max(cos err, 0)^p) but at least v_min, reached at ACCEL [m/s^2], integrated at STEP [s] for the
+horizon T [s], each human walking at constant velocity. For each speed cap from v_max down to
+v_min (CAPS of them), the walker's path without the vortex and with it:
+
+    d(cap, vortex) = min_k min_h |p_r(t_k) - (p_h + v_h t_k)|                       [m]
+
+The plan is the fastest cap whose path (without the vortex first) keeps d >= the plan
+clearance; when none does, the one with the largest d (the fastest of equals, to the cm).
+Plain floats: a rollout of 20 steps
+against a few humans takes a few hundred microseconds.
+"""
+import math
+
+CAPS = 5            # speed caps tried, from v_max down to v_min
+STEP = 0.2          # rollout time step [s]
+ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
+
+
+def rollout(robot, goal, humans, vortices, cap, c, horizon, field):
+    """
+    Least distance [m] to any human along the predicted path at speed cap [m/s].
+
+    robot: BodyState; goal (x, y) [m]; humans: rows (x, y, vx, vy) [m, m/s] at constant
+    velocity; vortices: (row index, ex, ey, gamma, k_rep, shape) of each acting vortex, its
+    frame moving with that human; c: ControllerParams; horizon [s]; field: the vortex field
+    function of core/oval.py (vortex_field_along). Stops early at the goal.
+    """
+    x, y, yaw = robot.x, robot.y, robot.yaw
+    v = math.hypot(robot.vx, robot.vy)
+    turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
+                      else math.inf)
+    limit = c.vortex_bound * c.k_att
+    least = math.inf
+    for k in range(1, int(round(horizon / STEP)) + 1):
+        t = (k - 1) * STEP
+        gx, gy = goal[0] - x, goal[1] - y
+        d = math.hypot(gx, gy)
+        if d < c.goal_tolerance:
+            break
+        fx, fy = 0.0, 0.0
+        for i, ex, ey, gamma, k_rep, shape in vortices:
+            hx, hy, hvx, hvy = humans[i]
+            f1, f2, _ = field(x, y, hx + hvx * t, hy + hvy * t, ex, ey, gamma, k_rep, shape)
+            fx += f1
+            fy += f2
+        norm = math.hypot(fx, fy)
+        if 0.0 < limit < norm:
+            fx, fy = fx * limit / norm, fy * limit / norm
+        err = math.atan2(c.k_att * gy / d + fy, c.k_att * gx / d + fx) - yaw
+        err = math.atan2(math.sin(err), math.cos(err))
+        target = max(min(c.v_max * max(math.cos(err), 0.0) ** c.heading_slowdown, cap),
+                     c.v_min)
+        v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
+        omega = max(-c.omega_max, min(c.omega_max, c.k_theta * err))
+        omega = max(-v * turn_per_speed, min(v * turn_per_speed, omega))
+        yaw += omega * STEP
+        x += v * STEP * math.cos(yaw)
+        y += v * STEP * math.sin(yaw)
+        t += STEP
+        for hx, hy, hvx, hvy in humans:
+            dd = math.hypot(x - hx - hvx * t, y - hy - hvy * t)
+            if dd < least:
+                least = dd
+    return least
+
+
+def in_reach(robot, humans, horizon, v_max, clearance):
+    """
+    Return the rows (x, y, vx, vy) [indices] that may come within clearance [m] in horizon [s].
+
+    |p_h - p_r| - horizon (v_max + |v_h|) <= clearance: the others cannot matter to the plan.
+    """
+    return [k for k, h in enumerate(humans)
+            if math.hypot(h[0] - robot.x, h[1] - robot.y)
+            - horizon * (v_max + math.hypot(h[2], h[3])) <= clearance]
+
+
+def planned_speed(robot, goal, humans, vortices, c, field):
+    """
+    Return (vortex acts, speed cap [m/s]) of the plan.
+
+    Caps from c.v_max down to c.v_min; at each cap the path without the vortices first, then
+    with them (when there are any); the first whose rollout keeps c.plan_clearance from every
+    human within reach over c.plan_horizon is the plan, else the one that keeps the most
+    (see the module docstring).
+    """
+    near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
+    rows = [humans[k] for k in near]
+    index = {k: j for j, k in enumerate(near)}
+    acting = [(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index]
+    options = (False, True) if vortices else (False,)
+    safest = None
+    for n in range(CAPS):
+        cap = c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1)
+        for use in options:
+            if use and not acting and vortices:
+                # the vortex's human is out of reach: the path with it is the one without
+                continue
+            least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
+                            field)
+            if least >= c.plan_clearance:
+                return use, cap
+            if safest is None or round(least, 2) > safest[0]:
+                safest = (round(least, 2), use, cap)
+    return safest[1:]

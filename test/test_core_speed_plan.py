@@ -1,0 +1,105 @@
+"""The speed plan: with several humans, the walker yields along the path the field drives."""
+import math
+
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.oval import OvalShape, vortex_field_along
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
+from friwalk_socnav.core.simulation import simulate
+from friwalk_socnav.core.speed_plan import CAPS, in_reach, planned_speed, rollout
+from friwalk_socnav.core.types import BodyState
+from hypothesis import given, settings, strategies as st
+import pytest
+
+C = Params().controller
+SHAPE = OvalShape.from_params(Params().oval)
+ROBOT = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+GOAL = (6.0, 0.0)
+
+
+def caps():
+    """Return the caps the plan tries [m/s], fastest first."""
+    return [C.v_max - (C.v_max - C.v_min) * n / (CAPS - 1) for n in range(CAPS)]
+
+
+def test_rollout_with_no_human_keeps_infinite_clearance():
+    assert rollout(ROBOT, GOAL, [], [], C.v_max, C, 4.0, vortex_field_along) == math.inf
+
+
+def test_rollout_measures_a_standing_human_on_the_line_and_the_vortex_widens_the_pass():
+    # a standing human 3 m ahead, 0.2 m off the line: driving straight passes it at 0.2 m
+    human = [(3.0, 0.2, 0.0, 0.0)]
+    straight = rollout(ROBOT, GOAL, human, [], C.v_max, C, 8.0, vortex_field_along)
+    assert straight == pytest.approx(0.2, abs=0.06)
+    # its vortex, axis back along the path, gamma = +1 (pass on the robot's right, -y side)
+    vortex = [(0, 1.0, 0.0, 1, C.k_0 + C.k_u * 0.5, SHAPE)]
+    around = rollout(ROBOT, GOAL, human, vortex, C.v_max, C, 8.0, vortex_field_along)
+    assert around > straight + 0.4
+
+
+def test_a_crossing_human_is_let_through_by_a_slower_cap():
+    # two humans cross the line 2 m ahead, reaching it as the walker at 0.5 m/s would
+    humans = [(2.0, -2.0, 0.0, 1.0), (2.3, -2.6, 0.0, 1.0)]
+    use, cap = planned_speed(ROBOT, GOAL, humans, [], C, vortex_field_along)
+    assert not use and cap < C.v_max
+    assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_horizon,
+                   vortex_field_along) >= C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon,
+                   vortex_field_along) < C.plan_clearance
+
+
+def test_humans_out_of_reach_leave_the_walker_at_full_speed():
+    far = [(20.0, 5.0, -0.5, 0.0), (-15.0, -8.0, 0.3, 0.3)]
+    assert in_reach(ROBOT, far, C.plan_horizon, C.v_max, C.plan_clearance) == []
+    assert planned_speed(ROBOT, GOAL, far, [], C, vortex_field_along) == (False, C.v_max)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.tuples(st.floats(1.0, 2.5), st.floats(-1.5, 1.5), st.floats(-1.0, 0.0),
+                 st.floats(-0.3, 0.3)),
+       st.lists(st.tuples(st.floats(0.5, 5.0), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),
+                          st.floats(-1.0, 1.0)), min_size=1, max_size=3),
+       st.sampled_from([-1, 1]))
+def test_the_plan_is_the_fastest_cap_that_keeps_clear_else_the_clearest(first, others, gamma):
+    # the first human, coming toward the walker within reach, is the one whose vortex may act
+    humans = [first] + others
+    assert 0 in in_reach(ROBOT, humans, C.plan_horizon, C.v_max, C.plan_clearance)
+    vortex = [(0, -1.0, 0.0, gamma, C.k_0 + C.k_u * 0.5, SHAPE)]
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C, vortex_field_along)
+
+    def least(c, with_vortex):
+        return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], c, C,
+                       C.plan_horizon, vortex_field_along)
+    order = [(c, v) for c in caps() for v in (False, True)]       # the order tried
+    before = order[:order.index((cap, use))]
+    chosen = least(cap, use)
+    if chosen >= C.plan_clearance:
+        assert all(least(c, v) < C.plan_clearance for c, v in before)
+    else:
+        assert round(chosen, 2) == max(round(least(c, v), 2) for c, v in order)
+
+
+def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
+    # drawn several-humans scenarios where the straight-line test gives up (a head-on human
+    # no speed clears) and the walker swerved into the others: with the plan it yields
+    scenarios = protocol_scenarios('several', 57, 0, 'unaware')
+    for k in (13, 56):
+        planned = simulate(scenarios[k], Params(), limits=FRIWALK_LIMITS).metrics
+        straight = simulate(scenarios[k], Params().with_values({'plan_clearance': 0.0}),
+                            limits=FRIWALK_LIMITS).metrics
+        assert planned['success'] and straight['success']
+        assert planned['path_increase_pct'] < 10.0 < 25.0 < straight['path_increase_pct']
+        assert planned['min_distance'] >= 0.65
+        assert planned['backing_longest'] <= 0.2
+
+
+def test_one_human_is_left_to_the_straight_line_test():
+    scenario = paper_scenarios()['head_on_straight']
+    default = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    without = simulate(scenario, Params().with_values({'plan_clearance': 0.0}),
+                       limits=FRIWALK_LIMITS)
+    assert (default.robot == without.robot).all()
+
+
+def test_the_paper_preset_has_no_plan():
+    assert Params().with_values({'preset': 'paper'}).controller.plan_clearance == 0.0
