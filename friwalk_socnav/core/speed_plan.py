@@ -26,14 +26,15 @@ STEP = 0.2          # rollout time step [s]
 ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
 
 
-def rollout(robot, goal, humans, vortices, cap, c, horizon, field):
+def rollout(robot, goal, humans, vortices, cap, c, horizon, field, stop_at=-math.inf):
     """
     Least distance [m] to any human along the predicted path at speed cap [m/s].
 
     robot: BodyState; goal (x, y) [m]; humans: rows (x, y, vx, vy) [m, m/s] at constant
     velocity; vortices: (row index, ex, ey, gamma, k_rep, shape) of each acting vortex, its
     frame moving with that human; c: ControllerParams; horizon [s]; field: the vortex field
-    function of core/oval.py (vortex_field_along). Stops early at the goal.
+    function of core/oval.py (vortex_field_along). Stops early at the goal, and as soon as the
+    least distance is below stop_at [m] (then it only tells that it is).
     """
     x, y, yaw = robot.x, robot.y, robot.yaw
     v = math.hypot(robot.vx, robot.vy)
@@ -71,6 +72,8 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, field):
             dd = math.hypot(x - hx - hvx * t, y - hy - hvy * t)
             if dd < least:
                 least = dd
+        if least < stop_at:
+            break
     return least
 
 
@@ -106,8 +109,10 @@ def planned_speed(robot, goal, humans, vortices, c, field):
             if use and not acting and vortices:
                 # the vortex's human is out of reach: the path with it is the one without
                 continue
+            # a path already closer than the clearest so far cannot be chosen: stop it there
+            bound = -math.inf if safest is None else safest[0] + 0.005
             least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
-                            field)
+                            field, bound)
             if least >= c.plan_clearance:
                 return use, cap
             if safest is None or round(least, 2) > safest[0]:
