@@ -258,7 +258,8 @@ class ControllerParams(_Validated):
                                "conflicting human's vortex acts come from rollouts of the "
                                'field (core/speed_plan.py): the fastest cap whose predicted '
                                'path keeps every human this far over plan_horizon, else the '
-                               'straight-line yield test (0 disables: the yield test alone)',
+                               'one that keeps the most (0 disables: the straight-line yield '
+                               'test alone)',
                                'm', 0.0)
     plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
                              low_open=True)
