@@ -2,7 +2,7 @@
 import math
 
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-from friwalk_socnav.core.oval import OvalShape, vortex_field_along
+from friwalk_socnav.core.oval import OvalShape
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
 from friwalk_socnav.core.simulation import simulate
@@ -23,35 +23,33 @@ def caps():
 
 
 def test_rollout_with_no_human_keeps_infinite_clearance():
-    assert rollout(ROBOT, GOAL, [], [], C.v_max, C, 4.0, vortex_field_along) == math.inf
+    assert rollout(ROBOT, GOAL, [], [], C.v_max, C, 4.0) == math.inf
 
 
 def test_rollout_measures_a_standing_human_on_the_line_and_the_vortex_widens_the_pass():
     # a standing human 3 m ahead, 0.2 m off the line: driving straight passes it at 0.2 m
     human = [(3.0, 0.2, 0.0, 0.0)]
-    straight = rollout(ROBOT, GOAL, human, [], C.v_max, C, 8.0, vortex_field_along)
+    straight = rollout(ROBOT, GOAL, human, [], C.v_max, C, 8.0)
     assert straight == pytest.approx(0.2, abs=0.06)
     # its vortex, axis back along the path, gamma = +1 (pass on the robot's right, -y side)
     vortex = [(0, 1.0, 0.0, 1, C.k_0 + C.k_u * 0.5, SHAPE)]
-    around = rollout(ROBOT, GOAL, human, vortex, C.v_max, C, 8.0, vortex_field_along)
+    around = rollout(ROBOT, GOAL, human, vortex, C.v_max, C, 8.0)
     assert around > straight + 0.4
 
 
 def test_a_crossing_human_is_let_through_by_a_slower_cap():
     # two humans cross the line 2 m ahead, reaching it as the walker at 0.5 m/s would
     humans = [(2.0, -2.0, 0.0, 1.0), (2.3, -2.6, 0.0, 1.0)]
-    use, cap = planned_speed(ROBOT, GOAL, humans, [], C, vortex_field_along)
+    use, cap = planned_speed(ROBOT, GOAL, humans, [], C)
     assert not use and cap < C.v_max
-    assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_horizon,
-                   vortex_field_along) >= C.plan_clearance
-    assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon,
-                   vortex_field_along) < C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_horizon) >= C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon) < C.plan_clearance
 
 
 def test_humans_out_of_reach_leave_the_walker_at_full_speed():
     far = [(20.0, 5.0, -0.5, 0.0), (-15.0, -8.0, 0.3, 0.3)]
     assert in_reach(ROBOT, far, C.plan_horizon, C.v_max, C.plan_clearance) == []
-    assert planned_speed(ROBOT, GOAL, far, [], C, vortex_field_along) == (False, C.v_max)
+    assert planned_speed(ROBOT, GOAL, far, [], C) == (False, C.v_max)
 
 
 @settings(max_examples=60, deadline=None)
@@ -65,11 +63,11 @@ def test_the_plan_is_the_fastest_cap_that_keeps_clear_else_the_clearest(first, o
     humans = [first] + others
     assert 0 in in_reach(ROBOT, humans, C.plan_horizon, C.v_max, C.plan_clearance)
     vortex = [(0, -1.0, 0.0, gamma, C.k_0 + C.k_u * 0.5, SHAPE)]
-    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C, vortex_field_along)
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C)
 
     def least(c, with_vortex):
         return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], c, C,
-                       C.plan_horizon, vortex_field_along)
+                       C.plan_horizon)
     order = [(c, v) for c in caps() for v in (False, True)]       # the order tried
     before = order[:order.index((cap, use))]
     chosen = least(cap, use)

@@ -23,8 +23,8 @@ import numpy as np
 from .guard import guarded
 from .kinematics import steering_angle
 from .opinion import closing_speed, OpinionState, wrap
-from .oval import (encounter_axis, line_of_sight, OvalShape, rho, robot_level, to_frame,
-                   vortex_field_along)
+from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot_level,
+                   to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
 from .speed_plan import planned_speed
@@ -209,16 +209,6 @@ def urgency(robot, human, closing=None):
     if closing > 1e-6:
         return (False, chi / closing)
     return (True, chi)
-
-
-def bounded(fx, fy, limit):
-    """Scale (fx, fy) down to norm `limit` when it is longer (limit <= 0: unchanged)."""
-    if limit <= 0.0:
-        return fx, fy
-    norm = math.hypot(fx, fy)
-    if norm <= limit:
-        return fx, fy
-    return fx * limit / norm, fy * limit / norm
 
 
 def lane_limited(fx, fy, robot, human, share):
@@ -586,7 +576,7 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])
             gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
-        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, vortex_field_along)
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _guard(self, robot, command, humans, growth, previous_steering):

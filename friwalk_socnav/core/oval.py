@@ -183,6 +183,16 @@ def vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape):
     return ex * f1 - ey * f2, ey * f1 + ex * f2, level
 
 
+def bounded(fx, fy, limit):
+    """Scale (fx, fy) down to norm `limit` when it is longer (limit <= 0: unchanged)."""
+    if limit <= 0.0:
+        return fx, fy
+    norm = math.hypot(fx, fy)
+    if norm <= limit:
+        return fx, fy
+    return fx * limit / norm, fy * limit / norm
+
+
 def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
     """Vortex field (Fx, Fy) and rho at p with the paper's per-step human->robot axis."""
     ex, ey = line_of_sight(robot_x, robot_y, human_x, human_y)

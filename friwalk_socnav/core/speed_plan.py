@@ -21,20 +21,23 @@ against a few humans takes a few hundred microseconds.
 """
 import math
 
+from .guard import reach_slack
+from .opinion import wrap
+from .oval import bounded, vortex_field_along
+
 CAPS = 5            # speed caps tried, from v_max down to v_min
 STEP = 0.2          # rollout time step [s]
 ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
 
 
-def rollout(robot, goal, humans, vortices, cap, c, horizon, field, stop_at=-math.inf):
+def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
     """
     Least distance [m] to any human along the predicted path at speed cap [m/s].
 
     robot: BodyState; goal (x, y) [m]; humans: rows (x, y, vx, vy) [m, m/s] at constant
     velocity; vortices: (row index, ex, ey, gamma, k_rep, shape) of each acting vortex, its
-    frame moving with that human; c: ControllerParams; horizon [s]; field: the vortex field
-    function of core/oval.py (vortex_field_along). Stops early at the goal, and as soon as the
-    least distance is below stop_at [m] (then it only tells that it is).
+    frame moving with that human; c: ControllerParams; horizon [s]. Stops early at the goal,
+    and as soon as the least distance is below stop_at [m] (then it only tells that it is).
     """
     x, y, yaw = robot.x, robot.y, robot.yaw
     v = math.hypot(robot.vx, robot.vy)
@@ -51,14 +54,12 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, field, stop_at=-math
         fx, fy = 0.0, 0.0
         for i, ex, ey, gamma, k_rep, shape in vortices:
             hx, hy, hvx, hvy = humans[i]
-            f1, f2, _ = field(x, y, hx + hvx * t, hy + hvy * t, ex, ey, gamma, k_rep, shape)
+            f1, f2, _ = vortex_field_along(x, y, hx + hvx * t, hy + hvy * t, ex, ey, gamma,
+                                           k_rep, shape)
             fx += f1
             fy += f2
-        norm = math.hypot(fx, fy)
-        if 0.0 < limit < norm:
-            fx, fy = fx * limit / norm, fy * limit / norm
-        err = math.atan2(c.k_att * gy / d + fy, c.k_att * gx / d + fx) - yaw
-        err = math.atan2(math.sin(err), math.cos(err))
+        fx, fy = bounded(fx, fy, limit)
+        err = wrap(math.atan2(c.k_att * gy / d + fy, c.k_att * gx / d + fx) - yaw)
         target = max(min(c.v_max * max(math.cos(err), 0.0) ** c.heading_slowdown, cap),
                      c.v_min)
         v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
@@ -81,14 +82,13 @@ def in_reach(robot, humans, horizon, v_max, clearance):
     """
     Return the rows (x, y, vx, vy) [indices] that may come within clearance [m] in horizon [s].
 
-    |p_h - p_r| - horizon (v_max + |v_h|) <= clearance: the others cannot matter to the plan.
+    core/guard.py's reach_slack <= clearance: the others cannot matter to the plan.
     """
-    return [k for k, h in enumerate(humans)
-            if math.hypot(h[0] - robot.x, h[1] - robot.y)
-            - horizon * (v_max + math.hypot(h[2], h[3])) <= clearance]
+    return [k for k, s in enumerate(reach_slack(robot, humans, horizon, v_max))
+            if s <= clearance]
 
 
-def planned_speed(robot, goal, humans, vortices, c, field):
+def planned_speed(robot, goal, humans, vortices, c):
     """
     Return (vortex acts, speed cap [m/s]) of the plan.
 
@@ -112,7 +112,7 @@ def planned_speed(robot, goal, humans, vortices, c, field):
             # a path already closer than the clearest so far cannot be chosen: stop it there
             bound = -math.inf if safest is None else safest[0] + 0.005
             least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
-                            field, bound)
+                            bound)
             if least >= c.plan_clearance:
                 return use, cap
             if safest is None or round(least, 2) > safest[0]:
