@@ -221,6 +221,23 @@ def test_entering_beside_the_axis_keeps_that_side():
     assert keeps.robot[passing, 1] > keeps.humans[passing, 0, 1] + 0.8     # on its left
 
 
+def test_entering_beside_a_crossing_humans_axis_passes_behind_it():
+    # erratic, seed 0, run 91: a human crossing from the robot's left at 72 deg enters with the
+    # robot 0.2 m+ to the right of the held axis, toward where the human walks. Keeping that
+    # side raced the human sideways, and the guard then fled it in a loop (63 % path, 7.5 s
+    # backing away); a crossing human is passed behind instead, on the side it comes from
+    scenario = protocol_scenarios('single', 200, 0, 'erratic')[91]
+    run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    assert run.metrics['success']
+    assert run.metrics['path_increase_pct'] < 5.0
+    assert run.metrics['min_distance'] >= 0.8
+    assert longest_backing(run) <= 0.2
+    passing = np.argmin(np.hypot(*(run.robot[:, :2] - run.humans[:, 0, :2]).T))
+    walking = run.humans[passing + 1, 0, 1] - run.humans[passing - 1, 0, 1]
+    assert walking < 0.0                                                # toward the right
+    assert run.robot[passing, 1] > run.humans[passing, 0, 1]          # the walker left, behind
+
+
 def test_lane_limited_cuts_only_the_push_ahead_along_a_moving_humans_lane():
     human = BodyState(0.0, 0.0, 0.0, 1.0, 0.0)            # walks along +x at 1 m/s
     ahead = BodyState(2.0, 0.5, math.pi)

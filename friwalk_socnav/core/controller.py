@@ -515,9 +515,11 @@ class ProposedController(ControllerBase):
         Sense to hold for a vortex acting with no sense yet, or None while z is undecided.
 
         The opinion is about the attended human: its sense, unless the robot enters well to
-        one side of the held axis (entry_side_offset), where it keeps that side (against it,
-        the bounded vortex only widens the pass). For any other human the opinion says
-        nothing: with unattended_sense 'behind', behind_sense.
+        one side of the held axis (entry_side_offset), where the opinion's sign is no longer
+        what the pass turns on: the robot then passes a human crossing the goal line behind
+        it, and keeps the side it is on for one walking along the line (behind_sense; against
+        that side, the bounded vortex only widens the pass). For any other human the opinion
+        says nothing: with unattended_sense 'behind', behind_sense.
         """
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
@@ -526,7 +528,7 @@ class ProposedController(ControllerBase):
         if abs(z) < c.z_commit:
             return None
         if is_attended and 0.0 < c.entry_side_offset < abs(x2):
-            return side_sense(x2)
+            return behind_sense(robot, human, goal, x2)
         return sense
 
     def _in_conflict(self, robot, humans, goal, inside, attended, fields):

@@ -273,9 +273,10 @@ class ControllerParams(_Validated):
                          choices=('attended', 'every'))
     entry_side_offset: float = _p(0.2, 'when the robot enters the held oval of the attended '
                                   'human more than this far to one side of its axis, the held '
-                                  'rotation sense is the one that passes on that side; closer '
-                                  "to the axis, the opinion's sign decides (0: always the "
-                                  'opinion)', 'm', 0.0)
+                                  'rotation sense passes a human crossing the goal line '
+                                  '(lateral speed > 0.2 m/s) behind it and one walking along '
+                                  'it on the side the robot is on; closer to the axis, the '
+                                  "opinion's sign decides (0: always the opinion)", 'm', 0.0)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
     unattended_sense: str = _p('behind', 'rotation sense held for the vortex of a human other '
