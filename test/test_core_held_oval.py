@@ -222,10 +222,11 @@ def test_entering_beside_the_axis_keeps_that_side():
 
 
 def test_entering_beside_a_crossing_humans_axis_passes_behind_it():
-    # erratic, seed 0, run 91: a human crossing from the robot's left at 72 deg enters with the
-    # robot 0.2 m+ to the right of the held axis, toward where the human walks. Keeping that
-    # side raced the human sideways, and the guard then fled it in a loop (63 % path, 7.5 s
-    # backing away); a crossing human is passed behind instead, on the side it comes from
+    # erratic, seed 0, run 91: a human crosses from the robot's left at 72 deg, and the robot
+    # enters its oval more than 0.2 m to the right of the held axis, toward where the human
+    # walks. Keeping that side raced the human sideways, and the guard then fled it in a loop
+    # (63 % path, 7.5 s backing away); a crossing human is passed behind instead, on the side
+    # it comes from (its left)
     scenario = protocol_scenarios('single', 200, 0, 'erratic')[91]
     run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
     assert run.metrics['success']
