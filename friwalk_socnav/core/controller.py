@@ -590,10 +590,8 @@ class ProposedController(ControllerBase):
         """
         c = self.params.controller
         rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
-        turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
-                          else math.inf)
         v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.guard_radius,
-                                      c.guard_horizon, c.v_max, c.omega_max, turn_per_speed,
+                                      c.guard_horizon, c.v_max, c.omega_max, c.turn_per_speed,
                                       growth=growth, growth_cap=c.guard_growth_cap,
                                       growth_max_humans=c.guard_growth_max_humans)
         if not active:

@@ -308,6 +308,13 @@ class ControllerParams(_Validated):
     steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,
                              math.pi / 2, low_open=True, high_open=True)
 
+    @property
+    def turn_per_speed(self):
+        """tan(steering_max) / L [rad/m]: the turn-rate limit per unit speed (inf: unicycle)."""
+        if not self.steering_turn_limit:
+            return math.inf
+        return math.tan(self.steering_max) / self.wheelbase
+
     def _check(self):
         if self.v_min > self.v_max:
             raise ParameterError('v_min', self.v_min, f'must be <= v_max ({self.v_max})')

@@ -41,8 +41,7 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
     """
     x, y, yaw = robot.x, robot.y, robot.yaw
     v = math.hypot(robot.vx, robot.vy)
-    turn_per_speed = (math.tan(c.steering_max) / c.wheelbase if c.steering_turn_limit
-                      else math.inf)
+    turn_per_speed = c.turn_per_speed
     limit = c.vortex_bound * c.k_att
     least = math.inf
     for k in range(1, int(round(horizon / STEP)) + 1):
@@ -101,14 +100,12 @@ def planned_speed(robot, goal, humans, vortices, c):
     rows = [humans[k] for k in near]
     index = {k: j for j, k in enumerate(near)}
     acting = [(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index]
-    options = (False, True) if vortices else (False,)
+    # a vortex whose human is out of reach leaves the path as without it: not tried again
+    options = (False, True) if acting else (False,)
     safest = None
     for n in range(CAPS):
         cap = c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1)
         for use in options:
-            if use and not acting and vortices:
-                # the vortex's human is out of reach: the path with it is the one without
-                continue
             # a path already closer than the clearest so far cannot be chosen: stop it there
             bound = -math.inf if safest is None else safest[0] + 0.005
             least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
