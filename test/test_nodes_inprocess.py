@@ -411,7 +411,15 @@ def test_clock_going_back_forgets_poses():
                 ros.spin_for(0.005)
         run(10.0, 0.5)
         assert planner.loop.robot.state is not None and any(not is_zero(c.twist) for c in cmds)
-        run(1.0, 0.5)     # the simulation restarted: stamps from 1 s again
+        # the simulation restarted: stamps from 1 s again. The clock goes back first: a pose
+        # stamped 1 s that the executor delivers before the clock message is rightly refused
+        # as older than the last one (the clock still reads 10.5 s), and the two topics keep
+        # no order between them, so the test waits for the planner's clock to have gone back
+        restart = Clock()
+        sec_to_stamp(1.0, restart.clock)
+        clock.publish(restart)
+        assert ros.spin_until(lambda: planner.get_clock().now().nanoseconds < 5e9, 5.0)
+        run(1.0, 0.5)
     assert any('clock went back' in t for t in rec.texts())
     # the new stream is accepted (not refused as going backwards) and drives again
     assert planner.loop.robot.rejected == 0
