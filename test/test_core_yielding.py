@@ -3,7 +3,8 @@ import math
 
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.params import Params
-from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
+from friwalk_socnav.core.scenarios import (LAB_START, paper_scenarios, protocol_scenarios,
+                                           Scenario)
 from friwalk_socnav.core.simulation import simulate
 from friwalk_socnav.core.yielding import (closest_approach, conflicts, MOVING_SPEED, turned,
                                           yield_speed)
@@ -75,6 +76,68 @@ def test_a_standing_human_on_the_line_is_passed_not_crept_up_to():
     humans = np.array([[6.0, 0.2, 0.0, 0.0]])
     speed, conflict, _ = conflicts(0.0, 0.0, (10.0, 0.0), 0.5, 0.1, humans, 1.2, 4.0)
     assert speed == 0.5 and conflict[0]
+
+
+def test_a_human_too_close_to_creep_behind_is_waited_for_standing():
+    # the human crosses x = 1.3 m: standing, its line misses the walker by 1.3 m, but even at
+    # v_min the walker creeps to within 1.09 m of it before it is past
+    humans = np.array([[1.3, -2.0, 0.0, 1.0]])
+    c, _ = closest_approach(0.0, 0.0, 0.0, [0.1], humans, 4.0)
+    assert c[0, 0] < 1.2
+    assert yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0) == 0.5
+    assert yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, stop=True) == 0.0
+    speed, conflict, when = conflicts(0.0, 0.0, (6.0, 0.0), 0.5, 0.1, humans, 1.2, 4.0,
+                                      stop=True)
+    assert speed == 0.0 and not conflict[0]
+    assert when[0] == pytest.approx(2.0)             # abreast of the standing walker
+    # turned by 0.3 rad one hypothesis walks within 0.7 m of the walker: it does not stand
+    assert yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, 0.3, stop=True) == 0.5
+
+
+def test_standing_is_no_yield_to_a_head_on_or_standing_human():
+    # a head-on walker reaches a standing walker as surely as a moving one, whatever the
+    # horizon says; a standing human does not move out of the way of one who waits
+    for human in ([5.4, 0.1, -1.0, 0.0], [6.0, 0.2, 0.0, 0.0]):
+        humans = np.array([human])
+        speed, conflict, _ = conflicts(0.0, 0.0, (10.0, 0.0), 0.5, 0.1, humans, 1.2, 4.0,
+                                       stop=True)
+        assert speed == 0.5 and conflict[0]
+
+
+@settings(max_examples=200)
+@given(coordinate, coordinate, velocity, velocity, st.floats(0.0, 0.6))
+def test_the_walker_stands_only_where_standing_keeps_the_clearance(hx, hy, hvx, hvy, spread):
+    humans = np.array([[hx, hy, hvx, hvy]])
+    moving = yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, spread)
+    v = yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, spread, stop=True)
+    if moving < 0.5:
+        assert v == moving                          # a speed that keeps clear is driven
+    elif v != 0.5:
+        assert v == 0.0 and math.hypot(hvx, hvy) > MOVING_SPEED
+        for hypothesis in (humans, turned(humans, spread), turned(humans, -spread)):
+            c, _ = closest_approach(0.0, 0.0, 0.0, [0.0], hypothesis, math.inf)
+            assert c[0, 0] >= 1.2
+
+
+def test_the_walker_stands_for_a_crossing_human_it_cannot_creep_behind():
+    # the lab crossing with the human 1.25 s later: creeping at v_min would take the walker
+    # up to the human's line, so without standing it swerves; standing, it keeps its line
+    scenario = Scenario('late_crossing', LAB_START, (3.0, 0.0), [
+        {'model': 'crossing', 'point': (0.0, 0.0), 'heading': math.pi / 2, 'speed': 0.5,
+         'lead_time': 6.5}], 30.0)
+    stands = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    creeps = simulate(scenario, Params().with_values({'yield_stop': False}),
+                      limits=FRIWALK_LIMITS)
+    assert stands.metrics['success'] and creeps.metrics['success']
+    assert stands.metrics['path_increase_pct'] < 0.5
+    assert creeps.metrics['path_increase_pct'] > 3.0
+    assert stands.metrics['min_distance'] > creeps.metrics['min_distance'] >= 1.0
+    speed = np.hypot(*np.diff(stands.robot[:, :2], axis=0).T) / np.diff(stands.t)
+    stood = speed < 1e-6
+    assert stood.sum() * 0.02 >= 0.5 and not (np.diff(creeps.robot[:, 0]) < 1e-6).any()
+    # it stood before the human's line, while the human was still to its right
+    k = np.nonzero(stood)[0]
+    assert (stands.robot[k, 0] < -1.2).all() and (stands.humans[k, 0, 1] < 0.0).all()
 
 
 def test_nobody_near_the_plan_means_full_speed_and_no_conflict():

@@ -127,7 +127,8 @@ class ControllerBase:
 
         omega is saturated at omega_max; the speed is v_max, reduced by
         max(cos(heading error), 0)^p, by a human close ahead and within slowdown_radius of the
-        goal, never below v_min (with speed_law False: v_max, the goal ramp only); with
+        goal, never below v_min but for a speed_cap of 0, which stands (with speed_law False:
+        v_max, the goal ramp only); with
         steering_turn_limit, omega is then kept within v tan(steering_max) / L so that the
         front-steered walker can follow it; the steering angle follows from the bicycle model,
         delta = atan(L omega / v).
@@ -143,7 +144,8 @@ class ControllerBase:
                 v *= self._human_slowdown(robot, humans)
         if c.slowdown_radius > 0.0:
             v *= min(1.0, dist / c.slowdown_radius)
-        v = max(min(v, speed_cap), c.v_min)
+        # a cap of 0 is the yield standing (core/yielding.py): the only stop short of the goal
+        v = max(min(v, speed_cap), c.v_min) if speed_cap > 0.0 else 0.0
         if c.steering_turn_limit:
             limit = v * math.tan(c.steering_max) / c.wheelbase
             omega = max(-limit, min(limit, omega))
@@ -538,8 +540,9 @@ class ProposedController(ControllerBase):
         Of the humans whose oval holds the robot, only those in conflict with the plan straight
         at the goal at the yield speed keep a vortex; with vortex_for 'attended' only one of
         them: the attended human, else the one whose closest approach comes first. When the
-        test takes a vortex away, the walker drives at most at the yield speed: it lets the
-        human through instead of swerving. With plan_clearance > 0 and at least
+        test takes a vortex away, the walker drives at most at the yield speed (0 with
+        yield_stop: it stands): it lets the human through instead of swerving. With
+        plan_clearance > 0 and at least
         plan_min_humans humans tracked, the speed and whether the vortex acts come from the
         rollout plan instead (core/speed_plan.py).
         fields: (keys, axes, shapes, k_rep, sense) of this step, for the plan's vortex.
@@ -550,7 +553,7 @@ class ProposedController(ControllerBase):
             return self._planned(robot, humans, goal, inside, attended, rows, fields)
         speed, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_min, rows,
                                           c.conflict_clearance, c.conflict_horizon,
-                                          c.yield_heading_spread)
+                                          c.yield_heading_spread, c.yield_stop)
         acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
         return acting, (speed if len(acting) < len(inside) else math.inf)
 
@@ -566,12 +569,16 @@ class ProposedController(ControllerBase):
 
         The vortex planned with is that of the humans in conflict with the straight line at
         v_max (one of them with vortex_for 'attended'), with its held sense, else the
-        opinion's; a cap of v_max is no cap.
+        opinion's. With yield_stop, when the walker could stand and let every human pass at
+        conflict_clearance (their whole lines miss it; only moving humans in the way), none
+        is in conflict: the plan then chooses a speed, without a vortex; a cap of v_max is
+        no cap.
         """
         c = self.params.controller
         keys, axes, shapes, k_rep, sense = fields
         _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
-                                      c.conflict_clearance, c.conflict_horizon)
+                                      c.conflict_clearance, c.conflict_horizon,
+                                      stop=c.yield_stop)
         acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
         vortices = []
         for i in acting:

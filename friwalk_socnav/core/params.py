@@ -254,6 +254,11 @@ class ControllerParams(_Validated):
     yield_heading_spread: float = _p(0.3, 'the yield speed must also keep the clearance with '
                                      "each human's heading turned by +- this (a wandering "
                                      'walker may not keep its course)', 'rad', 0.0, math.pi / 2)
+    yield_stop: bool = _p(True, 'when no speed from v_min up keeps the yield clearance, the '
+                          'walker stands still while standing keeps every human (each heading '
+                          "hypothesis) that far over the human's whole walk, no horizon, and "
+                          'only moving humans are in the way (waiting does not move a standing '
+                          'one); False: it then drives at v_max, passing the human')
     plan_clearance: float = _p(0.9, 'with several humans, the speed cap and whether the '
                                "conflicting human's vortex acts come from rollouts of the "
                                'field (core/speed_plan.py): the fastest cap whose predicted '

@@ -12,11 +12,16 @@ horizon T [s] is
 
 The yield speed is the fastest s in [v_min, v_max] for which every human, with its heading
 also turned by +-spread [rad] (a wandering walker may not keep its course), has c(s) at least
-the conflict clearance d_c [m]; v_max when none reaches it (a human coming head-on is passed,
-not waited for). A human is in conflict when c at the yield speed, for its measured heading,
-is below d_c: only a human in conflict needs a vortex. A human slower than 0.2 m/s is
-predicted without a horizon: waiting does not move a standing human out of the way, so the
-walker is not slowed to a crawl toward one; it passes it.
+the conflict clearance d_c [m]. When none reaches it, the walker may stand (with `stop`):
+s = 0 if standing keeps every hypothesis at least d_c away over the human's whole walk
+(c(0) with no horizon: a standing walker is passed only if the human's line misses it) and
+every human in the way at v_min is moving; else v_max (a human coming head-on is passed, not
+waited for). Creeping at v_min instead takes the walker 0.4 m into a 4 s wait, toward the
+line a crossing human is about to walk. A human is in conflict when c at the yield speed,
+for its measured heading, is below d_c: only a human in conflict needs a vortex. A human
+slower than 0.2 m/s is predicted without a horizon: waiting does not move a standing human
+out of the way, so the walker is not slowed to a crawl toward one, nor stands before it; it
+passes it.
 """
 import functools
 import math
@@ -76,42 +81,49 @@ def _speeds(v_max, v_min):
     return speeds
 
 
-def _fastest(c, clearance):
-    """Return the first row of c (S, M) [m] whose every entry is >= clearance, or 0."""
-    ok = np.nonzero(c.min(axis=1) >= clearance)[0]
-    return int(ok[0]) if len(ok) else 0
-
-
-def _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread):
+def _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread, stop):
     """Return (yield speed [m/s], c (M,) [m], t* (M,) [s]) at it, the hypotheses' columns."""
     speeds = _speeds(v_max, v_min)
-    c, t = closest_approach(x, y, heading, speeds, _hypotheses(humans, spread), horizon)
-    k = _fastest(c, clearance)
-    return float(speeds[k]), c[k], t[k]
+    rows = _hypotheses(humans, spread)
+    c, t = closest_approach(x, y, heading, speeds, rows, horizon)
+    ok = np.nonzero(c.min(axis=1) >= clearance)[0]
+    if len(ok):
+        return float(speeds[ok[0]]), c[ok[0]], t[ok[0]]
+    if stop:
+        standing, when = closest_approach(x, y, heading, [0.0], rows, math.inf)
+        in_way = c[-1] < clearance
+        moving = np.hypot(rows[:, 2], rows[:, 3]) > MOVING_SPEED
+        if standing[0].min() >= clearance and moving[in_way].all():
+            return 0.0, standing[0], when[0]
+    return float(speeds[0]), c[0], t[0]
 
 
-def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0):
+def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0,
+                stop=False):
     """
     Return the fastest speed [m/s] along heading that keeps every human >= clearance away.
 
     clearance [m]; speeds from v_max down to v_min (YIELD_SPEEDS of them) are tried against
-    each human and, with spread > 0 [rad], against its velocity turned by +-spread; v_max when
-    none keeps the clearance (see the module docstring).
+    each human and, with spread > 0 [rad], against its velocity turned by +-spread; when none
+    keeps the clearance, 0 if stop and standing does (no horizon, moving humans only in the
+    way), else v_max (see the module docstring).
     """
     if len(humans) == 0:
         return v_max
-    return _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)[0]
+    return _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread, stop)[0]
 
 
-def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0):
+def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0, stop=False):
     """
     Return (speed [m/s], in_conflict (N,) bool, t* (N,) [s]) for the plan straight at goal.
 
-    speed is the yield speed toward goal (x, y) [m]; a human is in conflict when its closest
-    approach at that speed, at its measured velocity, is below clearance [m]; t* is when. One
-    prediction serves both: the first N columns are the humans at their measured velocities.
+    speed is the yield speed toward goal (x, y) [m] (0: stand, with stop); a human is in
+    conflict when its closest approach at that speed, at its measured velocity, is below
+    clearance [m]; t* is when. One prediction serves both: the first N columns are the
+    humans at their measured velocities.
     """
     heading = math.atan2(goal[1] - y, goal[0] - x)
-    speed, c, t = _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread)
+    speed, c, t = _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread,
+                         stop)
     n = len(humans)
     return speed, c[:n] < clearance, t[:n]
