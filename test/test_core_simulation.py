@@ -1,6 +1,8 @@
 """Closed-loop behaviour of the method on the paper's scenarios and the Table I protocol."""
+import json
 import math
 
+from friwalk_socnav.cli.evaluate import METHODS, run_batch
 from friwalk_socnav.core.kinematics import KinematicLimits, unicycle_step
 from friwalk_socnav.core.metrics import evaluate_run, path_increase_pct, summarize
 from friwalk_socnav.core.params import Params
@@ -20,8 +22,16 @@ def run(name, method='proposed', params=None):
 
 @pytest.fixture(scope='module')
 def table():
-    """All three methods on the first 200 scenarios of the protocol, seed 0."""
-    return simulate_batch(random_scenarios(200, seed=0), Params())
+    """All three methods on the first 200 scenarios of the protocol, seed 0 (two processes)."""
+    return run_batch(random_scenarios(200, seed=0), Params(), METHODS, jobs=2)
+
+
+def test_the_batch_on_two_processes_is_the_plain_loop():
+    # same metrics to the last bit, in the same order (json: a NaN equals a NaN)
+    scenarios = random_scenarios(4, seed=3)
+    pooled = run_batch(scenarios, Params(), METHODS, jobs=2)
+    plain = simulate_batch(scenarios, Params(), METHODS)
+    assert json.dumps(pooled, sort_keys=True) == json.dumps(plain, sort_keys=True)
 
 
 def test_exactly_symmetric_head_on_reaches_goal_without_deadlock():
