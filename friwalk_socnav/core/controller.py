@@ -4,12 +4,13 @@ The combined controller of the paper's Algorithm 1 (SPEC 3), and what all method
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
 only one in conflict with the plan straight at the goal keeps its vortex, and the walker yields
-by speed to the others; with several humans the speed and whether that vortex acts come from
-rollouts of the field instead, core/speed_plan.py; off in the paper preset) -> cone attraction
-+ the vortices -> desired heading -> turn rate, speed and the FriWalk's front steering angle ->
-clearance guard (core/guard.py: the plan that keeps the most clearance when the command would
-come within guard_radius of a human within guard_horizon, a wider berth to a human whose
-constant-velocity prediction has been wrong, core/prediction.py; off in the paper preset).
+by speed to the others, standing for one it cannot creep behind; with several humans the speed
+and whether that vortex acts come from rollouts of the field instead, core/speed_plan.py; off
+in the paper preset) -> cone attraction + the vortices -> desired heading -> turn rate, speed
+and the FriWalk's front steering angle -> clearance guard (core/guard.py: the plan that keeps
+the most clearance when the command would come within guard_radius of a human within
+guard_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
+core/prediction.py; off in the paper preset).
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
