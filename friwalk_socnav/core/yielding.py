@@ -32,6 +32,11 @@ YIELD_SPEEDS = 9        # speeds tried, from v_max down to v_min
 MOVING_SPEED = 0.2      # a human slower than this [m/s] has no walking direction to speak of
 
 
+def standing(humans):
+    """Which rows (N, 4) are standing humans, not faster than MOVING_SPEED: bool array (N,)."""
+    return np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED
+
+
 def closest_approach(x, y, heading, speeds, humans, horizon):
     """
     c(s) [m] and t* [s] for each speed (S,) and each human (N, 4): two arrays (S, N).
@@ -47,7 +52,7 @@ def closest_approach(x, y, heading, speeds, humans, horizon):
     wy = speeds[:, None] * math.sin(heading) - humans[None, :, 3]
     w2 = wx * wx + wy * wy
     # a standing human stays in the way however slowly the walker comes: no horizon for it
-    until = np.where(np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED, np.inf, horizon)
+    until = np.where(standing(humans), np.inf, horizon)
     t = np.minimum(np.maximum(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0),
                    until[None, :])
     dx, dy = qx + wx * t, qy + wy * t
@@ -90,11 +95,10 @@ def _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread, stop
     if len(ok):
         return float(speeds[ok[0]]), c[ok[0]], t[ok[0]]
     if stop:
-        standing, when = closest_approach(x, y, heading, [0.0], rows, math.inf)
+        still, when = closest_approach(x, y, heading, [0.0], rows, math.inf)
         in_way = c[-1] < clearance
-        moving = np.hypot(rows[:, 2], rows[:, 3]) > MOVING_SPEED
-        if standing[0].min() >= clearance and moving[in_way].all():
-            return 0.0, standing[0], when[0]
+        if still[0].min() >= clearance and not standing(rows)[in_way].any():
+            return 0.0, still[0], when[0]
     return float(speeds[0]), c[0], t[0]
 
 
