@@ -269,11 +269,12 @@ def test_steep_crossings_are_passed_behind_not_run_ahead_of():
     # two humans crossing at +65 deg (0.8 m/s): pushed along the first one's lane, the walker
     # turns with it and runs ahead before it passes behind both. The second one's vortex
     # passing behind it (unattended_sense) also avoids this run on its own, and so does the
-    # speed plan once the walker may stand for a human whose line misses it (yield_stop), so
-    # the lane cut is pinned with that vortex borrowing the opinion and no standing, as
-    # before those rules
+    # speed plan once the walker may stand for a human whose line misses it (yield_stop) or
+    # waits before it tries a vortex (plan_wait_horizon), so the lane cut is pinned with that
+    # vortex borrowing the opinion, no standing and no waiting first, as before those rules
     scenario = protocol_scenarios('several', 8, 0, 'unaware')[7]
-    borrowed = Params().with_values({'unattended_sense': 'opinion', 'yield_stop': False})
+    borrowed = Params().with_values({'unattended_sense': 'opinion', 'yield_stop': False,
+                                     'plan_wait_horizon': 0.0})
     stepped_out = simulate(scenario, borrowed, limits=FRIWALK_LIMITS)
     ran_ahead = simulate(scenario, borrowed.with_values({'lane_push_share': 1.0}),
                          limits=FRIWALK_LIMITS)

@@ -1,4 +1,5 @@
 """The speed plan: with several humans, the walker yields along the path the field drives."""
+from dataclasses import replace
 import math
 
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
@@ -57,24 +58,59 @@ def test_humans_out_of_reach_leave_the_walker_at_full_speed():
                  st.floats(-0.3, 0.3)),
        st.lists(st.tuples(st.floats(0.5, 5.0), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),
                           st.floats(-1.0, 1.0)), min_size=1, max_size=3),
-       st.sampled_from([-1, 1]))
-def test_the_plan_is_the_fastest_cap_that_keeps_clear_else_the_clearest(first, others, gamma):
+       st.sampled_from([-1, 1]), st.sampled_from([C.plan_wait_horizon, 0.0]))
+def test_the_plan_is_the_first_option_that_keeps_clear_else_the_clearest(first, others, gamma,
+                                                                         wait):
     # the first human, coming toward the walker within reach, is the one whose vortex may act
+    c = replace(C, plan_wait_horizon=wait)
     humans = [first] + others
-    assert 0 in in_reach(ROBOT, humans, C.plan_horizon, C.v_max, C.plan_clearance)
-    vortex = [(0, -1.0, 0.0, gamma, C.k_0 + C.k_u * 0.5, SHAPE)]
-    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C)
+    assert 0 in in_reach(ROBOT, humans, c.plan_horizon, c.v_max, c.plan_clearance)
+    vortex = [(0, -1.0, 0.0, gamma, c.k_0 + c.k_u * 0.5, SHAPE)]
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, c)
 
-    def least(c, with_vortex):
-        return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], c, C,
-                       C.plan_horizon)
-    order = [(c, v) for c in caps() for v in (False, True)]       # the order tried
-    before = order[:order.index((cap, use))]
-    chosen = least(cap, use)
-    if chosen >= C.plan_clearance:
-        assert all(least(c, v) < C.plan_clearance for c, v in before)
+    def least(v, with_vortex, horizon=c.plan_horizon):
+        return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], v, c, horizon)
+    # the order tried: straight at v_max, the waits over their horizon, then cap by cap
+    # without and with the vortex; the fallback is the clearest of the plan-horizon paths
+    order = [(v, w) for v in caps() for w in (False, True)]
+    waits = [(v, False, wait) for v in caps()[1:]] if wait > 0.0 else []
+    tried = [(C.v_max, False, c.plan_horizon)] + waits + \
+        [(v, w, c.plan_horizon) for v, w in order[1:]]
+    found = [t for t in tried if least(*t) >= c.plan_clearance]
+    if found:
+        assert (cap, use) == found[0][:2]
     else:
-        assert round(chosen, 2) == max(round(least(c, v), 2) for c, v in order)
+        assert round(least(cap, use), 2) == max(round(least(v, w), 2) for v, w in order)
+
+
+def test_the_plan_waits_for_crossing_humans_before_it_tries_a_vortex():
+    # two humans cross the line ahead; the vortex of the first (axis along its walk, the
+    # walker passing behind it) would take the walker past at full speed, but a slower cap
+    # lets them through on the straight line: the plan waits
+    humans = [(2.0, -2.0, 0.0, 1.0), (2.3, -2.6, 0.0, 1.0)]
+    vortex = [(0, 0.0, -1.0, 1, C.k_0 + C.k_u * 0.5, SHAPE)]
+    assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon) < C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, vortex, C.v_max, C, C.plan_horizon) >= C.plan_clearance
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C)
+    assert not use and cap < C.v_max
+    assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_wait_horizon) >= C.plan_clearance
+    # without waiting first, the vortex at full speed comes before the slower caps
+    assert planned_speed(ROBOT, GOAL, humans, vortex, replace(C, plan_wait_horizon=0.0)) == \
+        (True, C.v_max)
+
+
+def test_a_wait_is_judged_over_the_longer_horizon():
+    # a third human crosses 3.5 m ahead 6.5 s from now: at 0.4 m/s the walker clears the pair
+    # and, over 4 s, seems clear, but it would reach that line as the human does
+    pair = [(2.0, -2.0, 0.0, 1.0), (2.3, -2.6, 0.0, 1.0)]
+    humans = pair + [(3.5, -6.5, 0.0, 1.0)]
+    second = caps()[1]
+    assert rollout(ROBOT, GOAL, pair, [], second, C, C.plan_wait_horizon) >= C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, [], second, C, C.plan_horizon) >= C.plan_clearance
+    assert rollout(ROBOT, GOAL, humans, [], second, C, C.plan_wait_horizon) < C.plan_clearance
+    use, cap = planned_speed(ROBOT, GOAL, humans, [], C)
+    assert not use and cap < second
+    assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_wait_horizon) >= C.plan_clearance
 
 
 def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
@@ -89,6 +125,20 @@ def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
         assert planned['path_increase_pct'] < 10.0 < 25.0 < straight['path_increase_pct']
         assert planned['min_distance'] >= 0.65
         assert planned['backing_longest'] <= 0.2
+
+
+def test_the_walker_waits_on_its_line_where_it_swerved_before():
+    # drawn several-humans scenarios where the plan, trying the vortex before a slower cap,
+    # swerved around a human it could wait for: waiting first, it drives straight
+    scenarios = protocol_scenarios('several', 37, 0, 'unaware')
+    for k in (5, 36):
+        waited = simulate(scenarios[k], Params(), limits=FRIWALK_LIMITS).metrics
+        swerved = simulate(scenarios[k], Params().with_values({'plan_wait_horizon': 0.0}),
+                           limits=FRIWALK_LIMITS).metrics
+        assert waited['success'] and swerved['success']
+        assert waited['path_increase_pct'] < 1.0 < 8.0 < swerved['path_increase_pct']
+        assert waited['min_distance'] >= 0.85
+        assert waited['backing_longest'] <= 0.2
 
 
 def test_one_human_is_left_to_the_straight_line_test():

@@ -16,6 +16,11 @@ v_min (CAPS of them), the walker's path without the vortex and with it:
 
 The plan is the fastest cap whose path (without the vortex first) keeps d >= the plan
 clearance; when none does, the one with the largest d (the fastest of equals, to the cm).
+Waiting comes first: when the straight path at v_max does not keep the clearance, each slower
+cap without the vortex is tried over the longer wait horizon T_w [s] (from 0.5 m/s down, a
+walker at 0.2 m/s covers 0.8 m in 4 s: the horizon would end before it reaches the humans'
+lines, and a wait that only ends in front of the next human would look clear), and the first
+that keeps the clearance is driven before any vortex is tried.
 Plain floats: a rollout of 20 steps
 against a few humans takes a few hundred microseconds.
 """
@@ -91,27 +96,39 @@ def planned_speed(robot, goal, humans, vortices, c):
     """
     Return (vortex acts, speed cap [m/s]) of the plan.
 
-    Caps from c.v_max down to c.v_min; at each cap the path without the vortices first, then
-    with them (when there are any); the first whose rollout keeps c.plan_clearance from every
-    human within reach over c.plan_horizon is the plan, else the one that keeps the most
-    (see the module docstring).
+    Caps from c.v_max down to c.v_min: v_max without the vortices; with
+    c.plan_wait_horizon > 0 each slower cap without them over that horizon (waiting); then at
+    each cap the path without the vortices, then with them (when there are any); the first
+    whose rollout keeps c.plan_clearance from every human within reach (over c.plan_horizon
+    but for the waits) is the plan, else the one that keeps the most over c.plan_horizon (see
+    the module docstring).
     """
     near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
     rows = [humans[k] for k in near]
+    caps = [c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1) for n in range(CAPS)]
+    straight = rollout(robot, goal, rows, [], caps[0], c, c.plan_horizon)
+    if straight >= c.plan_clearance:
+        return False, caps[0]
+    if c.plan_wait_horizon > 0.0:
+        reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance)
+        waited = [humans[k] for k in reach]
+        for cap in caps[1:]:
+            if rollout(robot, goal, waited, [], cap, c, c.plan_wait_horizon,
+                       c.plan_clearance) >= c.plan_clearance:
+                return False, cap
     index = {k: j for j, k in enumerate(near)}
     acting = [(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index]
-    # a vortex whose human is out of reach leaves the path as without it: not tried again
-    options = (False, True) if acting else (False,)
-    safest = None
-    for n in range(CAPS):
-        cap = c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1)
-        for use in options:
+    safest = (round(straight, 2), False, caps[0])
+    for cap in caps:
+        # a vortex whose human is out of reach leaves the path as without it: not tried again
+        for use in ((False, True) if acting else (False,)):
+            if cap == caps[0] and not use:
+                continue            # the straight path at v_max, rolled out above
             # a path already closer than the clearest so far cannot be chosen: stop it there
-            bound = -math.inf if safest is None else safest[0] + 0.005
             least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
-                            bound)
+                            safest[0] + 0.005)
             if least >= c.plan_clearance:
                 return use, cap
-            if safest is None or round(least, 2) > safest[0]:
+            if round(least, 2) > safest[0]:
                 safest = (round(least, 2), use, cap)
     return safest[1:]
