@@ -58,22 +58,24 @@ def test_humans_out_of_reach_leave_the_walker_at_full_speed():
                  st.floats(-0.3, 0.3)),
        st.lists(st.tuples(st.floats(0.5, 5.0), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),
                           st.floats(-1.0, 1.0)), min_size=1, max_size=3),
-       st.sampled_from([-1, 1]), st.sampled_from([C.plan_wait_horizon, 0.0]))
+       st.sampled_from([-1, 1]), st.sampled_from([C.plan_wait_horizon, 0.0]), st.booleans())
 def test_the_plan_is_the_first_option_that_keeps_clear_else_the_clearest(first, others, gamma,
-                                                                         wait):
+                                                                         wait, predictable):
     # the first human, coming toward the walker within reach, is the one whose vortex may act
     c = replace(C, plan_wait_horizon=wait)
     humans = [first] + others
     assert 0 in in_reach(ROBOT, humans, c.plan_horizon, c.v_max, c.plan_clearance)
     vortex = [(0, -1.0, 0.0, gamma, c.k_0 + c.k_u * 0.5, SHAPE)]
-    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, c)
+    rates = [0.0] * len(humans) if predictable else None
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, c, rates)
 
     def least(v, with_vortex, horizon=c.plan_horizon):
         return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], v, c, horizon)
-    # the order tried: straight at v_max, the waits over their horizon, then cap by cap
+    # the order tried: straight at v_max, the waits over their horizon (standing last, for
+    # humans that keep to their prediction), then cap by cap
     # without and with the vortex; the fallback is the clearest of the plan-horizon paths
     order = [(v, w) for v in caps() for w in (False, True)]
-    waits = [(v, False, wait) for v in caps()[1:]] if wait > 0.0 else []
+    waits = [(v, False, wait) for v in caps()[1:] + [0.0] * predictable] if wait > 0.0 else []
     tried = [(C.v_max, False, c.plan_horizon)] + waits + \
         [(v, w, c.plan_horizon) for v, w in order[1:]]
     found = [t for t in tried if least(*t) >= c.plan_clearance]
@@ -113,6 +115,34 @@ def test_a_wait_is_judged_over_the_longer_horizon():
     assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_wait_horizon) >= C.plan_clearance
 
 
+def test_the_plan_stands_for_humans_it_can_predict_and_creeps_for_those_it_cannot():
+    # a pair crossing 1 m ahead: creeping at v_min meets them (0.85 m over the wait horizon),
+    # standing lets them pass 0.99 m away
+    robot = BodyState(0.0, 0.0, 0.0, 0.3, 0.0)
+    pair = [(1.0, -1.5, 0.0, 1.0), (1.2, -2.2, 0.0, 1.0)]
+    assert rollout(robot, GOAL, pair, [], C.v_min, C, C.plan_wait_horizon) < C.plan_clearance
+    assert rollout(robot, GOAL, pair, [], 0.0, C, C.plan_wait_horizon) >= C.plan_clearance
+    assert planned_speed(robot, GOAL, pair, [], C, [0.0, 0.05]) == (False, 0.0)
+    # one of them has left its constant-velocity prediction, or nothing is known of it: no
+    # bet on their walking past, the walker creeps (the clearest of the plan-horizon paths)
+    for rates in ([0.0, 2 * C.plan_stand_error_rate], None):
+        use, cap = planned_speed(robot, GOAL, pair, [], C, rates)
+        assert not use and cap == pytest.approx(C.v_min)
+    off = replace(C, plan_stand_error_rate=0.0)
+    assert planned_speed(robot, GOAL, pair, [], off, [0.0, 0.0])[1] == pytest.approx(C.v_min)
+
+
+def test_a_standing_rollout_stays_where_it_stopped():
+    robot = BodyState(0.0, 0.0, 0.0, 0.0, 0.0)
+    # a human walking past 1.0 m beside a walker at rest, whatever its goal
+    passing = [(3.0, 1.0, -1.0, 0.0)]
+    assert rollout(robot, GOAL, passing, [], 0.0, C, 8.0) == pytest.approx(1.0, abs=1e-9)
+    moving = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    # from 0.5 m/s it brakes at ACCEL in STEPs (0.3, 0.1, then 0 m/s: 0.08 m), then stands
+    ahead = [(20.0, 0.0, 0.0, 0.0)]
+    assert rollout(moving, (30.0, 0.0), ahead, [], 0.0, C, 8.0) == pytest.approx(19.92)
+
+
 def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
     # drawn several-humans scenarios where the straight-line test gives up (a head-on human
     # no speed clears) and the walker swerved into the others: with the plan it yields
@@ -139,6 +169,20 @@ def test_the_walker_waits_on_its_line_where_it_swerved_before():
         assert waited['path_increase_pct'] < 1.0 < 8.0 < swerved['path_increase_pct']
         assert waited['min_distance'] >= 0.85
         assert waited['backing_longest'] <= 0.2
+
+
+def test_the_walker_stands_for_crossing_humans_it_would_creep_into():
+    # drawn several-humans scenarios where creeping at v_min would meet the crossing humans
+    # and the plan swerved: standing, the walker lets them pass and keeps its line
+    scenarios = protocol_scenarios('several', 57, 0, 'unaware')
+    for k in (0, 23):
+        stood = simulate(scenarios[k], Params(), limits=FRIWALK_LIMITS).metrics
+        swerved = simulate(scenarios[k], Params().with_values({'plan_stand_error_rate': 0.0}),
+                           limits=FRIWALK_LIMITS).metrics
+        assert stood['success'] and swerved['success']
+        assert stood['path_increase_pct'] < 5.0 < 15.0 < swerved['path_increase_pct']
+        assert stood['min_distance'] >= 0.85 > 0.7 > swerved['min_distance']
+        assert stood['backing_longest'] <= 0.2
 
 
 def test_one_human_is_left_to_the_straight_line_test():

@@ -423,10 +423,12 @@ class ProposedController(ControllerBase):
         shape = self.shape()
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
-        growth = None
-        if c.guard_radius > 0.0 and c.guard_growth_gain > 0.0:
-            growth = [c.guard_growth_gain * r
-                      for r in self.prediction_error.update(keys, measured)]
+        growth, rates = None, None
+        guard_grows = c.guard_radius > 0.0 and c.guard_growth_gain > 0.0
+        if guard_grows or c.plan_stand_error_rate > 0.0:
+            rates = self.prediction_error.update(keys, measured)
+        if guard_grows:
+            growth = [c.guard_growth_gain * r for r in rates]
         humans = self._filtered(humans, keys, dt)
         closing = [closing_speed(robot, h) for h in humans]
         levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
@@ -448,7 +450,7 @@ class ProposedController(ControllerBase):
         speed_cap = math.inf
         if c.conflict_clearance > 0.0 and inside:
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
-                                                  (keys, axes, shapes, k_rep, sense))
+                                                  (keys, axes, shapes, k_rep, sense, rates))
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
         for i in inside:
@@ -546,7 +548,8 @@ class ProposedController(ControllerBase):
         plan_clearance > 0 and at least
         plan_min_humans humans tracked, the speed and whether the vortex acts come from the
         rollout plan instead (core/speed_plan.py).
-        fields: (keys, axes, shapes, k_rep, sense) of this step, for the plan's vortex.
+        fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None) of
+        this step, for the plan's vortex and whether it may stand.
         """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
@@ -573,10 +576,11 @@ class ProposedController(ControllerBase):
         opinion's. With yield_stop, when the walker could stand and let every human pass at
         conflict_clearance (their whole lines miss it; only moving humans in the way), none
         is in conflict: the plan then chooses a speed, without a vortex; a cap of v_max is
-        no cap.
+        no cap. Its waits may stand while every human has kept to its constant-velocity
+        prediction (error rate at most plan_stand_error_rate).
         """
         c = self.params.controller
-        keys, axes, shapes, k_rep, sense = fields
+        keys, axes, shapes, k_rep, sense, rates = fields
         _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
                                       c.conflict_clearance, c.conflict_horizon,
                                       stop=c.yield_stop)
@@ -586,7 +590,7 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])
             gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
-        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c)
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _guard(self, robot, command, humans, growth, previous_steering):

@@ -275,6 +275,12 @@ class ControllerParams(_Validated):
                                   'plan_clearance is driven before any vortex is tried (0: no '
                                   'waiting first, each cap tries no vortex, then the vortex)',
                                   's', 0.0)
+    plan_stand_error_rate: float = _p(0.1, "the speed plan's waits end with standing still "
+                                      'while every human within reach over plan_wait_horizon '
+                                      'has kept to its constant-velocity prediction this well: '
+                                      'error rate (core/prediction.py) at most this; standing '
+                                      'bets on each of them walking past (0: never stands)',
+                                      'm/s', 0.0)
     plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans '
                               'are tracked (one human: the straight-line test, measured '
                               'shorter on the single-human protocol)', '-', 1)

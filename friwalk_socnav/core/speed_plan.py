@@ -20,7 +20,9 @@ Waiting comes first: when the straight path at v_max does not keep the clearance
 cap without the vortex is tried over the longer wait horizon T_w [s] (from 0.5 m/s down, a
 walker at 0.2 m/s covers 0.8 m in 4 s: the horizon would end before it reaches the humans'
 lines, and a wait that only ends in front of the next human would look clear), and the first
-that keeps the clearance is driven before any vortex is tried.
+that keeps the clearance is driven before any vortex is tried; last of the waits, standing
+still (cap 0), when the controller allows it: only while every human in reach has kept to its
+constant-velocity prediction, for standing bets on each of them walking past.
 Plain floats: a rollout of 20 steps
 against a few humans takes a few hundred microseconds.
 """
@@ -37,7 +39,7 @@ ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2
 
 def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
     """
-    Least distance [m] to any human along the predicted path at speed cap [m/s].
+    Least distance [m] to any human along the predicted path at speed cap [m/s] (0: stand).
 
     robot: BodyState; goal (x, y) [m]; humans: rows (x, y, vx, vy) [m, m/s] at constant
     velocity; vortices: (row index, ex, ey, gamma, k_rep, shape) of each acting vortex, its
@@ -64,8 +66,9 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
             fy += f2
         fx, fy = bounded(fx, fy, limit)
         err = wrap(math.atan2(c.k_att * gy / d + fy, c.k_att * gx / d + fx) - yaw)
+        # a cap of 0 stands (the controller's yield stop); any other is at least v_min
         target = max(min(c.v_max * max(math.cos(err), 0.0) ** c.heading_slowdown, cap),
-                     c.v_min)
+                     c.v_min) if cap > 0.0 else 0.0
         v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
         omega = max(-c.omega_max, min(c.omega_max, c.k_theta * err))
         omega = max(-v * turn_per_speed, min(v * turn_per_speed, omega))
@@ -92,12 +95,14 @@ def in_reach(robot, humans, horizon, v_max, clearance):
             if s <= clearance]
 
 
-def planned_speed(robot, goal, humans, vortices, c):
+def planned_speed(robot, goal, humans, vortices, c, rates=None):
     """
-    Return (vortex acts, speed cap [m/s]) of the plan.
+    Return (vortex acts, speed cap [m/s], 0: stand) of the plan.
 
     Caps from c.v_max down to c.v_min: v_max without the vortices; with
-    c.plan_wait_horizon > 0 each slower cap without them over that horizon (waiting); then at
+    c.plan_wait_horizon > 0 each slower cap without them over that horizon (waiting), and
+    standing still last while every human within reach has a prediction error rate
+    (rates [m/s] per human, None: unknown) of at most c.plan_stand_error_rate > 0; then at
     each cap the path without the vortices, then with them (when there are any); the first
     whose rollout keeps c.plan_clearance from every human within reach (over c.plan_horizon
     but for the waits) is the plan, else the one that keeps the most over c.plan_horizon (see
@@ -112,7 +117,9 @@ def planned_speed(robot, goal, humans, vortices, c):
     if c.plan_wait_horizon > 0.0:
         reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance)
         waited = [humans[k] for k in reach]
-        for cap in caps[1:]:
+        stand = c.plan_stand_error_rate > 0.0 and rates is not None and \
+            all(rates[k] <= c.plan_stand_error_rate for k in reach)
+        for cap in caps[1:] + ([0.0] if stand else []):
             if rollout(robot, goal, waited, [], cap, c, c.plan_wait_horizon,
                        c.plan_clearance) >= c.plan_clearance:
                 return False, cap
