@@ -71,11 +71,11 @@ def test_the_plan_is_the_first_option_that_keeps_clear_else_the_clearest(first, 
 
     def least(v, with_vortex, horizon=c.plan_horizon):
         return rollout(ROBOT, GOAL, humans, vortex if with_vortex else [], v, c, horizon)
-    # the order tried: straight at v_max, the waits over their horizon (standing last, for
-    # humans that keep to their prediction), then cap by cap
+    # the order tried: straight at v_max, the waits over their horizon (standing last; only
+    # for humans known to keep to their prediction), then cap by cap
     # without and with the vortex; the fallback is the clearest of the plan-horizon paths
     order = [(v, w) for v in caps() for w in (False, True)]
-    waits = [(v, False, wait) for v in caps()[1:] + [0.0] * predictable] if wait > 0.0 else []
+    waits = [(v, False, wait) for v in caps()[1:] + [0.0]] if wait > 0.0 and predictable else []
     tried = [(C.v_max, False, c.plan_horizon)] + waits + \
         [(v, w, c.plan_horizon) for v, w in order[1:]]
     found = [t for t in tried if least(*t) >= c.plan_clearance]
@@ -93,12 +93,12 @@ def test_the_plan_waits_for_crossing_humans_before_it_tries_a_vortex():
     vortex = [(0, 0.0, -1.0, 1, C.k_0 + C.k_u * 0.5, SHAPE)]
     assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon) < C.plan_clearance
     assert rollout(ROBOT, GOAL, humans, vortex, C.v_max, C, C.plan_horizon) >= C.plan_clearance
-    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C)
+    use, cap = planned_speed(ROBOT, GOAL, humans, vortex, C, [0.0, 0.0])
     assert not use and cap < C.v_max
     assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_wait_horizon) >= C.plan_clearance
     # without waiting first, the vortex at full speed comes before the slower caps
-    assert planned_speed(ROBOT, GOAL, humans, vortex, replace(C, plan_wait_horizon=0.0)) == \
-        (True, C.v_max)
+    assert planned_speed(ROBOT, GOAL, humans, vortex, replace(C, plan_wait_horizon=0.0),
+                         [0.0, 0.0]) == (True, C.v_max)
 
 
 def test_a_wait_is_judged_over_the_longer_horizon():
@@ -110,12 +110,12 @@ def test_a_wait_is_judged_over_the_longer_horizon():
     assert rollout(ROBOT, GOAL, pair, [], second, C, C.plan_wait_horizon) >= C.plan_clearance
     assert rollout(ROBOT, GOAL, humans, [], second, C, C.plan_horizon) >= C.plan_clearance
     assert rollout(ROBOT, GOAL, humans, [], second, C, C.plan_wait_horizon) < C.plan_clearance
-    use, cap = planned_speed(ROBOT, GOAL, humans, [], C)
+    use, cap = planned_speed(ROBOT, GOAL, humans, [], C, [0.0] * 3)
     assert not use and cap < second
     assert rollout(ROBOT, GOAL, humans, [], cap, C, C.plan_wait_horizon) >= C.plan_clearance
 
 
-def test_the_plan_stands_for_humans_it_can_predict_and_creeps_for_those_it_cannot():
+def test_the_plan_stands_for_humans_it_can_predict_and_waits_for_no_one_it_cannot():
     # a pair crossing 1 m ahead: creeping at v_min meets them (0.85 m over the wait horizon),
     # standing lets them pass 0.99 m away
     robot = BodyState(0.0, 0.0, 0.0, 0.3, 0.0)
@@ -124,12 +124,12 @@ def test_the_plan_stands_for_humans_it_can_predict_and_creeps_for_those_it_canno
     assert rollout(robot, GOAL, pair, [], 0.0, C, C.plan_wait_horizon) >= C.plan_clearance
     assert planned_speed(robot, GOAL, pair, [], C, [0.0, 0.05]) == (False, 0.0)
     # one of them has left its constant-velocity prediction, or nothing is known of it: no
-    # bet on their walking past, the walker creeps (the clearest of the plan-horizon paths)
-    for rates in ([0.0, 2 * C.plan_stand_error_rate], None):
-        use, cap = planned_speed(robot, GOAL, pair, [], C, rates)
-        assert not use and cap == pytest.approx(C.v_min)
-    off = replace(C, plan_stand_error_rate=0.0)
-    assert planned_speed(robot, GOAL, pair, [], off, [0.0, 0.0])[1] == pytest.approx(C.v_min)
+    # bet on their walking past, the plan is the one without waits (here: creep at v_min)
+    without = planned_speed(robot, GOAL, pair, [], replace(C, plan_wait_horizon=0.0),
+                            [0.0, 0.0])
+    assert without[1] == pytest.approx(C.v_min)
+    for rates in ([0.0, 2 * C.plan_wait_error_rate], None):
+        assert planned_speed(robot, GOAL, pair, [], C, rates) == without
 
 
 def test_a_standing_rollout_stays_where_it_stopped():
@@ -159,30 +159,17 @@ def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
 
 def test_the_walker_waits_on_its_line_where_it_swerved_before():
     # drawn several-humans scenarios where the plan, trying the vortex before a slower cap,
-    # swerved around a human it could wait for: waiting first, it drives straight
-    scenarios = protocol_scenarios('several', 37, 0, 'unaware')
-    for k in (5, 36):
+    # swerved around humans it could wait for: waiting first (standing in 0 and 23, where
+    # creeping would meet them), it keeps its line
+    scenarios = protocol_scenarios('several', 57, 0, 'unaware')
+    for k in (0, 1, 23, 46):
         waited = simulate(scenarios[k], Params(), limits=FRIWALK_LIMITS).metrics
         swerved = simulate(scenarios[k], Params().with_values({'plan_wait_horizon': 0.0}),
                            limits=FRIWALK_LIMITS).metrics
         assert waited['success'] and swerved['success']
-        assert waited['path_increase_pct'] < 1.0 < 8.0 < swerved['path_increase_pct']
-        assert waited['min_distance'] >= 0.85
+        assert waited['path_increase_pct'] < 5.0 < 10.0 < swerved['path_increase_pct']
+        assert waited['min_distance'] >= 0.85 > 0.75 > swerved['min_distance']
         assert waited['backing_longest'] <= 0.2
-
-
-def test_the_walker_stands_for_crossing_humans_it_would_creep_into():
-    # drawn several-humans scenarios where creeping at v_min would meet the crossing humans
-    # and the plan swerved: standing, the walker lets them pass and keeps its line
-    scenarios = protocol_scenarios('several', 57, 0, 'unaware')
-    for k in (0, 23):
-        stood = simulate(scenarios[k], Params(), limits=FRIWALK_LIMITS).metrics
-        swerved = simulate(scenarios[k], Params().with_values({'plan_stand_error_rate': 0.0}),
-                           limits=FRIWALK_LIMITS).metrics
-        assert stood['success'] and swerved['success']
-        assert stood['path_increase_pct'] < 5.0 < 15.0 < swerved['path_increase_pct']
-        assert stood['min_distance'] >= 0.85 > 0.7 > swerved['min_distance']
-        assert stood['backing_longest'] <= 0.2
 
 
 def test_one_human_is_left_to_the_straight_line_test():

@@ -425,7 +425,7 @@ class ProposedController(ControllerBase):
         measured = humans
         growth, rates = None, None
         guard_grows = c.guard_radius > 0.0 and c.guard_growth_gain > 0.0
-        if guard_grows or c.plan_stand_error_rate > 0.0:
+        if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
             growth = [c.guard_growth_gain * r for r in rates]
@@ -576,8 +576,8 @@ class ProposedController(ControllerBase):
         opinion's. With yield_stop, when the walker could stand and let every human pass at
         conflict_clearance (their whole lines miss it; only moving humans in the way), none
         is in conflict: the plan then chooses a speed, without a vortex; a cap of v_max is
-        no cap. Its waits may stand while every human has kept to its constant-velocity
-        prediction (error rate at most plan_stand_error_rate).
+        no cap. It waits (slower caps, then standing, before any vortex) only while every
+        human in reach has kept to its constant-velocity prediction (plan_wait_error_rate).
         """
         c = self.params.controller
         keys, axes, shapes, k_rep, sense, rates = fields

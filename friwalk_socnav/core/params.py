@@ -269,18 +269,17 @@ class ControllerParams(_Validated):
     plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
                              low_open=True)
     plan_wait_horizon: float = _p(10.0, 'the speed plan first tries waiting: each cap below '
-                                  'v_max without the vortex, its path judged over this '
-                                  "longer horizon (a slow walker reaches the humans' lines "
-                                  'later than plan_horizon shows); the first that keeps '
-                                  'plan_clearance is driven before any vortex is tried (0: no '
-                                  'waiting first, each cap tries no vortex, then the vortex)',
-                                  's', 0.0)
-    plan_stand_error_rate: float = _p(0.1, "the speed plan's waits end with standing still "
-                                      'while every human within reach over plan_wait_horizon '
-                                      'has kept to its constant-velocity prediction this well: '
-                                      'error rate (core/prediction.py) at most this; standing '
-                                      'bets on each of them walking past (0: never stands)',
-                                      'm/s', 0.0)
+                                  'v_max without the vortex, then standing still, its path '
+                                  'judged over this longer horizon (a slow walker reaches the '
+                                  "humans' lines later than plan_horizon shows); the first "
+                                  'that keeps plan_clearance is driven before any vortex is '
+                                  'tried (0: no waiting first, each cap tries no vortex, then '
+                                  'the vortex)', 's', 0.0)
+    plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human within '
+                                     'reach over plan_wait_horizon has kept to its '
+                                     'constant-velocity prediction this well (error rate, '
+                                     'core/prediction.py): a wait bets on each of them walking '
+                                     'past as predicted', 'm/s', 0.0)
     plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans '
                               'are tracked (one human: the straight-line test, measured '
                               'shorter on the single-human protocol)', '-', 1)

@@ -20,9 +20,10 @@ Waiting comes first: when the straight path at v_max does not keep the clearance
 cap without the vortex is tried over the longer wait horizon T_w [s] (from 0.5 m/s down, a
 walker at 0.2 m/s covers 0.8 m in 4 s: the horizon would end before it reaches the humans'
 lines, and a wait that only ends in front of the next human would look clear), and the first
-that keeps the clearance is driven before any vortex is tried; last of the waits, standing
-still (cap 0), when the controller allows it: only while every human in reach has kept to its
-constant-velocity prediction, for standing bets on each of them walking past.
+that keeps the clearance is driven before any vortex is tried, and last of the waits standing
+still (cap 0: creeping at v_min often meets the very stream it waits for). A wait bets on each
+human walking past as predicted: the plan waits only while every human in reach has kept to
+its constant-velocity prediction (error rate, core/prediction.py, at most plan_wait_error_rate).
 Plain floats: a rollout of 20 steps
 against a few humans takes a few hundred microseconds.
 """
@@ -100,9 +101,9 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
     Return (vortex acts, speed cap [m/s], 0: stand) of the plan.
 
     Caps from c.v_max down to c.v_min: v_max without the vortices; with
-    c.plan_wait_horizon > 0 each slower cap without them over that horizon (waiting), and
-    standing still last while every human within reach has a prediction error rate
-    (rates [m/s] per human, None: unknown) of at most c.plan_stand_error_rate > 0; then at
+    c.plan_wait_horizon > 0 each slower cap without them over that horizon, then standing
+    (waiting), while every human within reach has a prediction error rate (rates [m/s] per
+    human; None: unknown, no waits) of at most c.plan_wait_error_rate; then at
     each cap the path without the vortices, then with them (when there are any); the first
     whose rollout keeps c.plan_clearance from every human within reach (over c.plan_horizon
     but for the waits) is the plan, else the one that keeps the most over c.plan_horizon (see
@@ -114,15 +115,14 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
     straight = rollout(robot, goal, rows, [], caps[0], c, c.plan_horizon)
     if straight >= c.plan_clearance:
         return False, caps[0]
-    if c.plan_wait_horizon > 0.0:
+    if c.plan_wait_horizon > 0.0 and rates is not None:
         reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance)
-        waited = [humans[k] for k in reach]
-        stand = c.plan_stand_error_rate > 0.0 and rates is not None and \
-            all(rates[k] <= c.plan_stand_error_rate for k in reach)
-        for cap in caps[1:] + ([0.0] if stand else []):
-            if rollout(robot, goal, waited, [], cap, c, c.plan_wait_horizon,
-                       c.plan_clearance) >= c.plan_clearance:
-                return False, cap
+        if all(rates[k] <= c.plan_wait_error_rate for k in reach):
+            waited = [humans[k] for k in reach]
+            for cap in caps[1:] + [0.0]:
+                if rollout(robot, goal, waited, [], cap, c, c.plan_wait_horizon,
+                           c.plan_clearance) >= c.plan_clearance:
+                    return False, cap
     index = {k: j for j, k in enumerate(near)}
     acting = [(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index]
     safest = (round(straight, 2), False, caps[0])
