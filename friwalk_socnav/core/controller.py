@@ -549,7 +549,7 @@ class ProposedController(ControllerBase):
         plan_min_humans humans tracked, the speed and whether the vortex acts come from the
         rollout plan instead (core/speed_plan.py).
         fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None) of
-        this step, for the plan's vortex and whether it may stand.
+        this step, for the plan's vortex and whether it may wait.
         """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)

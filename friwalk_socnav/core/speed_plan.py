@@ -19,11 +19,11 @@ clearance; when none does, the one with the largest d (the fastest of equals, to
 Waiting comes first: when the straight path at v_max does not keep the clearance, each slower
 cap without the vortex is tried over the longer wait horizon T_w [s] (from 0.5 m/s down, a
 walker at 0.2 m/s covers 0.8 m in 4 s: the horizon would end before it reaches the humans'
-lines, and a wait that only ends in front of the next human would look clear), and the first
-that keeps the clearance is driven before any vortex is tried, and last of the waits standing
-still (cap 0: creeping at v_min often meets the very stream it waits for). A wait bets on each
-human walking past as predicted: the plan waits only while every human in reach has kept to
-its constant-velocity prediction (error rate, core/prediction.py, at most plan_wait_error_rate).
+lines, and a wait that only ends in front of the next human would look clear), then
+standing still (cap 0: creeping at v_min often meets the very stream it waits for); the first
+wait that keeps the clearance is driven before any vortex is tried. A wait bets on each human
+walking past as predicted: the plan waits only while every human in reach has kept to its
+constant-velocity prediction (error rate, core/prediction.py, at most plan_wait_error_rate).
 Plain floats: a rollout of 20 steps
 against a few humans takes a few hundred microseconds.
 """
