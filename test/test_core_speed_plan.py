@@ -7,7 +7,7 @@ from friwalk_socnav.core.oval import OvalShape
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
 from friwalk_socnav.core.simulation import simulate
-from friwalk_socnav.core.speed_plan import CAPS, in_reach, planned_speed, rollout
+from friwalk_socnav.core.speed_plan import in_reach, planned_speed, rollout, speed_caps
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
 import pytest
@@ -20,7 +20,7 @@ GOAL = (6.0, 0.0)
 
 def caps():
     """Return the caps the plan tries [m/s], fastest first."""
-    return [C.v_max - (C.v_max - C.v_min) * n / (CAPS - 1) for n in range(CAPS)]
+    return speed_caps(C)
 
 
 def test_rollout_with_no_human_keeps_infinite_clearance():

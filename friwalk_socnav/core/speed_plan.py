@@ -96,6 +96,11 @@ def in_reach(robot, humans, horizon, v_max, clearance):
             if s <= clearance]
 
 
+def speed_caps(c):
+    """Return the speed caps [m/s] the plan tries, CAPS of them from c.v_max down to c.v_min."""
+    return [c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1) for n in range(CAPS)]
+
+
 def planned_speed(robot, goal, humans, vortices, c, rates=None):
     """
     Return (vortex acts, speed cap [m/s], 0: stand) of the plan.
@@ -111,7 +116,7 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
     """
     near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
     rows = [humans[k] for k in near]
-    caps = [c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1) for n in range(CAPS)]
+    caps = speed_caps(c)
     straight = rollout(robot, goal, rows, [], caps[0], c, c.plan_horizon)
     if straight >= c.plan_clearance:
         return False, caps[0]
