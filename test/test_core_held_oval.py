@@ -1,7 +1,9 @@
 """The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
+import copy
 import math
 
-from friwalk_socnav.core.controller import (behind_sense, compensated, lane_limited,
+from friwalk_socnav.core.controller import (behind_sense, compensated, Encounter,
+                                            lane_limited, make_controller,
                                             ProposedController, side_sense)
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.metrics import summarize
@@ -237,6 +239,64 @@ def test_entering_beside_a_crossing_humans_axis_passes_behind_it():
     walking = run.humans[passing + 1, 0, 1] - run.humans[passing - 1, 0, 1]
     assert walking < 0.0                                                # toward the right
     assert run.robot[passing, 1] > run.humans[passing, 0, 1]          # the walker left, behind
+
+
+def test_passing_behind_a_crossing_human_from_its_walking_side_goes_behind_it():
+    # erratic, seed 1, run 56: a human crosses from the robot's front left, down to its right,
+    # and the robot enters its oval 0.84 m on the side of the held axis the human walks
+    # toward. The sense passes it behind (on its left), but the oval's feedback pushed the
+    # robot out to the limit cycle on its own side, where the sense circulates back: the
+    # walker dived right, ahead of the human, and passed it at 0.51 m
+    scenario = protocol_scenarios('single', 200, 1, 'erratic')[56]
+    run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    plain = simulate(scenario, Params().with_values({'behind_feedback_share': 1.0}),
+                     limits=FRIWALK_LIMITS)
+    for r in (run, plain):
+        assert r.metrics['success']
+    assert run.metrics['min_distance'] >= 0.8 > 0.6 > plain.metrics['min_distance']
+    assert run.metrics['path_increase_pct'] < plain.metrics['path_increase_pct']
+    assert longest_backing(run) <= 0.2
+
+    def ahead_at_closest(r):
+        k = np.argmin(np.hypot(*(r.robot[:, :2] - r.humans[:, 0, :2]).T))
+        walking = r.humans[k + 1, 0, :2] - r.humans[k - 1, 0, :2]
+        return float((r.robot[k, :2] - r.humans[k, 0, :2]) @ walking)
+
+    assert ahead_at_closest(plain) > 0.0 > ahead_at_closest(run)
+    assert run.robot[:, 1].min() > -0.1 and plain.robot[:, 1].min() < -1.0   # never dives
+
+
+def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_side():
+    params = Params()
+    goal = (3.0, 0.0)
+    robot = BodyState(-2.0, 0.0, 0.0, 0.5, 0.0)
+    cases = {
+        # human, held axis (ex, ey): crossing down toward the robot's right, robot entered
+        # to the right of the axis (where the human walks) -> the rule; to the left -> not
+        'crossing, walking side': (BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35),
+                                   True),
+        'crossing, other side': (BodyState(2.5, 0.5, -2.6, -0.84, -0.5), (-0.94, -0.35),
+                                 False),
+        # head-on human, robot off its axis: kept on its side, no rule
+        'head-on': (BodyState(2.0, 0.6, math.pi, -1.0, 0.0), (-1.0, 0.0), False),
+    }
+    for name, (human, (ex, ey), expected) in cases.items():
+        controller = make_controller(params)
+        shape = OvalShape.from_params(params.oval)
+        enc = Encounter(ex, ey, shape)
+        _, x2 = to_frame(robot.x, robot.y, human.x, human.y, ex, ey, shape.x_t)
+        assert abs(x2) > params.controller.entry_side_offset, name
+        controller._hold_sense(robot, human, goal, enc, True, 0.5, -1)
+        assert enc.gamma == behind_sense(robot, human, goal, x2), name
+        weak = copy.deepcopy(enc).shape           # what controller.copy() keeps
+        assert (weak.alpha2_against < weak.alpha2) is expected, name
+        if expected:
+            assert weak.alpha2_against == 0.5 * weak.alpha2
+    # the plain field: the rule off
+    controller = make_controller(params.with_values({'behind_feedback_share': 1.0}))
+    enc = Encounter(-0.94, -0.35, OvalShape.from_params(params.oval))
+    controller._hold_sense(robot, cases['crossing, walking side'][0], goal, enc, True, 0.5, -1)
+    assert enc.gamma == -1 and enc.shape.alpha2_against == enc.shape.alpha2
 
 
 def test_lane_limited_cuts_only_the_push_ahead_along_a_moving_humans_lane():

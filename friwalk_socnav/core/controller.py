@@ -68,15 +68,13 @@ def side_sense(x2):
     return 1 if x2 > 0.0 else -1
 
 
-def behind_sense(robot, human, goal, x2):
+def crossing_sense(robot, human, goal):
     """
-    Rotation sense of a vortex the opinion is not about: pass behind a crossing human.
+    Sense passing behind a human crossing the goal line, or None for one along it.
 
     With n the left normal of the robot->goal direction, a human crossing the goal line
     (|v_i . n| > MOVING_SPEED [m/s]) is passed on the side it comes from: gamma = -1 (robot
-    to its left) when v_i . n < 0, +1 when > 0, so the human walks out of the robot's way
-    instead of racing it sideways. Otherwise (a human along the line) side_sense(x2), with
-    x2 [m] the robot's offset from the held axis.
+    to its left) when v_i . n < 0, +1 when > 0.
     """
     gx, gy = goal[0] - robot.x, goal[1] - robot.y
     norm = math.hypot(gx, gy)
@@ -84,7 +82,19 @@ def behind_sense(robot, human, goal, x2):
         lateral = (gx * human.vy - gy * human.vx) / norm
         if abs(lateral) > MOVING_SPEED:
             return -1 if lateral < 0.0 else 1
-    return side_sense(x2)
+    return None
+
+
+def behind_sense(robot, human, goal, x2):
+    """
+    Rotation sense of a vortex the opinion is not about: pass behind a crossing human.
+
+    A human crossing the goal line is passed on the side it comes from (crossing_sense), so
+    the human walks out of the robot's way instead of racing it sideways. Otherwise (a human
+    along the line) side_sense(x2), with x2 [m] the robot's offset from the held axis.
+    """
+    gamma = crossing_sense(robot, human, goal)
+    return side_sense(x2) if gamma is None else gamma
 
 
 class ControllerBase:
@@ -172,7 +182,8 @@ class Encounter:
 
     gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
     the frame translates with the human and keeps its orientation and shape until the
-    encounter ends.
+    encounter ends (the shape's feedback may be weakened when the sense is fixed,
+    ProposedController._hold_sense).
     """
 
     __slots__ = ('ex', 'ey', 'shape', 'gamma')
@@ -458,8 +469,7 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
                 if enc.gamma is None:
-                    enc.gamma = self._held_sense(robot, humans[i], goal, enc, i == attended,
-                                                 z, sense)
+                    self._hold_sense(robot, humans[i], goal, enc, i == attended, z, sense)
                 if enc.gamma is not None:
                     gamma = enc.gamma
                 else:
@@ -515,26 +525,38 @@ class ProposedController(ControllerBase):
             internals = internals._replace(guarded=active)
         return command, internals
 
-    def _held_sense(self, robot, human, goal, enc, is_attended, z, sense):
+    def _hold_sense(self, robot, human, goal, enc, is_attended, z, sense):
         """
-        Sense to hold for a vortex acting with no sense yet, or None while z is undecided.
+        Fix enc.gamma for a vortex acting with no sense yet (left None while z is undecided).
 
         The opinion is about the attended human: its sense, unless the robot enters well to
         one side of the held axis (entry_side_offset), where the opinion's sign is no longer
         what the pass turns on: the robot then passes a human crossing the goal line behind
-        it, and keeps the side it is on for one walking along the line (behind_sense; against
-        that side, the bounded vortex only widens the pass). For any other human the opinion
-        says nothing: with unattended_sense 'behind', behind_sense.
+        it, and keeps the side it is on for one walking along the line (behind_sense). For
+        any other human the opinion says nothing: with unattended_sense 'behind',
+        behind_sense.
+
+        When the attended human crosses the goal line and the robot entered on the side of
+        the axis the human walks toward, the oval's feedback, pushing away from the axis
+        toward the limit cycle on the robot's side, where this sense circulates back, carried
+        the walker ahead of the human. Only behind_feedback_share of the alpha2 feedback then
+        acts on that side (enc.shape): the circulation brings the walker across the axis,
+        behind the human.
         """
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
         if not is_attended and c.unattended_sense == 'behind':
-            return behind_sense(robot, human, goal, x2)
-        if abs(z) < c.z_commit:
-            return None
-        if is_attended and 0.0 < c.entry_side_offset < abs(x2):
-            return behind_sense(robot, human, goal, x2)
-        return sense
+            enc.gamma = behind_sense(robot, human, goal, x2)
+        elif abs(z) < c.z_commit:
+            return
+        elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
+            enc.gamma = behind_sense(robot, human, goal, x2)
+            if (c.behind_feedback_share < 1.0 and enc.gamma != side_sense(x2)
+                    and crossing_sense(robot, human, goal) == enc.gamma):
+                enc.shape = replace(enc.shape,
+                                    alpha2_against=enc.shape.alpha2 * c.behind_feedback_share)
+        else:
+            enc.gamma = sense
 
     def _in_conflict(self, robot, humans, goal, inside, attended, fields):
         """

@@ -26,6 +26,11 @@ class OvalShape:
     alpha1: float
     alpha2: float
     scaling: str = 'boldrer'
+    alpha2_against: float = None    # alpha2 where gamma x2 < 0; None: alpha2
+
+    def __post_init__(self):
+        if self.alpha2_against is None:
+            object.__setattr__(self, 'alpha2_against', self.alpha2)
 
     @classmethod
     def from_params(cls, p, b1=None):
@@ -139,9 +144,16 @@ def feedforward(xb1, x2, shape):
             (b2 / b1) * xb1 / ep + (nu * b1 / (2.0 * b2)) * x2 * x2 * ep)
 
 
-def feedback(x1, x2, level, shape):
-    """Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2)."""
-    return level * shape.alpha1 * (x1 - shape.x_c), level * shape.alpha2 * x2
+def feedback(x1, x2, level, shape, gamma=0.0):
+    """
+    Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2).
+
+    On the side of the axis against the rotation sense (gamma x2 < 0) the push away from the
+    axis uses shape.alpha2_against instead: there it holds the robot where the circulation runs
+    back, and with less of it the circulation carries the robot across the axis.
+    """
+    alpha2 = shape.alpha2_against if gamma * x2 < 0.0 else shape.alpha2
+    return level * shape.alpha1 * (x1 - shape.x_c), level * alpha2 * x2
 
 
 def field_in_frame(x1, x2, gamma, k_rep, shape):
@@ -158,7 +170,7 @@ def field_in_frame(x1, x2, gamma, k_rep, shape):
     r, d = nested_oval(x1, x2, shape)
     xb1 = x1 - d
     ff1, ff2 = feedforward(xb1, x2, shape)
-    fb1, fb2 = feedback(x1, x2, level, shape)
+    fb1, fb2 = feedback(x1, x2, level, shape, gamma)
     f1, f2 = gamma * ff1 + fb1, gamma * ff2 + fb2
     if shape.scaling == 'boldrer':
         norm = math.hypot(f1, f2)

@@ -294,6 +294,13 @@ class ControllerParams(_Validated):
                                   '(lateral speed > 0.2 m/s) behind it and one walking along '
                                   'it on the side the robot is on; closer to the axis, the '
                                   "opinion's sign decides (0: always the opinion)", 'm', 0.0)
+    behind_feedback_share: float = _p(0.5, 'when entry_side_offset passes the attended human '
+                                      'behind it as it crosses the goal line, against the '
+                                      'side of the axis the robot entered on, only this share '
+                                      'of the alpha2 feedback acts on that side: in full it '
+                                      'holds the robot where the circulation runs back, and '
+                                      'the walker went ahead of the human (1: the plain '
+                                      'field)', '-', 0.0, 1.0)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
     unattended_sense: str = _p('behind', 'rotation sense held for the vortex of a human other '
@@ -390,7 +397,7 @@ PRESETS = {
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
         'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
-        'unattended_sense': 'opinion',
+        'unattended_sense': 'opinion', 'behind_feedback_share': 1.0,
     },
 }
 
