@@ -566,3 +566,17 @@ def test_one_future_stamped_pose_does_not_blind_the_planner(body):
         track = planner.loop.robot if body == 'robot' else planner.loop.humans['h1']
         assert track.skipped['future'] == 1 and track.state.stamp < _now(probe) + 1.0
     assert any('future' in t for t in rec.texts())
+
+
+def test_planner_yaml_command_line_refuses_options_instead_of_writing_a_file_named_so(
+        tmp_path, capsys, monkeypatch):
+    from friwalk_socnav.ros import planner_yaml
+    monkeypatch.chdir(tmp_path)
+    assert planner_yaml.main(['--help']) == 0
+    assert 'usage' in capsys.readouterr().out
+    assert planner_yaml.main(['--out', 'x.yaml']) == 2
+    assert 'unexpected arguments' in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    out = tmp_path / 'p.yaml'
+    assert planner_yaml.main([str(out)]) == 0
+    assert out.read_text(encoding='utf-8') == planner_yaml.text()

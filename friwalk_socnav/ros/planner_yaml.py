@@ -80,9 +80,18 @@ def default_path():
     return os.path.join(here, '..', '..', 'config', 'planner.yaml')
 
 
+USAGE = 'usage: python -m friwalk_socnav.ros.planner_yaml [OUT.yaml]'
+
+
 def main(argv=None):
-    """Write the file (default: the source tree's config/planner.yaml)."""
+    """Write the file (default: the source tree's config/planner.yaml); 2 on bad arguments."""
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] in ('-h', '--help'):
+        print(USAGE + '\nwrites the planner parameter file (default: config/planner.yaml)')
+        return 0
+    if len(argv) > 1 or (argv and argv[0].startswith('-')):
+        print(f'{USAGE}\nplanner_yaml: unexpected arguments {argv}', file=sys.stderr)
+        return 2
     path = argv[0] if argv else default_path()
     with open(path, 'w', encoding='utf-8') as fh:
         fh.write(text())
