@@ -68,13 +68,15 @@ def side_sense(x2):
     return 1 if x2 > 0.0 else -1
 
 
-def crossing_sense(robot, human, goal):
+def behind_sense(robot, human, goal, x2):
     """
-    Sense passing behind a human crossing the goal line, or None for one along it.
+    Rotation sense of a vortex the opinion is not about: pass behind a crossing human.
 
     With n the left normal of the robot->goal direction, a human crossing the goal line
     (|v_i . n| > MOVING_SPEED [m/s]) is passed on the side it comes from: gamma = -1 (robot
-    to its left) when v_i . n < 0, +1 when > 0.
+    to its left) when v_i . n < 0, +1 when > 0, so the human walks out of the robot's way
+    instead of racing it sideways. Otherwise (a human along the line) side_sense(x2), with
+    x2 [m] the robot's offset from the held axis.
     """
     gx, gy = goal[0] - robot.x, goal[1] - robot.y
     norm = math.hypot(gx, gy)
@@ -82,19 +84,7 @@ def crossing_sense(robot, human, goal):
         lateral = (gx * human.vy - gy * human.vx) / norm
         if abs(lateral) > MOVING_SPEED:
             return -1 if lateral < 0.0 else 1
-    return None
-
-
-def behind_sense(robot, human, goal, x2):
-    """
-    Rotation sense of a vortex the opinion is not about: pass behind a crossing human.
-
-    A human crossing the goal line is passed on the side it comes from (crossing_sense), so
-    the human walks out of the robot's way instead of racing it sideways. Otherwise (a human
-    along the line) side_sense(x2), with x2 [m] the robot's offset from the held axis.
-    """
-    gamma = crossing_sense(robot, human, goal)
-    return side_sense(x2) if gamma is None else gamma
+    return side_sense(x2)
 
 
 class ControllerBase:
@@ -551,8 +541,8 @@ class ProposedController(ControllerBase):
             return
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
             enc.gamma = behind_sense(robot, human, goal, x2)
-            if (c.behind_feedback_share < 1.0 and enc.gamma != side_sense(x2)
-                    and crossing_sense(robot, human, goal) == enc.gamma):
+            if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:
+                # only a crossing human's sense can be against the side: behind it
                 enc.shape = replace(enc.shape,
                                     alpha2_against=enc.shape.alpha2 * c.behind_feedback_share)
         else:

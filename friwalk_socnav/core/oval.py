@@ -26,7 +26,7 @@ class OvalShape:
     alpha1: float
     alpha2: float
     scaling: str = 'boldrer'
-    alpha2_against: float = None    # alpha2 where gamma x2 < 0; None: alpha2
+    alpha2_against: float | None = None    # alpha2 where gamma x2 < 0; None: alpha2
 
     def __post_init__(self):
         if self.alpha2_against is None:
