@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from .core.simulation import Scenario
+
 FRAME_PERIOD = 0.04   # s per unit of frame_id (frame ids step by 10 = 0.4 s)
 
 
@@ -142,7 +144,6 @@ def window_at(pedestrians, t0, phi, index=0, source='', protocol=CROWD_PROTOCOL,
     stats: optional dict counting the exclusions by reason ('few_pedestrians',
     'blocked_start').
     """
-    from .core.simulation import Scenario
     p = protocol
     half = 0.5 * p['path_length']
     t1, mid = t0 + p['duration'], t0 + 0.5 * p['duration']

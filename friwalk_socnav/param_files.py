@@ -4,12 +4,13 @@ Files at the edge of the core: YAML reading and the planner's ROS 2 parameter fi
 The core takes values (`Params().with_values`); reading them from disk happens here, so the
 same file serves `ros2 run ... --params-file`, `evaluate --params` and `replay --params`.
 """
+import yaml
+
 from .core.params import parameter_index, Params
 
 
 def read_yaml(path, what):
     """Parse the YAML file `path`; ValueError naming `what` (e.g. 'parameter file') and path."""
-    import yaml
     try:
         with open(path, encoding='utf-8') as fh:
             return yaml.safe_load(fh)

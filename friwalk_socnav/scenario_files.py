@@ -18,8 +18,12 @@ from dataclasses import dataclass, field
 import math
 import os
 
+import yaml
+
 from .core.humans import make_human
+from .core.scenarios import paper_scenarios
 from .core.simulation import Scenario
+from .param_files import read_yaml
 
 FILE_OF_SCENARIO = {
     'head_on': 'head_on_straight',
@@ -169,7 +173,6 @@ def parse(doc, path='<scenario>'):
 
 def load(name_or_path):
     """Read and parse a scenario file (see `resolve` for the name)."""
-    from .param_files import read_yaml
     path = resolve(name_or_path)
     return parse(read_yaml(path, 'scenario file'), path)
 
@@ -196,8 +199,6 @@ def to_document(scenario, robot_body='friwalk', agent_body='agent'):
 
 def write_paper_files(folder=None):
     """(Re)write config/scenarios/*.yaml from core.scenarios.paper_scenarios()."""
-    import yaml
-    from .core.scenarios import paper_scenarios
     folder = folder or scenario_dir()
     os.makedirs(folder, exist_ok=True)
     scenarios = paper_scenarios()

@@ -191,6 +191,9 @@ def test_peers_record_protocol_and_humans(tmp_path):
 # The front-steered walker -------------------------------------------------------------------
 
 def _spy_limits(monkeypatch):
+    """Record the limits of every simulate() call the evaluate commands make."""
+    import friwalk_socnav.cli.evaluate as evaluate
+    import friwalk_socnav.cli.peers as peers
     import friwalk_socnav.core.simulation as simulation
     seen = []
     real = simulation.simulate
@@ -199,7 +202,8 @@ def _spy_limits(monkeypatch):
         seen.append(limits)
         return real(scenario, params, dt, limits=limits, **kw)
 
-    monkeypatch.setattr(simulation, 'simulate', spy)
+    for module in (simulation, evaluate, peers):    # each command's own name for it
+        monkeypatch.setattr(module, 'simulate', spy)
     return seen
 
 

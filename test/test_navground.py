@@ -257,7 +257,10 @@ def _spy_simulate(monkeypatch):
         calls.append((method, scenario))
         return real(scenario, params, dt, *args, controller=controller, **kw)
 
-    monkeypatch.setattr(simulation, 'simulate', spy)
+    import friwalk_socnav.cli.evaluate as evaluate
+    import friwalk_socnav.cli.peers as peers
+    for module in (simulation, evaluate, peers):    # each command's own name for it
+        monkeypatch.setattr(module, 'simulate', spy)
     return calls
 
 

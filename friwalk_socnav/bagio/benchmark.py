@@ -13,6 +13,7 @@ import time
 
 from . import messages as m
 from .recorder import BagRecorder
+from .replay import replay, ReplayOptions, write_outputs
 from ..pose_filter import quaternion_of_yaw
 
 
@@ -44,7 +45,6 @@ def write_benchmark_bag(path, duration=60.0, rate_hz=120.0, humans=2):
 
 def benchmark_replay(duration=60.0, rate_hz=120.0, humans=2, repeat=3, plot=True):
     """Time replay of the synthetic bag; returns {name: value} (times in seconds)."""
-    from .replay import replay, ReplayOptions, write_outputs
     with tempfile.TemporaryDirectory() as tmp:
         bag = write_benchmark_bag(Path(tmp) / 'bench', duration, rate_hz, humans)
         size = sum(f.stat().st_size for f in bag.iterdir())

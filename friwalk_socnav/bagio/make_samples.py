@@ -22,6 +22,13 @@ import numpy as np
 
 from . import messages as m
 from .recorder import BagRecorder
+from .. import datasets
+from ..core.controller import make_controller
+from ..core.params import Params
+from ..core.scenarios import paper_scenarios
+from ..core.simulation import simulate, with_method
+from ..core.types import BodyState
+from ..core.velocity import Perception
 from ..pose_filter import quaternion_of_yaw, z_up_to_y_up
 
 EPOCH_NS = 1_767_225_600 * 1_000_000_000   # 2026-01-01T00:00:00Z: bag time of t = 0
@@ -44,10 +51,6 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
     names = human_names or [f'human_{i + 1}' for i in range(run.humans.shape[1])]
     shadow = None
     if params is not None and run.scenario.second_agent is None:
-        from ..core.controller import make_controller
-        from ..core.simulation import with_method
-        from ..core.types import BodyState
-        from ..core.velocity import Perception
         shadow = make_controller(with_method(params, run.method))
         perception = Perception()      # the velocities simulate() handed its controller
     goal = run.scenario.goal
@@ -140,9 +143,6 @@ def write_untidy_bag(run, path, epoch_ns=EPOCH_NS):
 
 def crowd_run(pedestrian_file, params=None, t0=92.0, phi=math.pi, duration=20.0):
     """Simulate the robot crossing a real crowd (ETH/UCY file): (Run, body names, t0)."""
-    from .. import datasets
-    from ..core.params import Params
-    from ..core.simulation import simulate
     peds = datasets.load_pedestrians(pedestrian_file)
     protocol = dict(datasets.CROWD_PROTOCOL, duration=duration, path_length=6.0)
     first, last = datasets.time_span(peds)
@@ -161,9 +161,6 @@ def crowd_run(pedestrian_file, params=None, t0=92.0, phi=math.pi, duration=20.0)
 
 def main(argv=None):
     """Write the sample bags into --out (existing sample bags there are replaced)."""
-    from ..core.params import Params
-    from ..core.scenarios import paper_scenarios
-    from ..core.simulation import simulate
     p = argparse.ArgumentParser(prog='make_samples', description=__doc__.splitlines()[0])
     p.add_argument('--out', default='bags')
     p.add_argument('--pedestrians', help='ETH/UCY file for the real-pedestrian sample')

@@ -12,6 +12,7 @@ dict); `write_outputs` writes metrics.json, replay.png and the recomputed bag. A
 the arrays are seconds since the first control tick; positions in metres in the mocap frame.
 """
 from dataclasses import dataclass, field, replace
+import json
 import math
 import warnings
 
@@ -19,6 +20,7 @@ import numpy as np
 
 from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
+from .recorder import BagRecorder
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run
 from ..core.params import Params
@@ -26,7 +28,7 @@ from ..core.types import BodyState
 from ..core.world import step_world
 from ..loop.params import NodeParams
 from ..loop.planner_loop import PlannerLoop
-from ..pose_filter import PoseRules, PoseTrack, REASONS
+from ..pose_filter import PoseRules, PoseTrack, quaternion_of_yaw, REASONS
 
 MODES = ('open-loop', 'closed-loop')
 MAX_SPAN = 6 * 3600.0   # longest replayed span of bag time [s]
@@ -537,7 +539,6 @@ def _jsonable(value):
 
 def metrics_text(result):
     """metrics.json content: sorted keys, strict JSON (NaN as null), trailing newline."""
-    import json
     return json.dumps(_jsonable(result.metrics), indent=2, sort_keys=True,
                       allow_nan=False) + '\n'
 
@@ -549,7 +550,6 @@ def write_bag(result, path, robot_topic=None):
     Topics as the planner publishes them; in closed loop also the simulated robot pose on
     `robot_topic`. Stamps: the tick times on bag time.
     """
-    from .recorder import BagRecorder
     m = messages
     names = ','.join(result.human_names)
     topics = m.INTERNAL_TOPICS
@@ -557,7 +557,6 @@ def write_bag(result, path, robot_topic=None):
         for k in range(len(result.t)):
             ns = result.t0_ns + int(round(result.t[k] * 1e9))
             if robot_topic is not None and np.isfinite(result.robot[k, 0]):
-                from ..pose_filter import quaternion_of_yaw
                 x, y, yaw, _v = result.robot[k]
                 rec.write(robot_topic, m.POSE_STAMPED,
                           m.pose_stamped(ns, result.frame_id or m.MOCAP_FRAME, (x, y, 0.0),
@@ -583,7 +582,7 @@ def write_bag(result, path, robot_topic=None):
 
 def plot(result, path, params=None):
     """replay.png: trajectories (the oval at the closest approach), z and u over time."""
-    from .. import plots
+    from .. import plots    # matplotlib: imported only when a plot is drawn
     params = params if params is not None else Params()
     have = np.isfinite(result.robot[:, 0])
     rob = result.robot[have, :2]

@@ -30,13 +30,22 @@ is random (fixed seeds).
 import argparse
 import json
 import math
+import multiprocessing
 import os
 import platform
 import statistics
 import sys
 import time
 
+from friwalk_socnav.bagio.benchmark import benchmark_replay
 from friwalk_socnav.cli.arguments import positive_int
+from friwalk_socnav.cli.evaluate import run_batch
+from friwalk_socnav.core.controller import make_controller
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.scenarios import random_scenarios
+from friwalk_socnav.core.simulation import simulate, with_method
+from friwalk_socnav.core.types import BodyState
+import numpy as np
 
 HUMAN_COUNTS = (1, 10, 100, 1000)
 METHODS = ('opinion', 'ovals', 'proposed')
@@ -54,7 +63,6 @@ class _Parser(argparse.ArgumentParser):
 
 def random_humans(rng, count, square=SQUARE, clearance=MIN_CLEARANCE):
     """`count` BodyStates uniform in a square [m] around the origin, random walking velocity."""
-    from friwalk_socnav.core.types import BodyState
     humans = []
     while len(humans) < count:
         x, y = rng.uniform(-square / 2, square / 2, size=2)
@@ -70,10 +78,6 @@ def random_humans(rng, count, square=SQUARE, clearance=MIN_CLEARANCE):
 
 def time_controller(params, method, count, steps, seed=0, dt=0.02):
     """Time per controller step [us] with `count` humans: dict median, p90, inside_mean."""
-    import numpy as np
-    from friwalk_socnav.core.controller import make_controller
-    from friwalk_socnav.core.simulation import with_method
-    from friwalk_socnav.core.types import BodyState
     rng = np.random.default_rng(seed + count)
     configs = [random_humans(rng, count) for _ in range(CONFIGURATIONS)]
     ids = list(range(count))
@@ -97,7 +101,6 @@ def time_controller(params, method, count, steps, seed=0, dt=0.02):
 
 def time_simulation(params, method, scenarios, dt=0.02):
     """Closed-loop robot steps per second of simulate() over `scenarios`."""
-    from friwalk_socnav.core.simulation import simulate, with_method
     p = with_method(params, method)
     steps = 0
     t0 = time.perf_counter()
@@ -108,8 +111,6 @@ def time_simulation(params, method, scenarios, dt=0.02):
 
 def time_compare(params, count, jobs, dt=0.02):
     """Scenarios per second of `evaluate compare` (all three methods) on `count` scenarios."""
-    from friwalk_socnav.cli.evaluate import run_batch
-    from friwalk_socnav.core.scenarios import random_scenarios
     scenarios = random_scenarios(count, 0)
     t0 = time.perf_counter()
     run_batch(scenarios, params, METHODS, dt, jobs, label=f'benchmark compare (jobs={jobs})')
@@ -123,7 +124,6 @@ def _import_core(_):
 
 def time_pool_startup(jobs):
     """Seconds to start `jobs` spawn workers that have imported the core (a fixed cost)."""
-    import multiprocessing
     t0 = time.perf_counter()
     with multiprocessing.get_context('spawn').Pool(jobs) as pool:
         pool.map(_import_core, range(jobs))
@@ -132,8 +132,6 @@ def time_pool_startup(jobs):
 
 def run(quick=False, jobs=None, compare_scenarios=None, out=None):
     """Measure everything; return the JSON-ready dict (and print a summary to `out`)."""
-    from friwalk_socnav.core.params import Params
-    from friwalk_socnav.core.scenarios import random_scenarios
     out = sys.stdout if out is None else out     # the stream at call time, not at import
     params = Params()
     steps = QUICK_STEPS if quick else FULL_STEPS
@@ -195,7 +193,7 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=None):
     }
 
 
-# Beside navground (the navground plugin's section) ------------------------------------------
+# Beside navground (optional) -----------------------------------------------------------------
 
 def _peers_step_us(quick, out):
     """
@@ -204,6 +202,7 @@ def _peers_step_us(quick, out):
     Prints a table with the ratios ours / peer to `out`.
     """
     try:
+        # navground is an optional extra
         from friwalk_socnav.navground_plugin.timing import format_peer_times, peer_step_times
     except ImportError as exc:
         out.write(f'beside navground: skipped, navground is not installed ({exc})\n')
@@ -214,11 +213,10 @@ def _peers_step_us(quick, out):
     return doc
 
 
-# Replay of a recorded bag (the bag engineer's section) --------------------------------------
+# Replay of a recorded bag ---------------------------------------------------------------------
 
 def _replay_benchmark(quick, out):
     """Time `replay` on a synthetic 3-body 120 Hz bag (60 s; 5 s with --quick)."""
-    from friwalk_socnav.bagio.benchmark import benchmark_replay
     doc = benchmark_replay(duration=5.0 if quick else 60.0, repeat=1 if quick else 3)
     out.write(f"replay of a {doc['bag_duration_s']:.0f} s bag, {doc['bodies']} bodies at "
               f"{doc['rate_hz']:.0f} Hz ({doc['pose_messages']} poses, {doc['ticks']} ticks): "
@@ -227,11 +225,11 @@ def _replay_benchmark(quick, out):
     return doc
 
 
-# The ROS 2 planner process (the ROS engineer's section) --------------------------------------
+# The ROS 2 planner process -------------------------------------------------------------------
 
 def _ros_planner(quick, out):
     """Measure the planner node's latency and CPU (friwalk_socnav.ros.latency_benchmark)."""
-    from friwalk_socnav.ros import latency_benchmark
+    from friwalk_socnav.ros import latency_benchmark    # rclpy: only for this measurement
     doc = latency_benchmark.measure(duration=3.0 if quick else 10.0,
                                     warmup=1.0 if quick else 2.0)
     out.write(latency_benchmark.format_result(doc))

@@ -23,6 +23,10 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
+from .. import scenario_files
+
 MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
            'simulator': 'friwalk_socnav.ros.simulator_node'}
 
@@ -64,7 +68,6 @@ def build_parser():
 
 def run(args):
     """Run the demo; returns the exit code."""
-    from .. import scenario_files
     try:
         sf = scenario_files.load(args.scenario)
     except ValueError as exc:
@@ -91,7 +94,7 @@ def run(args):
         planner_args[1:1] = ['--params-file', str(params_file)]
     if bodies:
         planner_args += ['-p', f"human_bodies:=[{','.join(bodies)}]"]
-    if sf.agent_body:   # two-agent mode (SPEC 5): coupled opinions, oval sized by attention
+    if sf.agent_body:   # two agents (Fig. 5 of the paper): coupled opinions, oval by attention
         planner_args += ['-p', f'agent_bodies:=[{sf.agent_body}]', '-p',
                          'size_from_attention:=true']
     sim_args = ['--ros-args', '-p', f'scenario:={sf.path}', '-p',
@@ -144,8 +147,7 @@ def run(args):
 
 def _plot(result, sf, method, path):
     """Plot the run's trajectories, opinion and attention (plots.plot_trajectories)."""
-    import numpy as np
-    from .. import plots
+    from .. import plots    # matplotlib: imported only when the picture is drawn
     tr = result['trajectory']
     t = np.asarray(tr['t'], dtype=float)
     robot = np.asarray(tr['robot'], dtype=float)

@@ -19,15 +19,27 @@ rounded to ROUND_DIGITS decimals, no timestamps). Errors print one line naming t
 and exit with status 2.
 """
 import argparse
+from dataclasses import asdict, replace
 import hashlib
 import json
 import math
 import os
+import shutil
 import sys
 
-from friwalk_socnav import installed_version
+from friwalk_socnav import datasets, installed_version
+from friwalk_socnav.bagio.make_samples import write_run_bag
 from friwalk_socnav.cli.arguments import float_in, non_negative_int, positive_int
 from friwalk_socnav.cli.progress import map_in_order
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.metrics import summarize
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.scenarios import (
+    HUMAN_CHOICES, paper_scenarios, protocol_scenarios, PROTOCOLS)
+from friwalk_socnav.core.simulation import simulate, with_method
+from friwalk_socnav.core.tracking_noise import parse_tracking_noise, TrackingNoise
+from friwalk_socnav.datasets import DatasetError
+from friwalk_socnav.param_files import load_params_yaml
 
 METHODS = ('opinion', 'ovals', 'proposed')
 ROUND_DIGITS = 6
@@ -108,7 +120,6 @@ def add_protocol_arguments(parser, default=True):
 
     default=False leaves them None when not given, for commands where they may not apply.
     """
-    from friwalk_socnav.core.scenarios import HUMAN_CHOICES, PROTOCOLS
     parser.add_argument('--humans', choices=HUMAN_CHOICES, default='unaware' if default else None,
                         help='human model of the protocol: unaware (walks straight), reactive '
                         '(social force), erratic (wandering heading), mix (drawn per human) '
@@ -121,7 +132,6 @@ def add_protocol_arguments(parser, default=True):
 
 def protocol_set(protocol, n, seed, humans):
     """(scenarios, protocol parameters) of `evaluate compare`/`peers`/`frontier`."""
-    from friwalk_socnav.core.scenarios import protocol_scenarios, PROTOCOLS
     return protocol_scenarios(protocol, n, seed, humans), PROTOCOLS[protocol]
 
 
@@ -140,14 +150,13 @@ def walker_note(doc=None):
     With doc (a results or frontier document) recording a tracking noise, a second sentence
     says what the planners saw.
     """
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS as walker
+    walker = FRIWALK_LIMITS
     note = (f'Every method drives the same front-steered FriWalk: |omega| <= v '
             f'tan({walker.steering_max:g} rad) / {walker.wheelbase:g} m, no turning on the '
             f'spot, v <= {walker.v_max:g} m/s, |dv/dt| <= {walker.accel_max:g} m/s^2, '
             f'|omega| <= {walker.omega_max:g} rad/s.')
     noise = (doc or {}).get('tracking_noise')
     if noise:
-        from friwalk_socnav.core.tracking_noise import TrackingNoise
         note += (f' Every method sees the humans with tracking noise ('
                  f'{TrackingNoise(**noise).describe()}); the metrics use the true positions.')
     return note
@@ -155,7 +164,6 @@ def walker_note(doc=None):
 
 def tracking_noise_argument(text):
     """Parse --tracking-noise: SWAY[,SIGMA[,FREQUENCY]] (m, m, Hz) -> TrackingNoise or None."""
-    from friwalk_socnav.core.tracking_noise import parse_tracking_noise
     try:
         noise = parse_tracking_noise(text)
     except ValueError as exc:
@@ -172,7 +180,6 @@ def with_tracking_noise(scenarios, noise, seed=None):
     """
     if noise is None:
         return scenarios
-    from dataclasses import replace
     if seed is not None:
         noise = replace(noise, seed=seed)
     return [replace(sc, tracking_noise=noise) for sc in scenarios]
@@ -180,14 +187,11 @@ def with_tracking_noise(scenarios, noise, seed=None):
 
 def noise_document(noise):
     """Return the tracking_noise field of a results document: the model's fields, or None."""
-    from dataclasses import asdict
     return None if noise is None else asdict(noise)
 
 
 def load_params(path):
     """Params from the planner YAML (`--params`), or the defaults."""
-    from friwalk_socnav.core.params import Params
-    from friwalk_socnav.param_files import load_params_yaml
     if path is None:
         return Params()
     if not os.path.isfile(path):
@@ -203,8 +207,6 @@ def load_params(path):
 
 def _simulate_metrics(task):
     """Worker: metrics of one (scenario, params, dt) run. Top level, so spawn can pickle it."""
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-    from friwalk_socnav.core.simulation import simulate
     scenario, params, dt = task
     return simulate(scenario, params, dt, limits=FRIWALK_LIMITS).metrics
 
@@ -221,7 +223,6 @@ def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evalua
     used when there are fewer than min_tasks_per_job runs (scenario x method) per process:
     starting a worker costs about a second, more than a few short runs.
     """
-    from friwalk_socnav.core.simulation import with_method
     tasks = [(sc, with_method(params, m), dt) for sc in scenarios for m in methods]
     jobs = max(1, min(int(jobs), len(tasks)))
     if min_tasks_per_job > 0:
@@ -237,7 +238,6 @@ def run_batch(scenarios, params, methods=METHODS, dt=0.02, jobs=1, label='evalua
 
 def results_document(scenarios, per_method, params, extra):
     """Build the results.json content shared by compare and crowd (and peers)."""
-    from friwalk_socnav.core.metrics import summarize
     doc = {
         'package_version': installed_version(),
         'parameters': params.flat(),
@@ -278,9 +278,7 @@ def table_markdown(doc, title, paper=None):
 
 
 def _comparison_plot(scenario, params, dt, path):
-    from friwalk_socnav import plots
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-    from friwalk_socnav.core.simulation import simulate, with_method
+    from friwalk_socnav import plots    # matplotlib: imported only by the commands that draw
     runs = {m: simulate(scenario, with_method(params, m), dt, limits=FRIWALK_LIMITS)
             for m in METHODS}
     plots.plot_comparison(runs, path, title=f'{scenario.name}: {scenario.description}')
@@ -316,10 +314,7 @@ def _scenario_listing(scenarios):
 
 def cmd_scenario(args):
     """One paper scenario with one method: metrics.json and a Fig. 3 style plot."""
-    from friwalk_socnav import plots
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-    from friwalk_socnav.core.scenarios import paper_scenarios
-    from friwalk_socnav.core.simulation import simulate, with_method
+    from friwalk_socnav import plots    # matplotlib: imported only by the commands that draw
     scenarios = paper_scenarios()
     if args.list:
         sys.stdout.write(_scenario_listing(scenarios))
@@ -351,9 +346,7 @@ def cmd_scenario(args):
 
 
 def _write_run_bag(run, path):
-    """Write the run as a rosbag2 bag next to its plot (bag engineer's: bagio.make_samples)."""
-    import shutil
-    from friwalk_socnav.bagio.make_samples import write_run_bag
+    """Write the run as a rosbag2 bag next to its plot (bagio.make_samples)."""
     if os.path.isdir(path):
         shutil.rmtree(path)     # the bag of a previous run in the same folder
     write_run_bag(run, path)
@@ -369,7 +362,6 @@ def _sha256(path):
 
 def cmd_crowd(args):
     """Cross a replayed real crowd: every method on the same windows."""
-    from friwalk_socnav import datasets
     params = load_params(args.params)
     if os.path.isdir(args.file):
         raise UsageError(f'pedestrian file {args.file} is a directory')
@@ -411,7 +403,7 @@ def _peers_module():
     run(args), else (None, reason).
     """
     try:
-        from friwalk_socnav.cli import peers
+        from friwalk_socnav.cli import peers    # imports this module: not at the top
     except ImportError as exc:
         return None, f'friwalk_socnav.cli.peers cannot be imported ({exc})'
     if not (hasattr(peers, 'add_arguments') and hasattr(peers, 'run')):
@@ -473,7 +465,7 @@ def build_parser():
         p.add_argument('rest', nargs=argparse.REMAINDER)
         p.set_defaults(func=lambda _args: _unavailable(reason))
 
-    from friwalk_socnav.cli import frontier
+    from friwalk_socnav.cli import frontier    # imports this module: not at the top
     p = sub.add_parser('frontier', parents=[common],
                        help='every method swept over its comfort knob (path vs clearance)')
     frontier.add_arguments(p)
@@ -494,7 +486,6 @@ def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    from friwalk_socnav.datasets import DatasetError
     try:
         return int(args.func(args) or 0)
     except (UsageError, DatasetError) as exc:

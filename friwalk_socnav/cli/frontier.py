@@ -24,7 +24,7 @@ import os
 import sys
 from typing import Callable
 
-from friwalk_socnav import installed_version
+from friwalk_socnav import datasets, installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
     _sha256, add_protocol_arguments, clean, load_params, METHOD_NAMES, noise_document,
@@ -33,6 +33,8 @@ from friwalk_socnav.cli.evaluate import (
 from friwalk_socnav.cli.peers import (
     _require_navground, PEER_NAMES, PEER_SAFETY_MARGIN, PEERS, simulate_method)
 from friwalk_socnav.cli.progress import map_in_order
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.metrics import summarize
 
 
 @dataclass(frozen=True)
@@ -121,7 +123,6 @@ def sweep(scenarios, params, methods, dt=0.02, jobs=1, label='evaluate frontier'
 
 def frontier_entry(value, default, runs):
     """One point of a method's frontier: the summary (core metrics.summarize) of its runs."""
-    from friwalk_socnav.core.metrics import summarize
     s = summarize(runs)
     return {
         'knob': value, 'default': bool(default), 'runs': s['runs'],
@@ -139,7 +140,6 @@ def frontier_entry(value, default, runs):
 
 def frontier_document(per_method, params, extra):
     """Build the frontier.json content (clean: rounded, sorted when written)."""
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
     methods = list(per_method)
     doc = {
         'command': 'frontier', 'package_version': installed_version(),
@@ -239,7 +239,6 @@ def _scenario_set(args):
     if given:
         raise UsageError(f"{', '.join(given)} cannot be used with --crowd (the humans are "
                          'the recording; --runs M sets the number of windows)')
-    from friwalk_socnav import datasets
     if os.path.isdir(args.crowd) or not os.path.isfile(args.crowd):
         raise UsageError(f'pedestrian file {args.crowd} does not exist or is not a file')
     peds = datasets.load_pedestrians(args.crowd)
@@ -255,7 +254,7 @@ def _scenario_set(args):
 
 def run(args):
     """`evaluate frontier`: returns the exit status; UsageError for bad input (exit 2)."""
-    from friwalk_socnav import plots
+    from friwalk_socnav import plots    # matplotlib: imported only by the commands that draw
     methods = _methods(args.methods)
     if any(m in PEERS for m in methods):
         _require_navground()

@@ -22,13 +22,15 @@ subcommand exits with status 2 and says so.
 import os
 import sys
 
-from friwalk_socnav import installed_version
+from friwalk_socnav import datasets, installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
 from friwalk_socnav.cli.evaluate import (
     _sha256, add_protocol_arguments, load_params, METHOD_NAMES, METHODS, PAPER_TABLE,
     prepare_out, protocol_set, protocol_title, results_document, UsageError, walker_note,
     with_tracking_noise, write_json)
 from friwalk_socnav.cli.progress import map_in_order
+from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.simulation import simulate, with_method
 
 # result key -> navground behaviour type (the same table as navground_plugin.driver, kept here
 # so that --help and the error message work without navground)
@@ -70,6 +72,7 @@ def make_driver(method, params, safety_margin=PEER_SAFETY_MARGIN):
     safety_margin [m]: navground's Behavior.safety_margin of a peer.
     """
     if method in PEERS:
+        # navground is an optional extra: imported only when a peer runs
         from friwalk_socnav.navground_plugin.driver import NavgroundController
         return NavgroundController(method, params, safety_margin=safety_margin)
     if method not in METHODS:
@@ -83,8 +86,6 @@ def simulate_method(scenario, params, method, dt, **driver_options):
 
     driver_options: keyword arguments of make_driver for a peer (safety_margin).
     """
-    from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-    from friwalk_socnav.core.simulation import simulate, with_method
     driver = make_driver(method, params, **driver_options)
     if driver is None:
         return simulate(scenario, with_method(params, method), dt, limits=FRIWALK_LIMITS)
@@ -136,7 +137,7 @@ def peers_table(doc, title):
 
 def comparison_plot(scenario, params, dt, path, methods=ALL_METHODS):
     """One panel per method on `scenario` (plots.plot_comparison)."""
-    from friwalk_socnav import plots
+    from friwalk_socnav import plots    # matplotlib: imported only by the commands that draw
     runs = {m: simulate_method(scenario, params, m, dt) for m in methods}
     plots.plot_comparison(runs, path, title=f'{scenario.name}: {scenario.description}')
     return path
@@ -173,7 +174,6 @@ def run(args):
         'evaluate peers (compare set)')
     tables = [table]
     if args.crowd is not None:
-        from friwalk_socnav import datasets
         peds = datasets.load_pedestrians(args.crowd)
         source = os.path.basename(args.crowd)
         windows = datasets.crowd_scenarios(peds, args.runs, args.seed, source=source)

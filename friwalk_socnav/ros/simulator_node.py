@@ -20,11 +20,13 @@ import os
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64, Float64MultiArray, String
+from std_msgs.msg import Float64, Float64MultiArray, Int8, String
 
 from . import topics
 from .common import help_requested, run, string_list, Throttle
@@ -186,7 +188,6 @@ class SimulatorNode(Node):
         self.frame_id = self._p('frame_id')
         self.duration = self._p('duration') or sc.duration
         self.latency = self._p('latency')
-        import numpy as np
         self.rng = np.random.default_rng(self._p('seed'))
         self.sway = NoisyTracker(TrackingNoise(sway=self._p('sway_amplitude'),
                                                frequency=self._p('sway_frequency'),
@@ -280,8 +281,6 @@ class SimulatorNode(Node):
         except ImportError as exc:
             self.get_logger().error(f"bag_path '{path}' set, but no bag recorder ({exc})")
             return None
-        from diagnostic_msgs.msg import DiagnosticArray
-        from std_msgs.msg import Int8
         rel = topics.reliable_qos()
         planner = [(topics.resolved(t, 'planner'), cls, rel) for t, cls in (
             (topics.STEERING, Float64), (topics.ROTATION_SENSE, Int8),
@@ -427,8 +426,7 @@ class SimulatorNode(Node):
             self._finish('time limit')
 
     def metrics(self):
-        """Return the SPEC 6 measures of the run so far (core.metrics), as plain values."""
-        import numpy as np
+        """Return the measures of the run so far (core.metrics), as plain values."""
         sc = self.file.scenario
         t = np.asarray(self.log_t)
         rob = np.asarray(self.log_robot)
