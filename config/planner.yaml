@@ -33,7 +33,7 @@ planner:
     max_dt: 0.2  # longest controller step after a pause [s]
     executor: events  # executor of the process: 'single' (rclpy's SingleThreadedExecutor) or 'e...
     human_intake: tick  # 'tick': each control tick takes the newest pose of every human (no cal...
-    # --- opinion and attention (SPEC 1)
+    # --- opinion and attention (the paper, Sec. II-A)
     d_r: 1.5  # opinion damping d_r [1/s]
     alpha_r: 100.0  # opinion self-reinforcement alpha_r
     gamma_r: 100.0  # weight gamma_r of the human's perceived opinion z_hat
@@ -48,7 +48,7 @@ planner:
     attention_mode: distance  # attention driven by distance (paper) or by time to collision alo...
     z_initial: 0.0  # opinion after a reset (a tiny value breaks exact symmetry in simulation)
     gamma_c: 50.0  # two-agent mode: weight gamma_c > 0 of the other agent's opinion
-    # --- oval limit cycle and vortex field (SPEC 2)
+    # --- oval limit cycle and vortex field (the paper, Sec. II-B)
     b1: 3.5  # major semi-axis b1 of the oval, along its axis (the paper: 2.5) [m]
     epsilon: 0.5  # axis ratio epsilon = b2 / b1
     nu: 0.5  # oval deformation nu (0: ellipse; > 0: wide end at the human) [1/m]
@@ -62,7 +62,7 @@ planner:
     frame: held  # 'held': the oval's axis and rotation sense are fixed when the robot enters th...
     lookahead_time: 4.5  # a held oval is lengthened (b1 and x_t alike, b2 kept) until its tip l...
     axis: relative_velocity  # held axis chosen at entry: 'relative_velocity' (the robot's appro...
-    # --- controller (SPEC 3, 4)
+    # --- controller (the paper, Sec. III, and the baselines of its Table I)
     preset: default  # starting point of the other values: 'default' (this package's tuned metho...
     method: proposed  # 'proposed' (opinion + ovals), 'opinion' (opinion dynamics only) or 'oval...
     k_att: 0.75  # attraction gain k_att (constant pull of the cone potential)

@@ -158,7 +158,7 @@ def oval_at(robot_xy, human_xy, oval_params, u=None, u_max=None):
     Limit-cycle points (xs, ys) [m] of the oval around `human_xy` facing `robot_xy`.
 
     The oval's axis is the human->robot direction. With oval_params.size_from_attention (the
-    two-agent mode) the size follows the attention u (SPEC 5).
+    two-agent mode) the size follows the attention u (the paper's Fig. 5).
     """
     b1 = None
     if getattr(oval_params, 'size_from_attention', False) and u is not None and u_max:

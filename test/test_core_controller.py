@@ -38,7 +38,7 @@ def test_turn_rate_saturates_and_steering_matches_bicycle_model():
     assert cmd.steering <= c_.steering_max + 1e-12
     free = ProposedController(params(steering_turn_limit=False))
     cmd, _ = free.step(BodyState(0.0, 0.0, 0.0), [], (3.0, 3.0), 0.02)
-    assert cmd.omega == pytest.approx(c_.omega_max)           # SPEC's unicycle
+    assert cmd.omega == pytest.approx(c_.omega_max)           # the paper's unicycle
     expected = math.atan(c_.wheelbase * cmd.omega / cmd.v)
     assert cmd.steering == pytest.approx(min(expected, c_.steering_max))
 
@@ -194,4 +194,4 @@ def test_front_steered_walker_cannot_turn_on_the_spot():
     s = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.2, 1.0, 0.1, lim, 0.2)
     assert s.yaw == pytest.approx(0.1 * 0.2 * math.tan(1.0) / 0.6)
     free = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.0, 1.0, 0.1, KinematicLimits(), 0.0)
-    assert free.yaw == pytest.approx(0.1)            # the unicycle of SPEC 3 can
+    assert free.yaw == pytest.approx(0.1)            # the paper's unicycle can

@@ -1,4 +1,4 @@
-"""Opinion and attention dynamics (SPEC 1): pitchfork, signs, attention shape, boundedness."""
+"""Opinion and attention dynamics (the paper, Sec. II-A): pitchfork, signs, attention, bounds."""
 import math
 
 from friwalk_socnav.core.opinion import (

@@ -1,4 +1,4 @@
-"""Oval limit cycle, nested ovals and vortex field (SPEC 2)."""
+"""Oval limit cycle, nested ovals and vortex field (the paper, Sec. II-B)."""
 from dataclasses import replace
 import math
 
@@ -75,7 +75,7 @@ def test_field_zero_outside_and_fades_at_boundary():
 
 
 def test_field_robot_west_of_human_gamma_minus_one_pushes_north():
-    # SPEC 2: robot west of the human, gamma = -1 -> pushed north (its left when facing east)
+    # robot west of the human, gamma = -1 -> pushed north (its left when facing east)
     fx, fy, level = vortex_field(-2.0, 0.0, -2.0, 0.0, 0.0, 0.0, -1, 1.0, SHAPE)
     assert level > 0 and fy > 0
     fx, fy, _ = vortex_field(-2.0, 0.0, -2.0, 0.0, 0.0, 0.0, 1, 1.0, SHAPE)

@@ -481,7 +481,7 @@ def test_two_agents_share_opinions_over_topics():
         assert 'agent' in planner.agent_opinions
     m = sim.result['metrics']
     assert sim.result['done'] == 'goal reached' and not m['collision']
-    # SPEC 5: coupled opinions agree in sign while the two approach, so the two vortices turn
+    # Fig. 5: coupled opinions agree in sign while the two approach, so the two vortices turn
     # the same way. Once they have passed, each opinion relaxes to 0 on its own and may cross
     # it a moment apart from the other: that release is not a disagreement about the pass.
     log = sim.result['trajectory']

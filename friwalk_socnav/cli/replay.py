@@ -6,7 +6,7 @@
            [--robot-topic T] [--human-topics T [T ...]] [--up-axis z|y] [--rate HZ]
 
 BAG is a rosbag2 directory (MCAP or SQLite3 storage, metadata v4-v9) or a bare .mcap file.
-Writes DIR/metrics.json (SPEC 6 metrics, skipped poses, held ticks, recorded vs recomputed
+Writes DIR/metrics.json (core.metrics, skipped poses, held ticks, recorded vs recomputed
 commands), DIR/replay.png and DIR/replay_bag/ (the recomputed commands and internals, MCAP).
 Same input, same files. Errors print one line naming the problem and exit with status 2,
 leaving no output in DIR (see friwalk_socnav/bagio/outputs.py for what replay replaces and

@@ -1,9 +1,9 @@
 """
-The two methods the paper combines, as baselines (SPEC 4, the paper's Table I).
+The two methods the paper combines, as baselines (the paper's Table I).
 
 - Opinion dynamics only (Cathcart et al. 2023): the same opinion and attention about the
   closest human in view, heading law d(theta)/dt = k_r sin(beta_r tanh(z) + phi_g), constant speed.
-- Oval limit cycles only (Boldrer et al. 2020): the vortex fields of SPEC 2 with a constant
+- Oval limit cycles only (Boldrer et al. 2020): the vortex fields of core/oval.py with a constant
   k_rep and Boldrer's own side rule, frozen at the first activation of each encounter.
 """
 import math

@@ -1,5 +1,5 @@
 """
-The combined controller of the paper's Algorithm 1 (SPEC 3), and what all methods share.
+The combined controller of the paper's Algorithm 1 (Sec. III), and what all methods share.
 
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
@@ -110,7 +110,7 @@ class ControllerBase:
 
         robot, humans: BodyState in the world frame; goal: (x, y) [m]; dt: time since the last
         step [s] (> 0); ids: stable identity per human (default: the index); opinions: the
-        other agent's opinion z_k per human, or None, for the two-agent mode (SPEC 5).
+        other agent's opinion z_k per human, or None, for the two-agent mode (the paper's Fig. 5).
         """
         raise NotImplementedError
 
@@ -397,7 +397,7 @@ class ProposedController(ControllerBase):
         return levels, axes, shapes
 
     def _attend(self, robot, humans, keys, inside, closing):
-        """Index of the attended human (SPEC 3 step 1, or the most urgent in view), or -1."""
+        """Index of the attended human (Algorithm 1 step 1, or the most urgent in view), or -1."""
         c = self.params.controller
         if c.attend == 'in_oval':
             attended = closest_in_view(robot, humans, c.fov_half_angle, inside)
@@ -626,7 +626,7 @@ class ProposedController(ControllerBase):
 
 def make_controller(params=None):
     """Build the controller for params.controller.method: 'proposed', 'opinion' or 'ovals'."""
-    from .baselines import OpinionOnlyController, OvalsOnlyController
+    from .baselines import OpinionOnlyController, OvalsOnlyController  # they import this module
     params = params if params is not None else Params()
     cls = {'proposed': ProposedController, 'opinion': OpinionOnlyController,
            'ovals': OvalsOnlyController}[params.controller.method]

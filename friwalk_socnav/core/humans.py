@@ -55,8 +55,9 @@ class Cooperative(Unaware):
     """
     Walks to its goal and gives way: its own opinion dynamics about the robot.
 
-    Heading = direction to the goal + beta tanh(z_h) (the opinion-only law of SPEC 4 used as a
-    human model), with the robot as the attended agent while it is ahead within `view` [m].
+    Heading = direction to the goal + beta tanh(z_h) (the opinion-only law of core/baselines.py
+    used as a human model), with the robot as the attended agent while it is ahead within `view`
+    [m].
     """
 
     beta: float = math.pi / 5

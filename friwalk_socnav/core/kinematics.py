@@ -1,5 +1,5 @@
 """
-FriWalk kinematics: unicycle with speed, acceleration and turn-rate limits (SPEC 3 step 8).
+FriWalk kinematics: unicycle with speed, acceleration and turn-rate limits (Algorithm 1 step 8).
 
 The walker's rear axle moves as a unicycle (x, y, yaw); the front wheels are steered, and the
 steering angle of the bicycle model with wheelbase L is delta = atan(L omega / v).

@@ -1,5 +1,5 @@
 """
-Evaluation metrics of a run (SPEC 6: the paper's Table I and social-navigation benchmarks).
+Evaluation metrics of a run (the paper's Table I and social-navigation benchmarks).
 
 Inputs are numpy arrays of one run at a fixed step: robot positions (T, 2) [m], human positions
 (T, N, 2) [m] with NaN where a human is absent, times (T,) [s].
@@ -89,7 +89,7 @@ def longest_backing(t, robot_xy, goal, threshold=BACKING_SPEED):
 def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
                  collision_radius=0.4):
     """
-    All SPEC 6 metrics of one run as a dict of plain floats/bools.
+    All metrics of one run as a dict of plain floats/bools.
 
     reached: goal tolerance hit before the time limit; t_goal: time it was hit [s] (or NaN).
     min_distance is NaN (reported as null) when no human was ever present. backing_time [s]:

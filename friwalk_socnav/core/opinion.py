@@ -1,5 +1,5 @@
 """
-Attention and opinion dynamics of the robot about one attended human (SPEC 1).
+Attention and opinion dynamics of the robot about one attended human (the paper, Sec. II-A).
 
 Cathcart, Santos, Park, Leonard (IROS 2023), after Bizyaeva et al. (TAC 2022):
 
@@ -86,7 +86,7 @@ def opinion_rate(z, u, z_hat, p, social=0.0):
     """
     dz/dt = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r + social) [1/s].
 
-    `social` adds gamma_c z_k in the two-agent mode (SPEC 5).
+    `social` adds gamma_c z_k in the two-agent mode (the paper's Fig. 5).
     """
     return -p.d_r * z + u * math.tanh(p.alpha_r * z + p.gamma_r * z_hat + p.b_r + social)
 
@@ -116,7 +116,7 @@ class OpinionState:
     """
     Attention u and opinion z about the attended human, with reset to neutral.
 
-    `update` is the per-step rule of SPEC 1 and step 2 of Algorithm 1: attention first, then
+    `update` is the per-step rule of Sec. II-A and step 2 of Algorithm 1: attention first, then
     opinion with the new attention.
     """
 

@@ -1,5 +1,5 @@
 """
-Oval limit cycle and vortex field around one human (SPEC 2, after Boldrer et al. 2020).
+Oval limit cycle and vortex field around one human (the paper, Sec. II-B; Boldrer et al. 2020).
 
 Oval frame: a unit axis e (world frame), centre c = p_i + x_t e, axis x1 along e, x2 = e turned
 +90 deg; a point maps to x = R^T (p - c), so the human sits at (x1, x2) = (-x_t, 0) and the
@@ -136,7 +136,7 @@ def feedforward(xb1, x2, shape):
 
     f_ff = (-(b1/b2) x2 e^{nu xb1/2},
             (b2/b1) xb1 e^{-nu xb1/2} + (nu b1/(2 b2)) x2^2 e^{nu xb1/2})
-    (SPEC: the paper's nu/(2 b1 b2) is a typo; f_ff . grad rho = 0 needs nu b1/(2 b2)).
+    (the paper's nu/(2 b1 b2) is a typo: f_ff . grad rho = 0 needs nu b1/(2 b2)).
     """
     b1, b2, nu = shape.b1, shape.b2, shape.nu
     ep = math.exp(0.5 * nu * xb1)

@@ -4,7 +4,7 @@ Typed, validated parameters of the method, one dataclass per concern.
 Every field carries its description, unit and allowed range in the dataclass metadata, so the
 ROS node declares the same parameters (with descriptors) and the CLI reads the same YAML without
 a second list. Defaults are the paper's published values where the paper gives them
-(SPEC sections 1-3); the others are this package's choices, documented in the README.
+(its Sec. II-III); the others are this package's choices, documented in the README.
 """
 from dataclasses import asdict, dataclass, field, fields, replace
 import math
@@ -68,7 +68,7 @@ def _check_field(f, value):
 
 @dataclass(frozen=True)
 class OpinionParams(_Validated):
-    """Opinion and attention dynamics (SPEC 1, Cathcart et al. 2023)."""
+    """Opinion and attention dynamics (the paper, Sec. II-A, after Cathcart et al. 2023)."""
 
     d_r: float = _p(1.5, 'opinion damping d_r', '1/s', 0.0, low_open=True)
     alpha_r: float = _p(100.0, 'opinion self-reinforcement alpha_r', '-', 0.0, low_open=True)
@@ -103,7 +103,7 @@ class OpinionParams(_Validated):
 
 @dataclass(frozen=True)
 class OvalParams(_Validated):
-    """Oval limit cycle and vortex field around each human (SPEC 2, Boldrer et al. 2020)."""
+    """Oval limit cycle and vortex field around each human (the paper, Sec. II-B)."""
 
     b1: float = _p(3.5, 'major semi-axis b1 of the oval, along its axis (the paper: 2.5)', 'm',
                    0.0, low_open=True)
@@ -151,7 +151,7 @@ class OvalParams(_Validated):
 
 @dataclass(frozen=True)
 class ControllerParams(_Validated):
-    """Gains and limits of the combined controller (SPEC 3) and of the FriWalk."""
+    """Gains and limits of the combined controller (the paper's Algorithm 1) and of the FriWalk."""
 
     preset: str = _p('default', "starting point of the other values: 'default' (this package's "
                      "tuned method) or 'paper' (the paper's reading: oval re-oriented along the "
@@ -326,7 +326,7 @@ class ControllerParams(_Validated):
     human_stop_distance: float = _p(0.5, 'speed reaches v_min at this human distance', 'm', 0.0)
     steering_turn_limit: bool = _p(True, 'limit the turn rate to v tan(steering_max) / L, what '
                                    'the front-steered FriWalk can follow (false: the unicycle '
-                                   'of SPEC 3, which may turn on the spot)')
+                                   "of the paper's Algorithm 1, which may turn on the spot)")
     wheelbase: float = _p(0.6, 'FriWalk wheelbase L (front steered wheels to rear axle)', 'm',
                           0.0, low_open=True)
     steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,
@@ -384,7 +384,7 @@ class Params:
         return Params(**{g: replace(getattr(self, g), **groups[g]) for g in self.GROUPS})
 
 
-# The paper's reading of the method (its text and Algorithm 1, SPEC 2-3), for reproduction:
+# The paper's reading of the method (its text and Algorithm 1), for reproduction:
 # the oval re-oriented along the human-robot line every step, the sense following z every step,
 # the repulsion proportional to attention with no floor and no bound, the opinion only about a
 # human whose oval holds the robot, the human's velocity unused; x_t = 0.75 b1 as in the

@@ -1,5 +1,5 @@
 """
-The paper's scenarios (SPEC 7) and the random Table I protocol.
+The paper's scenarios (its Sec. IV) and the random Table I protocol.
 
 Frame: the robot starts on the x axis heading +x toward its goal; y is the robot's left.
 Lab-sized scenarios use the paper's goal (2, 0). All randomness is drawn here from a
@@ -20,7 +20,7 @@ def _lab(name, humans, description, duration=30.0, **kw):
 
 
 def paper_scenarios():
-    """{name: Scenario} of the paper's scenarios (section 7 of SPEC)."""
+    """{name: Scenario} of the paper's scenarios (its Sec. IV)."""
     s = {}
     s['head_on_straight'] = _lab('head_on_straight', [
         {'model': 'unaware', 'start': (3.0, 0.0), 'goal': (-4.0, 0.0), 'speed': 0.6}],

@@ -2,7 +2,7 @@
 Deterministic fixed-step closed loop: controller + FriWalk kinematics + human models.
 
 `simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
-run plus its SPEC 6 metrics); `simulate_batch` runs many. Same inputs, same output: nothing
+run plus its core.metrics); `simulate_batch` runs many. Same inputs, same output: nothing
 here draws random numbers (scenarios are drawn beforehand in scenarios.py; an erratic human
 draws from the seed in its own spec, the tracking noise from its own seed).
 """
@@ -30,7 +30,7 @@ class Scenario:
 
     robot_start: (x, y, yaw) [m, m, rad]; goal: (x, y) [m]; humans: list of human-model dicts
     (see humans.make_human); duration: time limit [s]; second_agent: for the two-agent mode
-    (SPEC 5), {'start': (x, y, yaw), 'goal': (x, y)} of another walker running the same
+    (the paper's Fig. 5), {'start': (x, y, yaw), 'goal': (x, y)} of another walker running the same
     controller with an oval around the robot (and the robot one around it); tracking_noise:
     None (the planner sees exact poses) or a tracking_noise.TrackingNoise on the humans'
     positions as the planner sees them (the metrics always use the true positions).

@@ -6,9 +6,9 @@ simulator never need navground. Importing it registers three navground behaviour
 `navground_behaviors` entry point in setup.py points here, so `navground.core.load_plugins()`
 and every navground experiment YAML see them):
 
-- ``friwalk_proposed``: opinion dynamics choose the side, ovals make the path (SPEC 3);
-- ``friwalk_opinion``: the opinion-dynamics-only baseline (SPEC 4);
-- ``friwalk_ovals``: the oval-limit-cycles-only baseline (SPEC 4).
+- ``friwalk_proposed``: opinion dynamics choose the side, ovals make the path (Algorithm 1);
+- ``friwalk_opinion``: the opinion-dynamics-only baseline (the paper's Table I);
+- ``friwalk_ovals``: the oval-limit-cycles-only baseline (the paper's Table I).
 
 `driver.NavgroundController` goes the other way: a navground behaviour (ORCA, HL, HRVO,
 SocialForce) with the core controller interface, so `core.simulation.simulate` can drive the

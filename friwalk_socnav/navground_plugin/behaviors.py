@@ -153,13 +153,14 @@ def _make_behavior(class_name, nav_name, method, doc):
 
 FriWalkProposed = _make_behavior(
     'FriWalkProposed', 'friwalk_proposed', 'proposed',
-    'FriWalk: opinion dynamics choose the side, oval vortex fields make the path (SPEC 3).')
+    "FriWalk: opinion dynamics choose the side, oval vortex fields make the path (the paper's "
+    'Algorithm 1).')
 FriWalkOpinion = _make_behavior(
     'FriWalkOpinion', 'friwalk_opinion', 'opinion',
-    'FriWalk baseline: opinion dynamics only, heading law of Cathcart et al. (SPEC 4).')
+    'FriWalk baseline: opinion dynamics only, heading law of Cathcart et al.')
 FriWalkOvals = _make_behavior(
     'FriWalkOvals', 'friwalk_ovals', 'ovals',
-    "FriWalk baseline: oval limit cycles only, Boldrer's side rule (SPEC 4).")
+    "FriWalk baseline: oval limit cycles only, Boldrer's side rule.")
 
 __all__ = ['BEHAVIOR_NAMES', 'FriWalkOpinion', 'FriWalkOvals', 'FriWalkProposed',
            'ParameterError']

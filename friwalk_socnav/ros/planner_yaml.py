@@ -30,9 +30,9 @@ SHIPPED = {'ignore_bodies': ('friwalk',)}
 """Where the shipped file differs from the node's defaults: discovery tracks every mocap body
 but these (the robot's own is always excluded; list props and other robots here)."""
 
-GROUPS = (('opinion and attention (SPEC 1)', OpinionParams),
-          ('oval limit cycle and vortex field (SPEC 2)', OvalParams),
-          ('controller (SPEC 3, 4)', ControllerParams))
+GROUPS = (('opinion and attention (the paper, Sec. II-A)', OpinionParams),
+          ('oval limit cycle and vortex field (the paper, Sec. II-B)', OvalParams),
+          ('controller (the paper, Sec. III, and the baselines of its Table I)', ControllerParams))
 
 
 def _value(v):
