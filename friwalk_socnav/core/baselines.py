@@ -8,7 +8,7 @@ The two methods the paper combines, as baselines (the paper's Table I).
 """
 import math
 
-from .controller import bearing, closest_in_view, ControllerBase, goal_attraction
+from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
 from .opinion import OpinionState, wrap
 from .oval import OvalShape, robot_level, vortex_field
 from .types import Internals

@@ -1,5 +1,5 @@
 """
-The combined controller of the paper's Algorithm 1 (Sec. III), and what all methods share.
+The combined controller of the paper's Algorithm 1 (Sec. III), and make_controller.
 
 One control step: attended human -> attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
@@ -15,12 +15,13 @@ core/prediction.py; off in the paper preset).
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
 """
-import copy
 from dataclasses import replace
 import math
 
 import numpy as np
 
+from .baselines import OpinionOnlyController, OvalsOnlyController
+from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
 from .guard import guarded
 from .kinematics import steering_angle
 from .opinion import closing_speed, OpinionState, wrap
@@ -31,31 +32,6 @@ from .prediction import PredictionError
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
-
-
-def goal_attraction(robot, goal, k_att):
-    """Cone potential: F_att = k_att (p_g - p_r)/|p_g - p_r| (constant pull) [-]."""
-    dx, dy = goal[0] - robot.x, goal[1] - robot.y
-    d = math.hypot(dx, dy)
-    if d < 1e-9:
-        return 0.0, 0.0
-    return k_att * dx / d, k_att * dy / d
-
-
-def bearing(robot, human):
-    """Bearing of the human from the robot's heading, wrap(atan2(p_i - p_r) - theta_r) [rad]."""
-    return wrap(math.atan2(human.y - robot.y, human.x - robot.x) - robot.yaw)
-
-
-def closest_in_view(robot, humans, fov_half_angle, candidates):
-    """Index of the closest human among `candidates` with |bearing| < fov_half_angle, or -1."""
-    best, best_d2 = -1, math.inf
-    for i in candidates:
-        h = humans[i]
-        d2 = (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2
-        if d2 < best_d2 and abs(bearing(robot, h)) < fov_half_angle:
-            best, best_d2 = i, d2
-    return best
 
 
 def rotation_sense(z):
@@ -85,85 +61,6 @@ def behind_sense(robot, human, goal, x2):
         if abs(lateral) > MOVING_SPEED:
             return -1 if lateral < 0.0 else 1
     return side_sense(x2)
-
-
-class ControllerBase:
-    """What every method shares: goal test, speed law, turn-rate limit and steering."""
-
-    method = None
-
-    def __init__(self, params=None):
-        self.params = params if params is not None else Params()
-        self.reset()
-
-    def reset(self):
-        """Forget the encounter: neutral opinion, resting attention, steering straight."""
-        self.steering = 0.0
-
-    def copy(self):
-        """Return an independent copy, state included."""
-        return copy.deepcopy(self)
-
-    def step(self, robot, humans, goal, dt, ids=None, opinions=None):
-        """
-        One control step; returns (Command, Internals).
-
-        robot, humans: BodyState in the world frame; goal: (x, y) [m]; dt: time since the last
-        step [s] (> 0); ids: stable identity per human (default: the index); opinions: the
-        other agent's opinion z_k per human, or None, for the two-agent mode (the paper's Fig. 5).
-        """
-        raise NotImplementedError
-
-    def _at_goal(self, robot, goal):
-        tolerance = self.params.controller.goal_tolerance
-        return math.hypot(goal[0] - robot.x, goal[1] - robot.y) < tolerance
-
-    def _stop(self, internals):
-        return Command(0.0, 0.0, self.steering), internals
-
-    def _drive(self, robot, goal, omega, heading_error, humans, speed_law=True,
-               speed_cap=math.inf):
-        """
-        Command from a turn rate [rad/s] and the heading error [rad] it corrects.
-
-        omega is saturated at omega_max; the speed is v_max, reduced by
-        max(cos(heading error), 0)^p, by a human close ahead and within slowdown_radius of the
-        goal, never below v_min but for a speed_cap of 0, which stands (with speed_law False:
-        v_max, the goal ramp only); with
-        steering_turn_limit, omega is then kept within v tan(steering_max) / L so that the
-        front-steered walker can follow it; the steering angle follows from the bicycle model,
-        delta = atan(L omega / v).
-        """
-        c = self.params.controller
-        omega = max(-c.omega_max, min(c.omega_max, omega))
-        dist = math.hypot(goal[0] - robot.x, goal[1] - robot.y)
-        v = c.v_max
-        if speed_law:
-            if c.heading_slowdown > 0.0:
-                v *= max(math.cos(heading_error), 0.0) ** c.heading_slowdown
-            if c.human_slowdown_distance > 0.0 and humans:
-                v *= self._human_slowdown(robot, humans)
-        if c.slowdown_radius > 0.0:
-            v *= min(1.0, dist / c.slowdown_radius)
-        # a cap of 0 is the yield standing (core/yielding.py): the only stop short of the goal
-        v = max(min(v, speed_cap), c.v_min) if speed_cap > 0.0 else 0.0
-        if c.steering_turn_limit:
-            limit = v * math.tan(c.steering_max) / c.wheelbase
-            omega = max(-limit, min(limit, omega))
-        self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, self.steering)
-        return Command(v, omega, self.steering)
-
-    def _human_slowdown(self, robot, humans):
-        """Speed factor in [0, 1] for the closest human in the field of view."""
-        c = self.params.controller
-        i = closest_in_view(robot, humans, c.fov_half_angle, range(len(humans)))
-        if i < 0:
-            return 1.0
-        d = math.hypot(humans[i].x - robot.x, humans[i].y - robot.y)
-        span = c.human_slowdown_distance - c.human_stop_distance
-        if span <= 0.0:
-            return 1.0 if d > c.human_stop_distance else 0.0
-        return min(1.0, max(0.0, (d - c.human_stop_distance) / span))
 
 
 class Encounter:
@@ -626,7 +523,6 @@ class ProposedController(ControllerBase):
 
 def make_controller(params=None):
     """Build the controller for params.controller.method: 'proposed', 'opinion' or 'ovals'."""
-    from .baselines import OpinionOnlyController, OvalsOnlyController  # they import this module
     params = params if params is not None else Params()
     cls = {'proposed': ProposedController, 'opinion': OpinionOnlyController,
            'ovals': OvalsOnlyController}[params.controller.method]
