@@ -26,8 +26,8 @@ from typing import Callable
 
 from friwalk_socnav import datasets, installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
-from friwalk_socnav.cli.evaluate import (
-    _sha256, add_protocol_arguments, clean, load_params, METHOD_NAMES, noise_document,
+from friwalk_socnav.cli.common import (
+    add_protocol_arguments, clean, file_sha256, load_params, METHOD_NAMES, noise_document,
     prepare_out, protocol_set, protocol_title, UsageError, walker_note, with_tracking_noise,
     write_json)
 from friwalk_socnav.cli.peers import (
@@ -248,7 +248,7 @@ def _scenario_set(args):
     windows = datasets.crowd_scenarios(peds, runs, args.seed, source=source, stats=excluded)
     extra = {'n': runs, 'humans': 'recorded', 'protocol': 'crowd',
              'protocol_parameters': datasets.CROWD_PROTOCOL, 'excluded_windows': excluded,
-             'file': {'name': source, 'sha256': _sha256(args.crowd), 'pedestrians': len(peds)}}
+             'file': {'name': source, 'sha256': file_sha256(args.crowd), 'pedestrians': len(peds)}}
     return windows, extra, f'crowd crossing: {source}, {runs} windows, seed {args.seed}'
 
 

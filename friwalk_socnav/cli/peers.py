@@ -24,8 +24,8 @@ import sys
 
 from friwalk_socnav import datasets, installed_version
 from friwalk_socnav.cli.arguments import non_negative_int, positive_int
-from friwalk_socnav.cli.evaluate import (
-    _sha256, add_protocol_arguments, load_params, METHOD_NAMES, METHODS, PAPER_TABLE,
+from friwalk_socnav.cli.common import (
+    add_protocol_arguments, file_sha256, load_params, METHOD_NAMES, METHODS, PAPER_TABLE,
     prepare_out, protocol_set, protocol_title, results_document, UsageError, walker_note,
     with_tracking_noise, write_json)
 from friwalk_socnav.cli.progress import map_in_order
@@ -181,7 +181,7 @@ def run(args):
         tables.append(_evaluate_set(
             windows, params, args, prepare_out(os.path.join(out, 'crowd')),
             {'n': args.runs, 'protocol': 'crowd', 'protocol_parameters': datasets.CROWD_PROTOCOL,
-             'humans': 'recorded', 'file': {'name': source, 'sha256': _sha256(args.crowd),
+             'humans': 'recorded', 'file': {'name': source, 'sha256': file_sha256(args.crowd),
                       'pedestrians': len(peds)}},
             f'Peers, crowd crossing: {source}, {args.runs} windows, seed {args.seed}',
             'evaluate peers (crowd windows)'))
