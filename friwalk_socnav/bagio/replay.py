@@ -118,8 +118,23 @@ def _pose_topics_text(bag):
     return ', '.join(poses) if poses else 'none'
 
 
+@dataclass(frozen=True)
+class _Topics:
+    """The bag's topics replay reads: each None when the bag does not have it."""
+
+    robot: str          # robot PoseStamped (None in closed loop with --start and no robot)
+    humans: list        # human PoseStamped topics, in the order of ReplayResult.human_names
+    goal: str           # goal PoseStamped
+    cmd: str            # recorded commands (Twist or TwistStamped), compared in open loop
+    z: str = None       # recorded opinion z (Float64), compared in open loop
+
+    def bodies(self):
+        """Return the PoseStamped body topics: the robot's first."""
+        return ([self.robot] if self.robot else []) + list(self.humans)
+
+
 def _resolve_topics(bag, options):
-    """(robot topic or None, [human topics], goal topic or None, command topic or None)."""
+    """Return the _Topics of the bag; BagError naming the topic when one is missing or wrong."""
     robot = bag.find(options.robot_topic) if options.robot_topic else None
     if robot is not None and bag.topics[robot][0] != messages.POSE_STAMPED:
         raise BagError(f"bag {bag.path}: robot topic '{robot}' is a {bag.topics[robot][0]}, "
@@ -147,7 +162,10 @@ def _resolve_topics(bag, options):
     cmd = bag.find(messages.CMD_TOPIC)
     if cmd is not None and bag.topics[cmd][0] not in COMMAND_TYPES:
         cmd = None
-    return robot, humans, goal, cmd
+    z = bag.find(messages.INTERNAL_TOPICS['z'][0])
+    if z is not None and bag.topics[z][0] != messages.FLOAT64:
+        z = None
+    return _Topics(robot, humans, goal, cmd, z)
 
 
 def _load(bag, topics):
@@ -223,22 +241,17 @@ def _finite_goal(goal):
 def replay(bag_path, options=ReplayOptions()):
     """Replay the bag at bag_path; returns a ReplayResult. Raises BagError / ValueError."""
     with Bag(bag_path) as bag:
-        robot_topic, human_topics, goal_topic, cmd_topic = _resolve_topics(bag, options)
-        z_topic = bag.find(messages.INTERNAL_TOPICS['z'][0])
-        if z_topic is not None and bag.topics[z_topic][0] != messages.FLOAT64:
-            z_topic = None
-        bodies = ([robot_topic] if robot_topic else []) + human_topics
-        wanted = bodies + [t for t in (goal_topic, cmd_topic, z_topic) if t]
+        topics = _resolve_topics(bag, options)
+        wanted = topics.bodies() + [t for t in (topics.goal, topics.cmd, topics.z) if t]
         msgs, corrupt = _load(bag, wanted)
-        frame = _common_frame(bag, msgs, set(bodies)) if not options.rules.frame_id else \
-            options.rules.frame_id
+        frame = _common_frame(bag, msgs, set(topics.bodies())) if not options.rules.frame_id \
+            else options.rules.frame_id
         path = bag.path
-    _require_poses(path, options, robot_topic, bodies, msgs, corrupt)
-    if options.goal is None and goal_topic is None:
+    _require_poses(path, options, topics.robot, topics.bodies(), msgs, corrupt)
+    if options.goal is None and topics.goal is None:
         raise BagError(f'bag {path} has no {messages.GOAL_TOPIC}: pass --goal X,Y')
     rules = replace(options.rules, frame_id=frame)
-    result = _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
-                  corrupt, z_topic)
+    result = _run(path, options, rules, topics, msgs, corrupt)
     _warn_corrupt(result, corrupt)
     return result
 
@@ -277,100 +290,180 @@ def _restamp(s, stamp):
     return BodyState(s.x, s.y, s.yaw, s.vx, s.vy, stamp)
 
 
-def _tick_start(msgs, options, robot_topic, human_topics, cmd_topic):
+def _tick_start(msgs, options, topics):
     """Bag time [ns] of the first control tick."""
     if options.mode == 'open-loop':
-        if cmd_topic is not None:
+        if topics.cmd is not None:
             for ns, topic, _p in msgs:
-                if topic == cmd_topic:
+                if topic == topics.cmd:
                     return ns     # the planner's own tick times, when it was recorded
-        first = next(ns for ns, topic, _p in msgs if topic == robot_topic)
+        first = next(ns for ns, topic, _p in msgs if topic == topics.robot)
         return first
-    return next(ns for ns, topic, _p in msgs if topic in human_topics or topic == robot_topic)
+    return next(ns for ns, topic, _p in msgs if topic in topics.humans or topic == topics.robot)
 
 
-def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic, msgs,
-         corrupt, z_topic=None):
-    """Drive the planner loop at every control tick of bag time; returns a ReplayResult."""
+@dataclass
+class _Counts:
+    """What the tick loop counts and keeps beside the trajectory (for metrics.json)."""
+
+    holds: dict = field(default_factory=lambda: {
+        'stale': 0, 'future': 0, 'no_pose': 0, 'no_goal': 0, 'at_goal': 0,
+        'human_too_close': 0, 'no_human_source': 0, 'nonfinite_command': 0})
+    gaps: int = 0                   # robot stream gaps: runs of stale or future ticks
+    goal_skipped: int = 0           # goal messages not finite or in another frame
+    recorded: list = field(default_factory=list)      # (log ns, (v, omega)) recorded commands
+    recorded_z: list = field(default_factory=list)    # (log ns, z) recorded opinions
+    reached: bool = False           # closed loop: the controller reported the goal
+    t_goal: float = math.nan        # when [s since the first tick]
+    was_stale: bool = False
+
+    def count(self, reason):
+        """Count one tick's hold reason ('ok': none) and the robot stream gaps."""
+        stale = reason in ('robot_stale', 'robot_future')
+        if stale and not self.was_stale:
+            self.gaps += 1
+        self.was_stale = stale
+        if reason != 'ok':
+            self.holds[HOLD_KEYS.get(reason, reason)] += 1
+
+
+class _Trace:
+    """The per-tick arrays of a ReplayResult, filled tick by tick (T ticks, N humans)."""
+
+    def __init__(self, ticks, n):
+        self.robot = np.full((ticks, 4), np.nan)
+        self.humans = np.full((ticks, n, 3), np.nan)
+        self.command = np.zeros((ticks, 3))
+        self.z, self.u = np.zeros(ticks), np.zeros(ticks)
+        self.gamma = np.zeros(ticks, dtype=int)
+        self.k_rep = np.zeros(ticks)
+        self.attended = np.full(ticks, -1, dtype=int)
+        self.rho = np.full((ticks, n), np.nan)
+        self.inside = np.zeros(ticks, dtype=bool)
+        self.stepped = np.zeros(ticks, dtype=bool)
+
+    def record(self, k, robot, tick, index):
+        """Keep tick k: the robot (or None), the loop's Tick; index: {human topic: column}."""
+        if robot is not None:
+            self.robot[k] = robot.x, robot.y, robot.yaw, robot.speed
+        command, internals = tick.command, tick.internals
+        self.command[k] = command.v, command.omega, command.steering
+        if internals is None:
+            return
+        self.stepped[k] = True
+        self.z[k], self.u[k], self.gamma[k] = internals.z, internals.u, internals.gamma
+        self.k_rep[k] = internals.k_rep
+        used = [index[t] for t in tick.names]
+        self.attended[k] = used[internals.attended] if internals.attended >= 0 else -1
+        for j, i in enumerate(used[:len(internals.rho)]):   # the opinion baseline has none
+            self.rho[k, i] = internals.rho[j]
+        self.inside[k] = any(level > 0.0 for level in internals.rho)
+
+    def result(self, last, period_ns, t0, names, goal, frame_id):
+        """Return the ReplayResult of the first `last` ticks (metrics still empty)."""
+        sl = slice(0, last)
+        t = (np.arange(len(self.z))[sl] * period_ns) * 1e-9
+        return ReplayResult(t, t0, self.robot[sl], self.humans[sl], names, self.command[sl],
+                            self.z[sl], self.u[sl], self.gamma[sl], self.k_rep[sl],
+                            self.attended[sl], self.rho[sl], self.inside[sl],
+                            self.stepped[sl], goal, {}, frame_id)
+
+
+class _Intake:
+    """
+    Hands the bag's messages up to each tick's bag time to the planner loop.
+
+    Human poses go to the loop's human tracks, the robot's to its robot track (in closed loop
+    to recorded_robot instead: the recorded robot only gives the start), the goal to the loop
+    unless --goal is given; recorded commands and opinions are kept for the comparison. Times
+    are seconds since the first tick: epoch seconds as floats lose ~0.2 us.
+    """
+
+    def __init__(self, msgs, loop, topics, options, rules, t0, counts, recorded_robot):
+        self.msgs, self.loop, self.topics = msgs, loop, topics
+        self.options, self.rules, self.t0 = options, rules, t0
+        self.counts, self.recorded_robot = counts, recorded_robot
+        self.index = {t: i for i, t in enumerate(topics.humans)}
+        self.goal = tuple(options.goal) if options.goal is not None else None
+        if self.goal is not None:
+            loop.set_goal(self.goal)
+        self.raw_xyz = {}           # the first 2000 raw positions per body: the up-axis hint
+        self.next = 0
+
+    def until(self, now_ns):
+        """Hand over every message logged at or before now_ns [ns]."""
+        while self.next < len(self.msgs) and self.msgs[self.next][0] <= now_ns:
+            log_ns, topic, payload = self.msgs[self.next]
+            self.next += 1
+            if topic == self.topics.cmd:
+                self.counts.recorded.append((log_ns, payload))
+            elif topic == self.topics.z:
+                self.counts.recorded_z.append((log_ns, payload))
+            elif topic == self.topics.goal:
+                self._goal(payload)
+            else:
+                self._pose(log_ns, topic, payload)
+
+    def _goal(self, payload):
+        if self.options.goal is not None:
+            return
+        _stamp, frm, pos, _q = payload
+        if all(math.isfinite(v) for v in pos) and (not self.rules.frame_id
+                                                   or frm == self.rules.frame_id):
+            self.goal = (float(pos[0]), float(pos[1]))
+            self.loop.set_goal(self.goal)
+        else:
+            self.counts.goal_skipped += 1
+
+    def _pose(self, log_ns, topic, payload):
+        stamp, frm, pos, quat = payload
+        raw = self.raw_xyz.setdefault(topic, [])
+        if len(raw) < 2000:
+            raw.append(pos)
+        # the log time is the listener's clock when the pose arrived
+        t_stamp, t_log = (stamp - self.t0) * 1e-9, (log_ns - self.t0) * 1e-9
+        if topic in self.index:
+            self.loop.human_pose(topic, t_log, t_stamp, frm, pos, quat)
+        elif self.recorded_robot is not None:
+            self.recorded_robot.offer(t_stamp, pos, quat, frm, t_log)
+        else:
+            self.loop.robot_pose(t_log, t_stamp, frm, pos, quat)
+
+
+def _tick_grid(path, msgs, options, topics):
+    """Return (period [ns], first tick's bag time t0 [ns], number of ticks) of the replay."""
     period_ns = int(round(1e9 / options.rate_hz))
-    dt_nominal = period_ns * 1e-9
-    t0 = _tick_start(msgs, options, robot_topic, human_topics, cmd_topic)
+    t0 = _tick_start(msgs, options, topics)
     t_end = msgs[-1][0]
-    ticks = max(1, (t_end - t0) // period_ns + 1)
     if (t_end - t0) * 1e-9 > MAX_SPAN:
         raise BagError(f'bag {path} spans {(t_end - t0) * 1e-9:.0f} s of log time from the '
                        f'first control tick (more than {MAX_SPAN / 3600:g} h): mixed clocks?')
-    n = len(human_topics)
-    names = [body_name(t) for t in human_topics]
-    index = {t: i for i, t in enumerate(human_topics)}
+    return period_ns, t0, max(1, (t_end - t0) // period_ns + 1)
+
+
+def _run(path, options, rules, topics, msgs, corrupt):
+    """Drive the planner loop at every control tick of bag time; returns a ReplayResult."""
+    period_ns, t0, ticks = _tick_grid(path, msgs, options, topics)
+    dt_nominal = period_ns * 1e-9
     closed = options.mode == 'closed-loop'
     # the same loop as the planner node: every PoseStamped human topic is a human source
-    loop = PlannerLoop(options.params, _loop_params(options, rules), rules, humans=human_topics,
-                       has_human_source=bool(human_topics))
-    # closed loop: the recorded robot poses only give the start, the loop sees the simulation
-    recorded_robot = PoseTrack(robot_topic, rules) if closed and robot_topic else None
-    goal = tuple(options.goal) if options.goal is not None else None
-    if goal is not None:
-        loop.set_goal(goal)
-    goal_skipped = 0
-    recorded, recorded_z = [], []
-    raw_xyz = {}
-
-    rob = np.full((ticks, 4), np.nan)
-    hum = np.full((ticks, n, 3), np.nan)
-    cmd = np.zeros((ticks, 3))
-    z, u = np.zeros(ticks), np.zeros(ticks)
-    gam = np.zeros(ticks, dtype=int)
-    krep = np.zeros(ticks)
-    att = np.full(ticks, -1, dtype=int)
-    rho = np.full((ticks, n), np.nan)
-    inside = np.zeros(ticks, dtype=bool)
-    stepped = np.zeros(ticks, dtype=bool)
-    holds = {'stale': 0, 'future': 0, 'no_pose': 0, 'no_goal': 0, 'at_goal': 0,
-             'human_too_close': 0, 'no_human_source': 0, 'nonfinite_command': 0}
-    gaps, was_stale = 0, False
+    loop = PlannerLoop(options.params, _loop_params(options, rules), rules, humans=topics.humans,
+                       has_human_source=bool(topics.humans))
+    recorded_robot = PoseTrack(topics.robot, rules) if closed and topics.robot else None
+    counts = _Counts()
+    intake = _Intake(msgs, loop, topics, options, rules, t0, counts, recorded_robot)
+    trace = _Trace(ticks, len(topics.humans))
     sim_robot, v_robot = None, 0.0
     if closed and options.start is not None:
         sim_robot = BodyState(*(float(v) for v in options.start))
-    reached, t_goal, last = False, math.nan, ticks
-    k_msg = 0
+    last = ticks
     for k in range(ticks):
         now_ns = t0 + k * period_ns
-        while k_msg < len(msgs) and msgs[k_msg][0] <= now_ns:
-            log_ns, topic, payload = msgs[k_msg]
-            k_msg += 1
-            if topic == cmd_topic:
-                recorded.append((log_ns, payload))
-            elif topic == z_topic:
-                recorded_z.append((log_ns, payload))
-            elif topic == goal_topic:
-                if options.goal is not None:
-                    continue
-                _stamp, frm, pos, _q = payload
-                if all(math.isfinite(v) for v in pos) and (not rules.frame_id
-                                                           or frm == rules.frame_id):
-                    goal = (float(pos[0]), float(pos[1]))
-                    loop.set_goal(goal)
-                else:
-                    goal_skipped += 1
-            else:
-                stamp, frm, pos, quat = payload
-                raw = raw_xyz.setdefault(topic, [])
-                if len(raw) < 2000:
-                    raw.append(pos)
-                # times relative to the first tick: epoch seconds as floats lose ~0.2 us;
-                # the log time is the listener's clock when the pose arrived
-                t_stamp, t_log = (stamp - t0) * 1e-9, (log_ns - t0) * 1e-9
-                if topic in index:
-                    loop.human_pose(topic, t_log, t_stamp, frm, pos, quat)
-                elif recorded_robot is not None:
-                    recorded_robot.offer(t_stamp, pos, quat, frm, t_log)
-                else:
-                    loop.robot_pose(t_log, t_stamp, frm, pos, quat)
+        intake.until(now_ns)
         now = (now_ns - t0) * 1e-9
         present, states = loop.present(now)
         for topic, st in zip(present, states):
-            hum[k, index[topic]] = st.x, st.y, st.yaw
+            trace.humans[k, intake.index[topic]] = st.x, st.y, st.yaw
         if closed:
             if sim_robot is None and recorded_robot is not None \
                     and recorded_robot.state is not None:
@@ -379,55 +472,33 @@ def _run(path, options, rules, robot_topic, human_topics, goal_topic, cmd_topic,
             if sim_robot is not None:
                 loop.set_robot_state(sim_robot)
         tick = loop.tick(now)
-        robot = sim_robot if closed else loop.robot.state
-        if robot is not None:
-            rob[k] = robot.x, robot.y, robot.yaw, robot.speed
-        stale = tick.reason in ('robot_stale', 'robot_future')
-        if stale and not was_stale:
-            gaps += 1
-        was_stale = stale
-        if tick.reason != 'ok':
-            holds[HOLD_KEYS.get(tick.reason, tick.reason)] += 1
-        command, internals = tick.command, tick.internals
-        cmd[k] = command.v, command.omega, command.steering
-        if internals is not None:
-            stepped[k] = True
-            z[k], u[k], gam[k] = internals.z, internals.u, internals.gamma
-            krep[k] = internals.k_rep
-            used = [index[t] for t in tick.names]
-            att[k] = used[internals.attended] if internals.attended >= 0 else -1
-            for j, i in enumerate(used[:len(internals.rho)]):   # the opinion baseline has none
-                rho[k, i] = internals.rho[j]
-            inside[k] = any(level > 0.0 for level in internals.rho)
-            if internals.at_goal and not reached:
-                reached, t_goal = True, (now_ns - t0) * 1e-9
+        counts.count(tick.reason)
+        trace.record(k, sim_robot if closed else loop.robot.state, tick, intake.index)
+        if tick.internals is not None and tick.internals.at_goal and not counts.reached:
+            counts.reached, counts.t_goal = True, now
         if closed and sim_robot is not None:
             if tick.reason == 'at_goal':
                 last = k + 1
                 break
-            moved, _ = step_world(sim_robot, command, (), (), now, dt_nominal, options.limits,
-                                  v_robot)
+            moved, _ = step_world(sim_robot, tick.command, (), (), now, dt_nominal,
+                                  options.limits, v_robot)
             sim_robot = _restamp(moved, now + dt_nominal)
             v_robot = sim_robot.speed
 
-    sl = slice(0, last)
-    t = (np.arange(ticks)[sl] * period_ns) * 1e-9
-    result = ReplayResult(t, t0, rob[sl], hum[sl], names, cmd[sl], z[sl], u[sl], gam[sl],
-                          krep[sl], att[sl], rho[sl], inside[sl], stepped[sl], goal, {},
-                          rules.frame_id)
-    hint = _up_axis_hint(raw_xyz) if rules.up_axis == 'z' else None
+    result = trace.result(last, period_ns, t0, [body_name(t) for t in topics.humans],
+                          intake.goal, rules.frame_id)
+    hint = _up_axis_hint(intake.raw_xyz) if rules.up_axis == 'z' else None
     if hint:
         result.warnings.append(hint)
     tracks = dict(loop.humans)
-    if robot_topic:
-        tracks[robot_topic] = recorded_robot if recorded_robot is not None else loop.robot
+    if topics.robot:
+        tracks[topics.robot] = recorded_robot if recorded_robot is not None else loop.robot
     skipped = {topic: dict(tr.skipped) for topic, tr in sorted(tracks.items())}
     for topic, count in corrupt.items():
         skipped.setdefault(topic, {r: 0 for r in REASONS})['corrupt'] = count
-    result.metrics = _metrics(result, options, path, robot_topic, human_topics, skipped,
-                              goal_skipped, holds, gaps, recorded, t0, period_ns, reached,
-                              t_goal)
-    result.metrics['opinion_difference'] = _compare_opinion(recorded_z, result, t0, period_ns) \
+    result.metrics = _metrics(result, options, path, topics, skipped, counts, period_ns)
+    result.metrics['opinion_difference'] = \
+        _compare_opinion(counts.recorded_z, result, t0, period_ns) \
         if options.mode == 'open-loop' else None
     return result
 
@@ -469,10 +540,17 @@ def _compare_opinion(recorded, result, t0, period_ns):
             'rms': float(np.sqrt(np.mean(d * d)))}
 
 
-def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_skipped, holds,
-             gaps, recorded, t0, period_ns, reached, t_goal):
+def _metrics(result, options, path, topics, skipped, counts, period_ns):
+    """
+    Return the metrics.json content of a replay (before the opinion comparison).
+
+    skipped: {topic: {reason: count}} of the pose tracks; counts: the tick loop's _Counts;
+    period_ns: the control period [ns]. Open loop: the goal counts as reached when the
+    recorded robot came within goal_tolerance of it.
+    """
     have = np.isfinite(result.robot[:, 0])
     goal = result.goal if _finite_goal(result.goal) else (math.nan, math.nan)
+    reached, t_goal = counts.reached, counts.t_goal
     if np.any(have):
         rob = result.robot[have]
         start = (float(rob[0, 0]), float(rob[0, 1]))
@@ -489,13 +567,14 @@ def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_ski
     else:
         core = {}
     total = {r: sum(s.get(r, 0) for s in skipped.values()) for r in REASONS + ('corrupt',)}
+    t0 = result.t0_ns
     return {
         'bag': path.name,
         'mode': options.mode,
         'method': options.params.controller.method,
         'goal': list(goal),
-        'robot_topic': robot_topic,
-        'human_topics': list(human_topics),
+        'robot_topic': topics.robot,
+        'human_topics': list(topics.humans),
         'frame_id': result.frame_id,
         'up_axis': options.rules.up_axis,
         'rate_hz': options.rate_hz,
@@ -506,10 +585,10 @@ def _metrics(result, options, path, robot_topic, human_topics, skipped, goal_ski
         'metrics': core,
         'skipped': skipped,
         'skipped_total': total,
-        'goal_messages_skipped': goal_skipped,
-        'held_ticks': dict(holds),
-        'robot_stream_gaps': int(gaps),
-        'command_difference': _compare(recorded, result, t0, period_ns)
+        'goal_messages_skipped': counts.goal_skipped,
+        'held_ticks': dict(counts.holds),
+        'robot_stream_gaps': int(counts.gaps),
+        'command_difference': _compare(counts.recorded, result, t0, period_ns)
         if options.mode == 'open-loop' else None,
         'warnings': list(result.warnings),
     }
