@@ -84,6 +84,34 @@ class PlannerNode(Node):
         self.intake_node = None
         if node.human_intake == 'tick':
             self.intake_node = Node(f'_{self.get_name()}_humans', context=self.context)
+        self._subscribe(node)
+        self._advertise(node)
+        self.goal_source = ''
+        self._goal_from_params()
+        self.status, self.status_level = 'starting', DiagnosticStatus.WARN
+        self.at_goal = False
+        self.present_names = ()
+        self.last_command = Command()
+        self.steps = 0
+        self.guarded_steps = 0        # steps whose command the clearance guard replaced
+        self.robot_arrival = None
+        self._last_marker = -math.inf
+        self.latency = deque(maxlen=2000)     # newest robot pose arrival -> command out [s]
+        self.step_time = deque(maxlen=2000)   # step start -> command out [s]
+        self._start_timers(node)
+        sources = ', '.join(self.topics) or 'none listed'
+        self.get_logger().info(
+            f"planner: method '{self.parameters.params.controller.method}', robot "
+            f"'{node.robot_body}' on {self.robot_topic}, {len(self.topics)} human(s) "
+            f"[{sources}]{', discovering more' if node.discover_humans else ''}, "
+            f'{node.rate_hz:g} Hz, goal {self.loop.goal if self.loop.goal else "from goal_pose"}')
+        if not node.has_human_source:
+            self.get_logger().error(
+                'no human source (human_bodies and human_topics empty, discover_humans '
+                'false): the planner will not drive')
+
+    def _subscribe(self, node):
+        """Subscribe to the robot, the humans, the agents' opinions and the goal."""
         # raw: the CDR bytes are decoded here (pose_cdr), never by rclpy, so bad bytes are
         # counted and dropped instead of raising inside the executor
         self.create_subscription(PoseStamped, self.robot_topic, self._on_robot_pose,
@@ -99,6 +127,9 @@ class PlannerNode(Node):
                                  topics.latched_qos(), raw=True)
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.reliable_qos(), raw=True)
+
+    def _advertise(self, node):
+        """Create the publishers: command, steering, internals, ovals, diagnostics."""
         self.stamped = node.stamped
         rel = topics.reliable_qos()
         self.pub_cmd = self.create_publisher(TwistStamped if self.stamped else Twist,
@@ -112,32 +143,13 @@ class PlannerNode(Node):
         self.pub_krep = self.create_publisher(Float64, topics.K_REP, rel)
         self.pub_markers = self.create_publisher(MarkerArray, topics.OVALS, rel)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, rel)
-        self.goal_source = ''
-        self._goal_from_params()
-        self.status, self.status_level = 'starting', DiagnosticStatus.WARN
-        self.at_goal = False
-        self.present_names = ()
-        self.last_command = Command()
-        self.steps = 0
-        self.guarded_steps = 0        # steps whose command the clearance guard replaced
-        self.robot_arrival = None
-        self._last_marker = -math.inf
-        self.latency = deque(maxlen=2000)     # newest robot pose arrival -> command out [s]
-        self.step_time = deque(maxlen=2000)   # step start -> command out [s]
+
+    def _start_timers(self, node):
+        """Start the control timer, the diagnostics timer and human discovery."""
         self.timer = self.create_timer(1.0 / node.rate_hz, self._on_timer)
         self.diag_timer = self.create_timer(1.0, self._publish_diagnostics)
         if node.discover_humans:
             self.discover_timer = self.create_timer(1.0, self._discover_humans)
-        sources = ', '.join(self.topics) or 'none listed'
-        self.get_logger().info(
-            f"planner: method '{self.parameters.params.controller.method}', robot "
-            f"'{node.robot_body}' on {self.robot_topic}, {len(self.topics)} human(s) "
-            f"[{sources}]{', discovering more' if node.discover_humans else ''}, "
-            f'{node.rate_hz:g} Hz, goal {self.loop.goal if self.loop.goal else "from goal_pose"}')
-        if not node.has_human_source:
-            self.get_logger().error(
-                'no human source (human_bodies and human_topics empty, discover_humans '
-                'false): the planner will not drive')
 
     # --- parameters -------------------------------------------------------------------------
     @property
