@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 from pathlib import Path
 
 from friwalk_socnav import datasets
@@ -237,17 +238,16 @@ def test_crowd_cli_malformed_file_exits_2(tmp_path, capsys, content, line):
     assert len(err.strip().splitlines()) == 1
 
 
-def _shared_pedestrians():
-    for root in (REPO / '..' / 'shared', Path('/work/shared')):
-        folder = root / 'data' / 'pedestrians'
-        if (folder / 'crowds_zara01.txt').is_file():
-            return folder
-    return None
+def _zara01():
+    """Return crowds_zara01.txt where `make results` finds it ($FRIWALK_PEDESTRIANS), or None."""
+    path = Path(os.environ.get('FRIWALK_PEDESTRIANS', REPO / '..' / 'shared' / 'data' /
+                               'pedestrians' / 'crowds_zara01.txt'))
+    return path if path.is_file() else None
 
 
-@pytest.mark.skipif(_shared_pedestrians() is None, reason='shared pedestrian data not found')
+@pytest.mark.skipif(_zara01() is None, reason='crowds_zara01.txt not found (FRIWALK_PEDESTRIANS)')
 def test_crowd_cli_on_the_real_file(tmp_path):
-    path = _shared_pedestrians() / 'crowds_zara01.txt'
+    path = _zara01()
     assert run_cli(['crowd', path, '--runs', 2, '--seed', 0, '--jobs', 1,
                     '--out', tmp_path]) == 0
     doc = json.loads((tmp_path / 'results.json').read_text())
