@@ -17,6 +17,7 @@ controller object: `reset()` and `copy()` serve the planner node, replay and bat
 """
 from dataclasses import replace
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -521,7 +522,7 @@ class ProposedController(ControllerBase):
         return Command(v, omega, self.steering), True
 
 
-def make_controller(params=None):
+def make_controller(params: Optional[Params] = None) -> ControllerBase:
     """Build the controller for params.controller.method: 'proposed', 'opinion' or 'ovals'."""
     params = params if params is not None else Params()
     cls = {'proposed': ProposedController, 'opinion': OpinionOnlyController,

@@ -7,14 +7,16 @@ ControllerBase: goal test, speed law, turn-rate limit and steering. The proposed
 """
 import copy
 import math
+from typing import Iterable, Optional, Sequence
 
 from .kinematics import steering_angle
 from .opinion import wrap
 from .params import Params
-from .types import Command
+from .types import BodyState, Command, Internals
 
 
-def goal_attraction(robot, goal, k_att):
+def goal_attraction(robot: BodyState, goal: tuple[float, float],
+                    k_att: float) -> tuple[float, float]:
     """Cone potential: F_att = k_att (p_g - p_r)/|p_g - p_r| (constant pull) [-]."""
     dx, dy = goal[0] - robot.x, goal[1] - robot.y
     d = math.hypot(dx, dy)
@@ -23,12 +25,13 @@ def goal_attraction(robot, goal, k_att):
     return k_att * dx / d, k_att * dy / d
 
 
-def bearing(robot, human):
+def bearing(robot: BodyState, human: BodyState) -> float:
     """Bearing of the human from the robot's heading, wrap(atan2(p_i - p_r) - theta_r) [rad]."""
     return wrap(math.atan2(human.y - robot.y, human.x - robot.x) - robot.yaw)
 
 
-def closest_in_view(robot, humans, fov_half_angle, candidates):
+def closest_in_view(robot: BodyState, humans: Sequence[BodyState], fov_half_angle: float,
+                    candidates: Iterable[int]) -> int:
     """Index of the closest human among `candidates` with |bearing| < fov_half_angle, or -1."""
     best, best_d2 = -1, math.inf
     for i in candidates:
@@ -42,7 +45,7 @@ def closest_in_view(robot, humans, fov_half_angle, candidates):
 class ControllerBase:
     """What every method shares: goal test, speed law, turn-rate limit and steering."""
 
-    method = None
+    method: str | None = None     # the params' controller.method it implements
 
     def __init__(self, params=None):
         self.params = params if params is not None else Params()
@@ -56,7 +59,9 @@ class ControllerBase:
         """Return an independent copy, state included."""
         return copy.deepcopy(self)
 
-    def step(self, robot, humans, goal, dt, ids=None, opinions=None):
+    def step(self, robot: BodyState, humans: Sequence[BodyState], goal: tuple[float, float],
+             dt: float, ids: Optional[Sequence] = None,
+             opinions: Optional[Sequence[Optional[float]]] = None) -> tuple[Command, Internals]:
         """
         One control step; returns (Command, Internals).
 

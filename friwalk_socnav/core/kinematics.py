@@ -6,6 +6,7 @@ steering angle of the bicycle model with wheelbase L is delta = atan(L omega / v
 """
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 from .opinion import wrap
 from .types import BodyState
@@ -29,7 +30,9 @@ class KinematicLimits:
 FRIWALK_LIMITS = KinematicLimits(steering_limited=True)
 
 
-def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=None):
+def unicycle_step(state: BodyState, v_cmd: float, omega_cmd: float, dt: float,
+                  limits: KinematicLimits = KinematicLimits(),
+                  v_prev: Optional[float] = None) -> BodyState:
     """
     Advance a unicycle by dt [s] under the commanded (v [m/s], omega [rad/s]).
 
@@ -58,7 +61,8 @@ def unicycle_step(state, v_cmd, omega_cmd, dt, limits=KinematicLimits(), v_prev=
     return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw), state.stamp + dt)
 
 
-def steering_angle(v, omega, wheelbase, steering_max, previous=0.0):
+def steering_angle(v: float, omega: float, wheelbase: float, steering_max: float,
+                   previous: float = 0.0) -> float:
     """
     Front steering angle of the bicycle model, delta = atan(L omega / v) [rad], saturated.
 

@@ -86,8 +86,9 @@ def longest_backing(t, robot_xy, goal, threshold=BACKING_SPEED):
     return float(longest)
 
 
-def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal,
-                 collision_radius=0.4):
+def evaluate_run(t: np.ndarray, robot_xy: np.ndarray, robot_yaw: np.ndarray,
+                 humans_xy: np.ndarray, start: tuple[float, float], goal: tuple[float, float],
+                 reached: bool, t_goal: float, collision_radius: float = 0.4) -> dict:
     """
     All metrics of one run as a dict of plain floats/bools.
 
@@ -122,7 +123,7 @@ def evaluate_run(t, robot_xy, robot_yaw, humans_xy, start, goal, reached, t_goal
     }
 
 
-def summarize(runs):
+def summarize(runs: list[dict]) -> dict:
     """Aggregate per-run metric dicts: counts and means (NaN-aware) as in results.json."""
     def mean(key):
         vals = [r[key] for r in runs if r.get(key) is not None and math.isfinite(r[key])]

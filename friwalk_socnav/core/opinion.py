@@ -11,16 +11,20 @@ distances in m, time in s. Plain floats and the math module: one call is a few h
 """
 import math
 
+from .params import OpinionParams
+from .types import BodyState
+
 TWO_PI = 2.0 * math.pi
 
 
-def wrap(angle):
+def wrap(angle: float) -> float:
     """Map an angle [rad] to (-pi, pi]."""
     a = math.remainder(angle, TWO_PI)
     return math.pi if a == -math.pi else a
 
 
-def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):
+def relative_heading(robot_x: float, robot_y: float, human_x: float, human_y: float,
+                     human_yaw: float) -> float:
     """
     Human's heading relative to the line from the human to the robot [rad].
 
@@ -31,7 +35,7 @@ def relative_heading(robot_x, robot_y, human_x, human_y, human_yaw):
     return wrap(human_yaw - math.atan2(robot_y - human_y, robot_x - human_x))
 
 
-def perceived_opinion(eta, p):
+def perceived_opinion(eta: float, p: OpinionParams) -> float:
     """Return the perceived human opinion z_hat = tan(eta) (or sin eta), clipped to +-z_hat_max."""
     if p.cue == 'sin':
         z_hat = math.sin(eta)
@@ -41,12 +45,12 @@ def perceived_opinion(eta, p):
     return max(-p.z_hat_max, min(p.z_hat_max, z_hat))
 
 
-def approach(eta):
+def approach(eta: float) -> float:
     """Return kappa = max(cos eta, 0): 1 walking straight at the robot, 0 walking away/across."""
     return max(math.cos(eta), 0.0)
 
 
-def hill(x, half, n):
+def hill(x: float, half: float, n: float) -> float:
     """x^n / (x^n + half^n) for x, half >= 0 (0 when both are 0)."""
     if x <= 0.0:
         return 0.0
@@ -54,7 +58,7 @@ def hill(x, half, n):
     return 1.0 / (1.0 + r ** n)
 
 
-def attention_target(kappa, chi, p):
+def attention_target(kappa: float, chi: float, p: OpinionParams) -> float:
     """
     Distance-driven attention g = u_min + (u_max - u_min) (R_r kappa)^n / ((R_r kappa)^n + chi^n).
 
@@ -63,7 +67,7 @@ def attention_target(kappa, chi, p):
     return p.u_min + (p.u_max - p.u_min) * hill(p.R_r * kappa, chi, p.n)
 
 
-def attention_target_ttc(closing_speed, chi, p):
+def attention_target_ttc(closing_speed: float, chi: float, p: OpinionParams) -> float:
     """
     TTC-driven attention g = u_min + (u_max - u_min) (R_r/TTC)^n / ((R_r/TTC)^n + 1).
 
@@ -76,13 +80,14 @@ def attention_target_ttc(closing_speed, chi, p):
     return p.u_min + (p.u_max - p.u_min) * hill(p.R_r, ttc, p.n)
 
 
-def attention_step(u, g, dt, p):
+def attention_step(u: float, g: float, dt: float, p: OpinionParams) -> float:
     """One exact step of tau_u du/dt = -u + g with g held over dt [s] (stable for any dt)."""
     a = math.exp(-dt / p.tau_u)
     return g + (u - g) * a
 
 
-def opinion_rate(z, u, z_hat, p, social=0.0):
+def opinion_rate(z: float, u: float, z_hat: float, p: OpinionParams,
+                 social: float = 0.0) -> float:
     """
     dz/dt = -d_r z + u tanh(alpha_r z + gamma_r z_hat + b_r + social) [1/s].
 
@@ -91,7 +96,8 @@ def opinion_rate(z, u, z_hat, p, social=0.0):
     return -p.d_r * z + u * math.tanh(p.alpha_r * z + p.gamma_r * z_hat + p.b_r + social)
 
 
-def opinion_step(z, u, z_hat, dt, p, social=0.0):
+def opinion_step(z: float, u: float, z_hat: float, dt: float, p: OpinionParams,
+                 social: float = 0.0) -> float:
     """
     One exponential-Euler step of the opinion over dt [s].
 
@@ -103,7 +109,7 @@ def opinion_step(z, u, z_hat, dt, p, social=0.0):
     return z * a + (1.0 - a) / p.d_r * drive
 
 
-def closing_speed(robot, human):
+def closing_speed(robot: BodyState, human: BodyState) -> float:
     """Speed [m/s] at which robot and human approach along their line of sight (> 0: closing)."""
     dx, dy = robot.x - human.x, robot.y - human.y
     chi = math.hypot(dx, dy)

@@ -14,6 +14,10 @@ All lengths in m. Scalar math on plain floats: a field evaluation is a few micro
 from dataclasses import dataclass
 import math
 
+from .types import BodyState
+
+Vec2 = tuple[float, float]      # a 2D vector or point [m], or a pair of scalars
+
 
 @dataclass(frozen=True)
 class OvalShape:
@@ -57,13 +61,14 @@ class OvalShape:
         return self.x_t + self.b1
 
 
-def to_frame(px, py, human_x, human_y, ex, ey, x_t):
+def to_frame(px: float, py: float, human_x: float, human_y: float, ex: float, ey: float,
+             x_t: float) -> Vec2:
     """Coordinates (x1, x2) [m] of point p in the oval frame with unit axis (ex, ey)."""
     dx, dy = px - human_x - x_t * ex, py - human_y - x_t * ey
     return ex * dx + ey * dy, -ey * dx + ex * dy
 
 
-def line_of_sight(robot_x, robot_y, human_x, human_y):
+def line_of_sight(robot_x: float, robot_y: float, human_x: float, human_y: float) -> Vec2:
     """Return the unit human->robot vector (ex, ey); +x when the robot stands on the human."""
     ex, ey = robot_x - human_x, robot_y - human_y
     dist = math.hypot(ex, ey)
@@ -72,7 +77,8 @@ def line_of_sight(robot_x, robot_y, human_x, human_y):
     return ex / dist, ey / dist
 
 
-def encounter_axis(mode, robot, human, goal, min_speed=0.05):
+def encounter_axis(mode: str, robot: BodyState, human: BodyState, goal: Vec2,
+                   min_speed: float = 0.05) -> Vec2:
     """
     Return the unit axis e (world frame) of an oval frame about to be held, by `mode`.
 
@@ -97,7 +103,8 @@ def encounter_axis(mode, robot, human, goal, min_speed=0.05):
     return line_of_sight(robot.x, robot.y, human.x, human.y)
 
 
-def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
+def to_oval_frame(px: float, py: float, robot_x: float, robot_y: float, human_x: float,
+                  human_y: float, x_t: float) -> tuple[float, float, float, float]:
     """
     Coordinates (x1, x2) [m] of point p in the per-step (paper) frame of this human-robot pair.
 
@@ -109,12 +116,12 @@ def to_oval_frame(px, py, robot_x, robot_y, human_x, human_y, x_t):
     return x1, x2, ex, ey
 
 
-def rho(x1, x2, shape):
+def rho(x1: float, x2: float, shape: OvalShape) -> float:
     """Oval level rho = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1): > 0 inside, 0 on the cycle."""
     return 1.0 - (x1 / shape.b1) ** 2 - (x2 / shape.b2) ** 2 * math.exp(shape.nu * x1)
 
 
-def nested_oval(x1, x2, shape):
+def nested_oval(x1: float, x2: float, shape: OvalShape) -> Vec2:
     """
     Size r [m] and centre offset d [m] of the nested oval through (x1, x2).
 
@@ -130,7 +137,7 @@ def nested_oval(x1, x2, shape):
     return r, xc * (1.0 - r / b1)
 
 
-def feedforward(xb1, x2, shape):
+def feedforward(xb1: float, x2: float, shape: OvalShape) -> Vec2:
     """
     Tangent to the oval level sets at (x_bar1, x2), unit rotation sense (gamma = +1).
 
@@ -144,7 +151,8 @@ def feedforward(xb1, x2, shape):
             (b2 / b1) * xb1 / ep + (nu * b1 / (2.0 * b2)) * x2 * x2 * ep)
 
 
-def feedback(x1, x2, level, shape, gamma=0.0):
+def feedback(x1: float, x2: float, level: float, shape: OvalShape,
+             gamma: float = 0.0) -> Vec2:
     """
     Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2).
 
@@ -152,11 +160,13 @@ def feedback(x1, x2, level, shape, gamma=0.0):
     axis uses shape.alpha2_against instead: there it holds the robot where the circulation runs
     back, and with less of it the circulation carries the robot across the axis.
     """
-    alpha2 = shape.alpha2_against if gamma * x2 < 0.0 else shape.alpha2
+    against = shape.alpha2_against      # set by __post_init__: never None here
+    alpha2 = against if gamma * x2 < 0.0 and against is not None else shape.alpha2
     return level * shape.alpha1 * (x1 - shape.x_c), level * alpha2 * x2
 
 
-def field_in_frame(x1, x2, gamma, k_rep, shape):
+def field_in_frame(x1: float, x2: float, gamma: float, k_rep: float,
+                   shape: OvalShape) -> tuple[float, float, float]:
     """
     Vortex field (f1, f2) in the oval frame at (x1, x2) and the level rho there.
 
@@ -182,7 +192,9 @@ def field_in_frame(x1, x2, gamma, k_rep, shape):
     return scale * f1, scale * f2, level
 
 
-def vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape):
+def vortex_field_along(px: float, py: float, human_x: float, human_y: float, ex: float,
+                       ey: float, gamma: float, k_rep: float,
+                       shape: OvalShape) -> tuple[float, float, float]:
     """
     Vortex field (Fx, Fy) in the world frame at point p for the oval with unit axis (ex, ey).
 
@@ -195,7 +207,7 @@ def vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape):
     return ex * f1 - ey * f2, ey * f1 + ex * f2, level
 
 
-def bounded(fx, fy, limit):
+def bounded(fx: float, fy: float, limit: float) -> Vec2:
     """Scale (fx, fy) down to norm `limit` when it is longer (limit <= 0: unchanged)."""
     if limit <= 0.0:
         return fx, fy
@@ -205,19 +217,23 @@ def bounded(fx, fy, limit):
     return fx * limit / norm, fy * limit / norm
 
 
-def vortex_field(px, py, robot_x, robot_y, human_x, human_y, gamma, k_rep, shape):
+def vortex_field(px: float, py: float, robot_x: float, robot_y: float, human_x: float,
+                 human_y: float, gamma: float, k_rep: float,
+                 shape: OvalShape) -> tuple[float, float, float]:
     """Vortex field (Fx, Fy) and rho at p with the paper's per-step human->robot axis."""
     ex, ey = line_of_sight(robot_x, robot_y, human_x, human_y)
     return vortex_field_along(px, py, human_x, human_y, ex, ey, gamma, k_rep, shape)
 
 
-def robot_level(robot_x, robot_y, human_x, human_y, shape):
+def robot_level(robot_x: float, robot_y: float, human_x: float, human_y: float,
+                shape: OvalShape) -> float:
     """Return rho of the robot in the per-step oval (robot on its axis: x1 = chi - x_t, x2 = 0)."""
     chi = math.hypot(robot_x - human_x, robot_y - human_y)
     return 1.0 - ((chi - shape.x_t) / shape.b1) ** 2
 
 
-def boundary(human_x, human_y, axis_yaw, shape, samples=120):
+def boundary(human_x: float, human_y: float, axis_yaw: float, shape: OvalShape,
+             samples: int = 120) -> tuple[list[float], list[float]]:
     """
     Points (xs, ys) [m] of the limit cycle in the world, for plots and markers.
 

@@ -41,7 +41,7 @@ class Scenario:
     goal: tuple
     humans: list = field(default_factory=list)
     duration: float = 30.0
-    second_agent: dict = None
+    second_agent: Optional[dict] = None
     description: str = ''
     tracking_noise: Optional[TrackingNoise] = None
 
@@ -62,7 +62,8 @@ class Run:
     attended: np.ndarray
     inside: np.ndarray         # robot inside some human's limit cycle
     metrics: dict
-    ovals: np.ndarray = None   # (T, N, 3): held oval per human, axis yaw [rad], b1, x_t [m]; NaN
+    # (T, N, 3): held oval per human, axis yaw [rad], b1, x_t [m]; NaN
+    ovals: Optional[np.ndarray] = None
 
 
 def _opinion_of(controller):
@@ -192,7 +193,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3))
 
 
-def with_method(params, method):
+def with_method(params: Params, method: str) -> Params:
     """Params with controller.method set."""
     return replace(params, controller=replace(params.controller, method=method))
 

@@ -4,10 +4,14 @@ One step of the simulated world: the humans' models, then the FriWalk's kinemati
 The batch simulation (simulation.py), the simulator node and closed-loop replay all advance
 their world with `step_world`, so a walker and its humans move the same way in each.
 """
-from .kinematics import FRIWALK_LIMITS, unicycle_step
+from typing import Optional, Sequence
+
+from .kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
+from .types import BodyState, Command
 
 
-def step_humans(models, states, robot, t, dt):
+def step_humans(models: Sequence, states: Sequence[BodyState], robot: BodyState, t: float,
+                dt: float) -> list[BodyState]:
     """
     Advance every human model by dt [s] from `states` at time t [s]; returns the new states.
 
@@ -25,7 +29,10 @@ def step_humans(models, states, robot, t, dt):
     return out
 
 
-def step_world(robot, command, models, humans, t, dt, limits=FRIWALK_LIMITS, v_robot=None):
+def step_world(robot: BodyState, command: Command, models: Sequence,
+               humans: Sequence[BodyState], t: float, dt: float,
+               limits: KinematicLimits = FRIWALK_LIMITS,
+               v_robot: Optional[float] = None) -> tuple[BodyState, list[BodyState]]:
     """
     Advance the world by dt [s] from time t [s]; returns (robot, humans).
 

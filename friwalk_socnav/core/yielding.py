@@ -27,17 +27,19 @@ import functools
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 YIELD_SPEEDS = 9        # speeds tried, from v_max down to v_min
 MOVING_SPEED = 0.2      # a human slower than this [m/s] has no walking direction to speak of
 
 
-def standing(humans):
+def standing(humans: np.ndarray) -> np.ndarray:
     """Which rows (N, 4) are standing humans, not faster than MOVING_SPEED: bool array (N,)."""
     return np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED
 
 
-def closest_approach(x, y, heading, speeds, humans, horizon):
+def closest_approach(x: float, y: float, heading: float, speeds: ArrayLike, humans: np.ndarray,
+                     horizon: float) -> tuple[np.ndarray, np.ndarray]:
     """
     c(s) [m] and t* [s] for each speed (S,) and each human (N, 4): two arrays (S, N).
 
@@ -59,7 +61,7 @@ def closest_approach(x, y, heading, speeds, humans, horizon):
     return np.sqrt(dx * dx + dy * dy), t
 
 
-def turned(humans, angle):
+def turned(humans: np.ndarray, angle: float) -> np.ndarray:
     """Return the rows (N, 4) with each velocity rotated by angle [rad] (positions kept)."""
     c, s = math.cos(angle), math.sin(angle)
     out = np.array(humans, dtype=float)
@@ -102,8 +104,9 @@ def _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread, stop
     return float(speeds[0]), c[0], t[0]
 
 
-def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=0.0,
-                stop=False):
+def yield_speed(x: float, y: float, heading: float, v_max: float, v_min: float,
+                humans: np.ndarray, clearance: float, horizon: float, spread: float = 0.0,
+                stop: bool = False) -> float:
     """
     Return the fastest speed [m/s] along heading that keeps every human >= clearance away.
 
@@ -117,7 +120,9 @@ def yield_speed(x, y, heading, v_max, v_min, humans, clearance, horizon, spread=
     return _yield(x, y, heading, v_max, v_min, humans, clearance, horizon, spread, stop)[0]
 
 
-def conflicts(x, y, goal, v_max, v_min, humans, clearance, horizon, spread=0.0, stop=False):
+def conflicts(x: float, y: float, goal: tuple[float, float], v_max: float, v_min: float,
+              humans: np.ndarray, clearance: float, horizon: float, spread: float = 0.0,
+              stop: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
     """
     Return (speed [m/s], in_conflict (N,) bool, t* (N,) [s]) for the plan straight at goal.
 
