@@ -21,11 +21,11 @@ non-finite command -> 'nonfinite_command'. Each of these gives a zero command (v
 the steering angle held); otherwise 'ok' with the command clipped to the physical caps.
 """
 import math
-from typing import NamedTuple, Optional
+from typing import Any, NamedTuple, Optional, Sequence
 
 from .params import NodeParams, PHYSICAL_CAPS
 from ..core.controller import make_controller
-from ..core.types import Command, Internals
+from ..core.types import BodyState, Command, Internals
 from ..pose_filter import age_problem, explain, PoseRules, PoseTrack, REASONS
 
 HOLD_REASONS = ('no_human_source', 'no_robot_pose', 'robot_stale', 'robot_future', 'no_goal',
@@ -54,20 +54,21 @@ class Tick(NamedTuple):
     dt: float = 0.0
 
     @property
-    def stepped(self):
+    def stepped(self) -> bool:
         """Say whether the controller ran this tick."""
         return self.internals is not None
 
 
-def rules_of(node, **changes):
+def rules_of(node: NodeParams, **changes) -> PoseRules:
     """Return the PoseRules of NodeParams `node` (frame, timeouts, future tolerance), changed."""
-    values = {'frame_id': node.frame_id, 'stale_timeout': node.stale_timeout,
-              'human_timeout': node.human_timeout, 'future_tolerance': node.future_tolerance}
+    values: dict[str, Any] = {
+        'frame_id': node.frame_id, 'stale_timeout': node.stale_timeout,
+        'human_timeout': node.human_timeout, 'future_tolerance': node.future_tolerance}
     values.update(changes)
     return PoseRules(**values)
 
 
-def clock_hint(offset):
+def clock_hint(offset: float) -> str:
     """Text for a stamp `offset` [s] from the clock: names use_sim_time when it is far."""
     if abs(offset) < CLOCK_MISMATCH:
         return ''
@@ -75,7 +76,7 @@ def clock_hint(offset):
             "true when the poses come with a simulator's /clock, false for a live mocap)")
 
 
-def clip_to_caps(command):
+def clip_to_caps(command: Command) -> Command:
     """Return the command with v, omega and steering within PHYSICAL_CAPS."""
     v_cap, w_cap, s_cap = (PHYSICAL_CAPS[k] for k in ('v_max', 'omega_max', 'steering_max'))
     return Command(max(-v_cap, min(v_cap, command.v)),
@@ -83,7 +84,7 @@ def clip_to_caps(command):
                    max(-s_cap, min(s_cap, command.steering)))
 
 
-def human_in_stop_zone(robot, humans, distance):
+def human_in_stop_zone(robot: BodyState, humans: Sequence[BodyState], distance: float) -> int:
     """Index of the closest human closer than `distance` [m] ahead of the robot, or -1."""
     c, s = math.cos(robot.yaw), math.sin(robot.yaw)
     best, best_d = -1, distance
@@ -125,25 +126,27 @@ class PlannerLoop:
         self.clock_resets = 0
 
     # --- events -----------------------------------------------------------------------------
-    def add_human(self, name):
+    def add_human(self, name: str) -> PoseTrack:
         """Track a human `name` (idempotent); returns its PoseTrack."""
         track = self.humans.get(name)
         if track is None:
             track = self.humans[name] = PoseTrack(name, self.rules)
         return track
 
-    def robot_pose(self, now, stamp, frame, position, quaternion):
+    def robot_pose(self, now: float, stamp: float, frame: str, position: Sequence[float],
+                   quaternion: Sequence[float]) -> Optional[str]:
         """Offer a robot pose that arrived at `now` [s]; returns None or the skip reason."""
         self._clock(now)
         return self.robot.offer(stamp, position, quaternion, frame, now)
 
-    def human_pose(self, name, now, stamp, frame, position, quaternion):
+    def human_pose(self, name: str, now: float, stamp: float, frame: str,
+                   position: Sequence[float], quaternion: Sequence[float]) -> Optional[str]:
         """Offer a pose of human `name`; returns None or the skip reason."""
         self._clock(now)
         track = self.humans.get(name) or self.add_human(name)
         return track.offer(stamp, position, quaternion, frame, now)
 
-    def set_robot_state(self, state):
+    def set_robot_state(self, state: BodyState) -> None:
         """Take a simulated robot state as the latest robot pose (closed-loop replay)."""
         self.robot.set_state(state)
 
@@ -151,7 +154,7 @@ class PlannerLoop:
         """Count a message of body `name` that could not be decoded (it is dropped)."""
         self.undecodable_counts[name] = self.undecodable_counts.get(name, 0) + 1
 
-    def set_goal(self, goal):
+    def set_goal(self, goal: tuple[float, float]) -> bool:
         """Set the goal (x, y) [m]; a new goal resets the controller. Returns True if new."""
         goal = (float(goal[0]), float(goal[1]))
         if not all(math.isfinite(v) for v in goal):
@@ -193,7 +196,7 @@ class PlannerLoop:
             self.clock_resets += 1
 
     # --- the tick ---------------------------------------------------------------------------
-    def present(self, now):
+    def present(self, now: float) -> tuple[list[str], list[BodyState]]:
         """(names, states) of the humans seen within human_timeout of `now`."""
         names, states = [], []
         timeout = self.rules.human_timeout
@@ -203,7 +206,7 @@ class PlannerLoop:
                 states.append(track.state)
         return names, states
 
-    def tick(self, now, opinions=None):
+    def tick(self, now: float, opinions: Optional[dict[str, float]] = None) -> Tick:
         """
         One control step at `now` [s] on the listener's clock; returns a Tick.
 
