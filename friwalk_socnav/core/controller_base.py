@@ -1,5 +1,5 @@
 """
-What every controller shares (no ROS, numpy only).
+What every controller shares (no ROS, plain floats).
 
 The goal's cone attraction, the bearing of a human, the closest human in view, and
 ControllerBase: goal test, speed law, turn-rate limit and steering. The proposed controller
