@@ -30,7 +30,8 @@ class OvalShape:
     alpha1: float
     alpha2: float
     scaling: str = 'boldrer'
-    alpha2_against: float | None = None    # alpha2 where gamma x2 < 0; None: alpha2
+    # alpha2 where gamma x2 < 0; not given (None): alpha2, set by __post_init__
+    alpha2_against: float = None    # type: ignore[assignment]
 
     def __post_init__(self):
         if self.alpha2_against is None:
@@ -160,8 +161,7 @@ def feedback(x1: float, x2: float, level: float, shape: OvalShape,
     axis uses shape.alpha2_against instead: there it holds the robot where the circulation runs
     back, and with less of it the circulation carries the robot across the axis.
     """
-    against = shape.alpha2_against      # set by __post_init__: never None here
-    alpha2 = against if gamma * x2 < 0.0 and against is not None else shape.alpha2
+    alpha2 = shape.alpha2_against if gamma * x2 < 0.0 else shape.alpha2
     return level * shape.alpha1 * (x1 - shape.x_c), level * alpha2 * x2
 
 
