@@ -449,6 +449,20 @@ def test_planner_yaml_loads_in_the_node_and_node_section_is_current():
         **{k: v for k, v in values.items() if k not in index}, **Params().flat()}}}
 
 
+def test_planner_yaml_comments_keep_their_unit_and_whole_words_within_the_width():
+    from friwalk_socnav.ros import planner_yaml
+    lines = planner_yaml.text().splitlines()
+    assert all(len(line) <= 99 for line in lines)
+    cut = [line for line in lines if '...' in line and line.lstrip().startswith(
+        ('future_tolerance:', 'stop_distance:'))]
+    assert len(cut) == 2 and all(line.endswith('... [s]') or line.endswith('... [m]')
+                                 for line in cut), cut
+    assert planner_yaml._comment('a description of the gain', ' [m]', 22) == \
+        'a description... [m]'
+    assert planner_yaml._comment('short', ' [m]', 22) == 'short [m]'
+    assert planner_yaml._comment('anything', ' [m/s]', 4) == '[m/s]'
+
+
 def test_discover_humans_tracks_new_mocap_bodies():
     with RosContext() as ros:
         planner, probe, pub, cmds = _planner_only(ros, discover_humans=True)

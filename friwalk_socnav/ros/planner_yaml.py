@@ -56,10 +56,26 @@ def _line(name, value, f, width):
         line = f'    # {name}: []'
     elif isinstance(value, float) and math.isnan(value):
         line = f'    # {name}: 0.0'         # unset (NaN): the goal comes from goal_pose
-    comment = f"  # {f.metadata['description']}{u}"
-    if len(line) + len(comment) > width:
-        comment = comment[:width - len(line) - 3] + '...'
-    return line + comment
+    return line + '  # ' + _comment(f.metadata['description'], u, width - len(line) - 4)
+
+
+def _comment(description, unit, room):
+    """
+    Return the description and its unit in at most `room` characters (at least the unit).
+
+    A description too long is cut at a word boundary and marked '...'; the unit stays, since
+    it is the part of the comment a value cannot be read without.
+    """
+    if len(description) + len(unit) <= room:
+        return description + unit
+    keep = room - len(unit) - 3
+    cut = description[:max(keep, 0)]
+    if ' ' in cut and description[len(cut)] != ' ':
+        cut = cut.rsplit(' ', 1)[0]         # do not end inside a word
+    cut = cut.rstrip(' ,;:(')
+    if not cut:
+        return unit.lstrip() or '...'
+    return cut + '...' + unit
 
 
 def text(width=99):
