@@ -5,7 +5,8 @@ from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.guard import (_nominal_clearance, arc_points, candidate_arcs, guarded,
                                        HEADING_GAIN, HEADING_OFFSETS, heading_turns,
                                        predicted_clearance)
-from friwalk_socnav.core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
+from friwalk_socnav.core.kinematics import (
+    FRIWALK_LIMITS, KinematicLimits, sinc, sinc_array, unicycle_step)
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import protocol_scenarios
 from friwalk_socnav.core.simulation import simulate
@@ -30,16 +31,32 @@ def guard_plan(robot, v, omega, humans, radius=0.7):
                    2.5, C.v_max, C.omega_max, TURN_PER_SPEED)
 
 
-@given(st.floats(-3.0, 3.0), st.floats(0.0, 0.7), st.floats(-1.2, 1.2))
+# Both sides use the chord form p + v t sinc(omega t / 2) (cos, sin)(yaw + omega t / 2), exact
+# as omega -> 0 (kinematics.sinc). Bound of the difference: each of the 50 unicycle steps
+# rounds its position by a few ulp of |p| < 1 m (eps = 2.2e-16: ~4 eps ~ 1e-15 m) and its heading
+# by a few ulp of |yaw| < pi (~1e-15 rad), which the rest of the path (< 0.7 m) turns into
+# < 1e-15 m; 50 steps give < 1e-13 m. The old v / omega form missed by 1e-7 m at omega ~ 6e-8.
+ARC_TOLERANCE = 1e-13
+"""|arc point - 50 composed unicycle steps| bound [m] (see above)."""
+
+
+@given(st.floats(-3.0, 3.0), st.floats(0.0, 0.7),
+       st.one_of(st.floats(-1.2, 1.2), st.floats(-1e-6, 1e-6), st.sampled_from([5.96e-08])))
 def test_arc_points_follow_the_unicycle(yaw, v, omega):
     limits = KinematicLimits(accel_max=1e9, omega_max=10.0, v_max=10.0)
     state = BodyState(0.3, -0.2, yaw, v * math.cos(yaw), v * math.sin(yaw))
     for _ in range(50):
         state = unicycle_step(state, v, omega, 0.02, limits)
     px, py = arc_points(0.3, -0.2, yaw, [v], [omega], [1.0])
-    # 0.1 um: unicycle_step's v / omega form loses digits for tiny non-zero omega (50 steps)
-    assert px[0, 0] == pytest.approx(state.x, abs=1e-7)
-    assert py[0, 0] == pytest.approx(state.y, abs=1e-7)
+    assert abs(px[0, 0] - state.x) <= ARC_TOLERANCE
+    assert abs(py[0, 0] - state.y) <= ARC_TOLERANCE
+
+
+@given(st.floats(-1e-3, 1e-3))
+def test_sinc_is_continuous_at_the_series_threshold(x):
+    exact = math.sin(x) / x if x else 1.0
+    assert sinc(x) == pytest.approx(exact, rel=4e-16, abs=0.0)
+    assert sinc_array(np.array([x]))[0] == sinc(x)
 
 
 def test_turns_to_a_new_heading_follow_the_unicycle():
@@ -117,7 +134,7 @@ humans_st = st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.
                                st.floats(-1.5, 1.5)), min_size=1, max_size=6)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
 def test_the_guard_never_lowers_the_clearance_and_stays_within_the_walkers_limits(
         yaw, v, omega, humans):
@@ -162,7 +179,7 @@ def test_the_guard_reports_itself_and_is_off_in_the_paper_preset():
     assert not internals.guarded
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0),
        st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
                           st.floats(-1.5, 1.5)), min_size=1, max_size=4))
@@ -174,7 +191,7 @@ def test_the_plain_float_test_of_the_fields_arc_matches_the_arrays(yaw, v, omega
         expected, abs=1e-9)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0),
        st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
                           st.floats(-1.5, 1.5), st.floats(0.0, 0.6)), min_size=1, max_size=4),
@@ -190,7 +207,7 @@ def test_the_widened_plain_float_test_matches_the_arrays(yaw, v, omega, rows, ca
     assert plain - cap - 1e-9 <= expected <= plain + 1e-9
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100)
 @given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
 def test_zero_growth_is_the_constant_velocity_guard(yaw, v, omega, humans):
     robot = BodyState(0.0, 0.0, yaw, v * math.cos(yaw), v * math.sin(yaw))

@@ -34,6 +34,8 @@ import math
 
 import numpy as np
 
+from .kinematics import sinc, sinc_array
+
 # candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
 SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
 TURN_SHARES = np.linspace(-1.0, 1.0, 9)
@@ -52,9 +54,7 @@ def arc_offsets(v, omega, times):
     """
     t = np.asarray(times, dtype=float)[None, :]
     half = 0.5 * np.asarray(omega, dtype=float)[:, None] * t
-    turning = half != 0.0
-    safe = np.where(turning, half, 1.0)
-    reach = np.asarray(v, dtype=float)[:, None] * t * np.where(turning, np.sin(safe) / safe, 1.0)
+    reach = np.asarray(v, dtype=float)[:, None] * t * sinc_array(half)
     return half, reach
 
 
@@ -128,7 +128,7 @@ def _nominal_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
     least = math.inf            # squared distance without growth, else the distance
     for t in times:
         half = 0.5 * omega * t
-        reach = v * t * (math.sin(half) / half if half != 0.0 else 1.0)
+        reach = v * t * sinc(half)
         px = robot.x + reach * math.cos(robot.yaw + half)
         py = robot.y + reach * math.sin(robot.yaw + half)
         for k, (hx, hy, hvx, hvy) in enumerate(humans):

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
+import numpy as np
+
 from .opinion import wrap
 from .types import BodyState
 
@@ -28,6 +30,31 @@ class KinematicLimits:
 # The FriWalk as every evaluation simulates it, whatever drives it: front-steered, so it turns
 # at most v tan(steering_max) / L and never on the spot. The one place to change the walker.
 FRIWALK_LIMITS = KinematicLimits(steering_limited=True)
+
+SINC_SERIES_BELOW = 1e-4
+"""|x| [rad] below which sinc(x) is its series 1 - x^2/6 (truncation error < x^4/120 < 1e-18)."""
+
+
+def sinc(x: float) -> float:
+    """
+    Return sin(x) / x, 1 at x = 0, accurate to a few ulp for every x.
+
+    sin(x) / x itself is accurate for any x != 0 in floating point; the series below
+    SINC_SERIES_BELOW only spares the division where x is 0 or denormal. What loses digits is
+    the other form of the arc, v / omega (sin(yaw + omega dt) - sin(yaw)): a difference of two
+    nearly equal sines scaled by 1 / omega, whose relative error grows as 1 / (omega dt).
+    """
+    if abs(x) < SINC_SERIES_BELOW:
+        return 1.0 - x * x / 6.0
+    return math.sin(x) / x
+
+
+def sinc_array(x):
+    """Elementwise `sinc` of an array (same series below SINC_SERIES_BELOW); returns an array."""
+    x = np.asarray(x, dtype=float)
+    small = np.abs(x) < SINC_SERIES_BELOW
+    safe = np.where(small, 1.0, x)
+    return np.where(small, 1.0 - x * x / 6.0, np.sin(safe) / safe)
 
 
 def unicycle_step(state: BodyState, v_cmd: float, omega_cmd: float, dt: float,
@@ -51,12 +78,10 @@ def unicycle_step(state: BodyState, v_cmd: float, omega_cmd: float, dt: float,
         w_max = min(w_max, v * math.tan(limits.steering_max) / limits.wheelbase)
     w = max(-w_max, min(w_max, omega_cmd))
     yaw0 = state.yaw
-    if abs(w) < 1e-9:
-        x = state.x + v * dt * math.cos(yaw0)
-        y = state.y + v * dt * math.sin(yaw0)
-    else:
-        x = state.x + v / w * (math.sin(yaw0 + w * dt) - math.sin(yaw0))
-        y = state.y - v / w * (math.cos(yaw0 + w * dt) - math.cos(yaw0))
+    half = 0.5 * w * dt
+    chord = v * dt * sinc(half)
+    x = state.x + chord * math.cos(yaw0 + half)
+    y = state.y + chord * math.sin(yaw0 + half)
     yaw = wrap(yaw0 + w * dt)
     return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw), state.stamp + dt)
 
