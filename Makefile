@@ -8,7 +8,8 @@
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed
 #   make clean   remove build outputs; `make distclean` also removes .venv
 #
-# Variables: PYTEST_ARGS='-k oval -x' passes options to pytest; ALLOW_NO_TESTS=1 accepts
+# Variables: TESTS='test/test_core_oval.py' runs those files instead of test/;
+# PYTEST_ARGS='-k oval -x' passes options to pytest; ALLOW_NO_TESTS=1 accepts
 # pytest's exit code 5 (no test collected) as success, e.g. with a -k that selects nothing.
 
 SHELL := /bin/bash
@@ -44,13 +45,18 @@ endif
 # The venv is (re)installed only when this stamp is older than what it is made from.
 STAMP := $(VENV)/.installed-$(MODE)
 
+# Hypothesis profile of the tests (test/conftest.py): 'ci', deterministic, unless the
+# environment says otherwise (FRIWALK_HYPOTHESIS_PROFILE=dev make test: new cases each run).
+FRIWALK_HYPOTHESIS_PROFILE ?= ci
+TESTS ?= test/
+
 # Environment of the tests and the demo. AMENT_PREFIX_PATH gets .venv so that
 # ament_index_python finds the ROS wheels' share/ and this package's share/ (linked below).
 RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp \
-  MPLBACKEND=Agg AMENT_PREFIX_PATH=$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
+  MPLBACKEND=Agg FRIWALK_HYPOTHESIS_PROFILE=$(FRIWALK_HYPOTHESIS_PROFILE) AMENT_PREFIX_PATH=$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
 help:
-	@sed -n '3,12p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,13p' Makefile | sed 's/^# \{0,1\}//'
 
 venv: $(STAMP)
 
@@ -97,7 +103,7 @@ $(STAMP): requirements.txt requirements-ros-wheels.txt setup.py setup.cfg
 	rm -f $(VENV)/.installed-*; touch $@
 
 test: venv
-	@$(RUN_ENV) $(VPY) -m pytest test/ -q $(PYTEST_ARGS); rc=$$?; \
+	@$(RUN_ENV) $(VPY) -m pytest $(TESTS) -q $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then \
 	  if [ "$(ALLOW_NO_TESTS)" = 1 ]; then echo "make test: no test collected (ALLOW_NO_TESTS=1)"; exit 0; fi; \
 	  echo "make test: pytest collected no test (exit 5); set ALLOW_NO_TESTS=1 if intended" >&2; \

@@ -10,6 +10,14 @@ A test that needs the installed package takes it as an argument, e.g.::
         ...
 
 The environment in ``colcon_install.env`` is the one of ``source install/setup.bash``.
+
+Hypothesis: one configuration for the whole suite, two profiles. ``ci`` (loaded when ``CI``
+is set, and by ``make test``) is derandomized: the same cases on every run and machine, no
+example database, no deadline (no test here has timing as its property; a loaded CI machine
+only makes deadlines flaky) and the failing example's blob printed so that it can be replayed
+with ``@reproduce_failure``. ``dev`` draws new cases on every run and keeps the database under
+``.hypothesis/`` to replay what it found: for hunting locally, with
+``FRIWALK_HYPOTHESIS_PROFILE=dev make test``. Tests set only ``max_examples`` themselves.
 """
 
 import dataclasses
@@ -19,11 +27,27 @@ import shutil
 import subprocess
 import sys
 
+from hypothesis import HealthCheck, settings
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 PACKAGE = 'friwalk_socnav'
 EXECUTABLES = ('planner', 'simulator', 'evaluate', 'benchmark', 'replay')
+
+# generating large examples is slow by design in the stream and bag fuzzers: not a defect
+_HEALTH = [HealthCheck.too_slow, HealthCheck.data_too_large]
+settings.register_profile('ci', derandomize=True, database=None, deadline=None,
+                          print_blob=True, suppress_health_check=_HEALTH)
+settings.register_profile('dev', derandomize=False, deadline=None, print_blob=True,
+                          suppress_health_check=_HEALTH)
+HYPOTHESIS_PROFILE = os.environ.get('FRIWALK_HYPOTHESIS_PROFILE') or (
+    'ci' if os.environ.get('CI') else 'dev')
+settings.load_profile(HYPOTHESIS_PROFILE)
+
+
+def pytest_report_header(config):
+    """Name the Hypothesis profile in pytest's header, so a log says which cases ran."""
+    return f'hypothesis profile: {HYPOTHESIS_PROFILE} (FRIWALK_HYPOTHESIS_PROFILE)'
 
 
 @dataclasses.dataclass(frozen=True)

@@ -98,7 +98,7 @@ def test_sense_follows_the_opinion_human_drifting_to_the_robots_right():
         assert side * run.robot[passing, 1] > 0.3
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300)
 @given(hx=st.floats(-4.0, 6.0), hy=st.floats(-4.0, 4.0), hvx=st.floats(-1.5, 1.5),
        hvy=st.floats(-1.5, 1.5), yaw=st.floats(-math.pi, math.pi), steps=st.integers(1, 30),
        n=st.integers(1, 4), compensation=st.sampled_from((0.0, 0.5, 1.0)))

@@ -69,7 +69,7 @@ def test_reactive_humans_avoid_each_other_in_the_closed_loop(model, low, high):
 
 
 @given(seed=st.integers(0, 2 ** 31 - 1))
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 def test_erratic_human_repeats_for_its_seed(seed):
     spec = {'model': 'erratic', 'start': (4.0, 0.0), 'goal': (-5.0, 0.0), 'speed': 0.8,
             'seed': seed}
@@ -158,7 +158,7 @@ def _crossing_of_the_path(spec, horizon=40.0):
 
 
 @given(seed=st.integers(0, 10_000))
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20)
 def test_several_humans_protocol_converges_2_to_5_humans_on_the_path(seed):
     scenarios = several_scenarios(3, seed)
     for sc in scenarios:

@@ -30,7 +30,7 @@ def rates(tracker, states, key='h'):
     return [tracker.update([key], [s])[0] for s in states]
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50)
 @given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-1.5, 1.5), st.floats(-1.5, 1.5))
 def test_a_human_keeping_its_course_has_no_error(x0, y0, vx, vy):
     assert max(rates(PredictionError(1.0, 3.0), straight(x0, y0, vx, vy, 300))) < 1e-9

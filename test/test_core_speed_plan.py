@@ -53,7 +53,7 @@ def test_humans_out_of_reach_leave_the_walker_at_full_speed():
     assert planned_speed(ROBOT, GOAL, far, [], C) == (False, C.v_max)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60)
 @given(st.tuples(st.floats(1.0, 2.5), st.floats(-1.5, 1.5), st.floats(-1.0, 0.0),
                  st.floats(-0.3, 0.3)),
        st.lists(st.tuples(st.floats(0.5, 5.0), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),

@@ -29,7 +29,7 @@ def offsets(noise, yaw, key='h', run='r', steps=500):
     return np.array(rows)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25)
 @given(st.floats(-math.pi, math.pi), st.floats(0.005, 0.05))
 def test_the_sway_is_across_the_walking_direction_with_its_amplitude(yaw, sway):
     d = offsets(TrackingNoise(sway=sway, frequency=0.9, sigma=0.0), yaw)

@@ -9,8 +9,8 @@ caps; it is zero once the last accepted robot pose is older than stale_timeout; 
 while a tracked human stands within stop_distance ahead; and no single outlier of any kind
 keeps the loop from taking the real stream that follows.
 
-Example counts (CI): EXAMPLES per test below, over 10,000 streams in all; the profile is
-deterministic (derandomize) so CI runs the same cases every time.
+Example counts (CI): EXAMPLES per test below, over 10,000 streams in all; the suite's 'ci'
+Hypothesis profile (test/conftest.py) is deterministic, so CI runs the same cases every time.
 """
 import math
 import os
@@ -22,15 +22,13 @@ from friwalk_socnav.loop.params import NodeParams, PHYSICAL_CAPS
 from friwalk_socnav.loop.planner_loop import HOLD_REASONS, PlannerLoop
 from friwalk_socnav.pose_cdr import decode_pose_stamped, PoseDecodeError
 from friwalk_socnav.pose_filter import quaternion_of_yaw
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import given, settings, strategies as st
 import pytest
 
 SCALE = float(os.environ.get('FRIWALK_HYPOTHESIS_SCALE', '1'))
 """Multiplies the example counts (e.g. 10 for a long hunt, 0.1 for a quick look)."""
 EXAMPLES = {k: max(1, int(n * SCALE)) for k, n in
             {'streams': 5000, 'outliers': 5000, 'decoder': 2000}.items()}
-PROFILE = settings(deadline=None, derandomize=True, database=None,
-                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 NODE = NodeParams()
 STALE, STOP = NODE.stale_timeout, NODE.stop_distance
 
@@ -115,7 +113,7 @@ def _ahead_within(robot, human, distance):
 
 
 @pytest.mark.slow
-@settings(PROFILE, max_examples=EXAMPLES['streams'])
+@settings(max_examples=EXAMPLES['streams'])
 @given(stream=events, params=core_params, discover=st.booleans())
 def test_random_streams_respect_caps_staleness_and_the_stop_rule(stream, params, discover):
     node = NodeParams(discover_humans=discover)
@@ -163,7 +161,7 @@ OUTLIERS = ('nan', 'quaternion', 'zero_q', 'future', 'past', 'jump', 'frame')
 
 
 @pytest.mark.slow
-@settings(PROFILE, max_examples=EXAMPLES['outliers'])
+@settings(max_examples=EXAMPLES['outliers'])
 @given(code=st.integers(0, 2 ** 32 - 1))
 def test_no_single_outlier_blocks_the_stream_that_follows(code):
     """One integer draws the case (cheap for Hypothesis); the names below are what it picks."""
@@ -219,7 +217,7 @@ messages = st.one_of(st.binary(max_size=160), st.sampled_from(FRAMES).map(REAL.g
 
 
 @pytest.mark.slow
-@settings(PROFILE, max_examples=EXAMPLES['decoder'])
+@settings(max_examples=EXAMPLES['decoder'])
 @given(data=messages, cut=st.integers(0, 160),
        flips=st.lists(st.tuples(st.integers(0, 159), st.integers(1, 255)), max_size=4))
 def test_decoder_gives_a_pose_or_its_own_error_for_any_bytes(data, cut, flips):

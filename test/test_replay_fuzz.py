@@ -29,7 +29,7 @@ import shutil
 
 from friwalk_socnav.bagio.reader import Bag
 from friwalk_socnav.cli.replay import main
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import given, settings, strategies as st
 import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 import test_replay_support as hb
@@ -38,8 +38,7 @@ import zstandard
 
 OUTPUTS = ('metrics.json', 'replay_bag')
 SCALE = float(os.environ.get('REPLAY_FUZZ_SCALE', '1'))
-FUZZ = settings(max_examples=int(60 * SCALE), deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(max_examples=int(60 * SCALE))
 WEAK = ('plain', 'sqlite')     # no CRCs: a success must still read every declared message
 TALLY = {}
 _CASE = itertools.count()
