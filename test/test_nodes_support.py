@@ -1,18 +1,86 @@
 """Helpers of the node tests (no tests here): ROS domains, contexts, spinning, probes."""
-import itertools
+import fcntl
 import math
 import os
+from pathlib import Path
+import tempfile
 import time
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-_COUNTER = itertools.count()
-_BASE = 40 + (os.getpid() % 6) * 10
+DOMAINS = range(1, 102)
+"""ROS_DOMAIN_IDs the tests may take: 1-101, the ids whose DDS ports stay below Linux's
+ephemeral range (domain 0, every ROS user's default, is left alone)."""
+POOL = 8
+"""Domains one test process holds at most: each test takes the next, cycling, so that a
+process a previous test left shutting down is not on the next test's domain."""
+LOCK_DIR = Path(tempfile.gettempdir()) / 'friwalk_socnav_ros_domains'
+_held = []      # (domain, open lock file) of this process, in the order taken
+_next = 0
+
+
+def _try_lock(domain):
+    """Return the lock file of `domain`, held by this process, or None if another holds it."""
+    LOCK_DIR.mkdir(exist_ok=True)
+    f = open(LOCK_DIR / f'{domain}.lock', 'a')
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return None
+    f.truncate(0)
+    f.write(f'{os.getpid()}\n')
+    f.flush()
+    return f
 
 
 def new_domain():
-    """Return a ROS_DOMAIN_ID for one test: 40-99, 10 per pytest process (by pid), cycling."""
-    return _BASE + next(_COUNTER) % 10
+    """
+    Return a ROS_DOMAIN_ID for one test that no other live process on the machine holds.
+
+    A domain is held with an exclusive flock on LOCK_DIR/<id>.lock for the life of this test
+    process (the kernel releases it when the process ends, however it ends), so any number
+    of suites can run at once without seeing each other's topics. A process takes up to POOL
+    domains and then cycles through them; children it starts inherit no lock and need none.
+    """
+    global _next
+    if len(_held) < POOL:
+        for domain in DOMAINS:
+            if domain in (d for d, _ in _held):
+                continue
+            f = _try_lock(domain)
+            if f is not None:
+                _held.append((domain, f))
+                return domain
+        if not _held:
+            raise RuntimeError(f'every ROS domain in {DOMAINS} is held by another process '
+                               f'(locks in {LOCK_DIR})')
+    domain = _held[_next % len(_held)][0]
+    _next += 1
+    return domain
+
+
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+"""What rmw calls the node of an endpoint whose node has not been discovered yet."""
+
+
+def duplicate_publishers(node, topics):
+    """
+    Say which of `topics` have two publishers from nodes of the same name: a foreign process.
+
+    A test starts one node of each name, so a second '/planner' publishing cmd_vel on the
+    test's domain is another suite's or a previous test's. node: any rclpy node on the
+    domain; returns lines 'topic: N publishers of node /ns/name'.
+    """
+    out = []
+    for topic in sorted(topics):
+        count = {}
+        for info in node.get_publishers_info_by_topic(topic):
+            key = f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+            count[key] = count.get(key, 0) + 1
+        out += [f'{topic}: {n} publishers of node {key}' for key, n in count.items()
+                if n > 1 or UNKNOWN_NODE in key]
+    return out
 
 
 class RosContext:
@@ -53,14 +121,35 @@ class RosContext:
         """Return self."""
         return self
 
-    def __exit__(self, *exc):
-        """Destroy the nodes and shut the context down."""
+    def foreign_publishers(self, settle=2.0):
+        """
+        Duplicate-named publishers on the topics this context's nodes subscribe to.
+
+        A publisher's node name reaches the graph after its endpoint: spin up to `settle` [s]
+        until every publisher has its name (one that never gets one is reported as unknown).
+        """
+        topics = {sub.topic_name for n in self.nodes for sub in n.subscriptions}
+        if not self.nodes or not topics:
+            return []
+        node = self.nodes[0]
+
+        def named():
+            return all(i.node_name != UNKNOWN_NODE for t in topics
+                       for i in node.get_publishers_info_by_topic(t))
+        self.spin_until(named, settle)
+        return duplicate_publishers(node, topics)
+
+    def __exit__(self, exc_type, *exc):
+        """Check that no foreign process published to the test, destroy the nodes, shut down."""
         import rclpy
+        foreign = self.foreign_publishers() if exc_type is None else []
         for n in self.nodes:
             self.executor.remove_node(n)
             n.destroy_node()
         self.executor.shutdown()
         rclpy.try_shutdown(context=self.context)
+        assert not foreign, (f'publishers from outside the test on domain {self.domain}: '
+                             f'{foreign}')
         return False
 
 
