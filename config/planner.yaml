@@ -24,8 +24,10 @@ planner:
     # goal_x: 0.0  # goal x in the mocap frame (NaN: wait for goal_pose) [m]
     # goal_y: 0.0  # goal y in the mocap frame (NaN: wait for goal_pose) [m]
     stamped: true  # publish cmd_vel as TwistStamped (else Twist)
-    stale_timeout: 0.2  # robot pose older than this is not used [s]
-    human_timeout: 1.0  # a human not seen for this long is dropped [s]
+    stale_timeout: 0.2  # robot pose older than this is not used; a human seen longer ago is... [s]
+    human_timeout: 1.0  # a human not seen for this long is dropped once its memory disc is... [s]
+    human_memory_speed: 1.5  # walking-speed bound: a human not seen is remembered within... [m/s]
+    human_max_speed: 3.0  # a human pose farther from the last than this speed allows is a... [m/s]
     future_tolerance: 0.5  # a pose stamped more than this after the node clock is rejected... [s]
     stop_distance: 0.5  # a tracked human closer than this ahead of the robot (or at its... [m]
     warn_period: 2.0  # at most one warning of a kind per period [s]

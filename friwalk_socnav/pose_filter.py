@@ -30,7 +30,33 @@ Rules (in this order), each with the reason code counted when a pose is skipped:
 Staleness (`age_problem`, applied by friwalk_socnav.loop's PlannerLoop at each tick): the
 robot pose is ``stale`` once ``now - stamp > stale_timeout``
 (0.2 s by default), or ``future`` when stamped more than that ahead; the planner then commands
-a stop. A human is dropped once ``now - stamp > human_timeout`` (1 s by default).
+a stop.
+
+Humans (`HumanTrack`) fail safe instead: a person the walker stops seeing is a person it still
+stops for. A human pose needs only a finite position (within MAX_COORDINATE) in the expected
+frame; everything else is repaired and counted in `HumanTrack.repaired` (HUMAN_REPAIRS):
+
+- ``orientation``: the quaternion is not finite or not unit: the heading of the last good
+  pose is kept (the planner uses the human's position and velocity, not its orientation);
+- ``stale_stamp``: the stamp is not finite or older than human_timeout at arrival (a tracker
+  whose clock runs behind, a bag stamped days before its log time);
+- ``future_stamp``: the stamp is more than future_tolerance after the listener's clock;
+- ``frozen_stamp``: the stamp is not after the newest stamp of the track (repeated, frozen,
+  out of order) while that stamp is not itself ahead of the clock;
+
+each of these takes the receipt time ``now`` as the time of the observation. Without a clock
+(``now`` None) the stamp rules of the robot apply.
+
+Plausibility and memory: a track holds one or more hypotheses (`Hypothesis`), each a place
+where the body was seen. A pose at time t supersedes every hypothesis it could have walked
+from, ``|p - h| <= human_max_speed * (t - h.t) + JUMP_SLACK``; the nearest of them is
+updated, the others are merged into it. A pose no hypothesis explains (a marker swap, a ghost
+from a second publisher, a jump faster than human_max_speed) starts a new hypothesis, and the
+old ones stay: every place the body may be is kept as an obstacle. A hypothesis not seen for a
+while is *remembered*: the planner loop gives it to the controller as a standing body at its
+last position, inside a disc of radius ``human_memory_speed * age`` (`memory_radius`), and
+drops it only when it is older than human_timeout and that disc is clear of the walker's stop
+zone (friwalk_socnav.loop.planner_loop).
 """
 from dataclasses import dataclass
 import math
@@ -40,6 +66,11 @@ from .core.velocity import (  # noqa: F401  (VelocityEstimator: part of this mod
     VELOCITY_MAX_GAP, VELOCITY_TAU, VelocityEstimator)
 
 REASONS = ('nan', 'quaternion', 'frame', 'duplicate', 'backwards', 'future')
+HUMAN_REPAIRS = ('orientation', 'stale_stamp', 'future_stamp', 'frozen_stamp')
+"""What a human pose may have repaired (it is still taken, at the receipt time if a stamp)."""
+JUMP_SLACK = 0.05        # [m] tracking noise allowed on top of human_max_speed * dt
+MAX_HYPOTHESES = 8
+"""Most hypotheses of one human track; beyond, the one seen longest ago is forgotten."""
 MAX_COORDINATE = 1e6     # [m]; a position beyond this is corrupt, not a place
 UP_AXES = ('z', 'y')
 QUATERNION_TOLERANCE = 1e-3
@@ -58,10 +89,13 @@ class PoseRules:
     velocity_max_gap: float = VELOCITY_MAX_GAP  # longest gap the velocity estimate bridges [s]
     up_axis: str = 'z'                  # 'y': the stream is Y-up (Motive's default), remapped
     future_tolerance: float = 0.5       # stamp - now above this -> 'future' [s]
+    human_max_speed: float = 3.0        # a human faster than this between poses: 2 bodies [m/s]
+    human_memory_speed: float = 1.5     # growth of a remembered human's uncertainty disc [m/s]
 
     def __post_init__(self):
         for name in ('quaternion_tolerance', 'stale_timeout', 'human_timeout',
-                     'velocity_tau', 'velocity_max_gap'):
+                     'velocity_tau', 'velocity_max_gap', 'human_max_speed',
+                     'human_memory_speed'):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0 \
@@ -257,3 +291,164 @@ class PoseTrack:
         self.last_stamp = stamp
         self.accepted += 1
         return None
+
+
+def memory_radius(rules, age):
+    """Radius [m] of the disc a human seen `age` [s] ago may be in: human_memory_speed * age."""
+    return rules.human_memory_speed * max(0.0, age)
+
+
+class Hypothesis:
+    """
+    One place a human body was seen: position [m], heading [rad], time of the observation [s].
+
+    `id` names it for the controller (the track's name for the first, '<name>#k' for others);
+    `velocity` is its own VelocityEstimator.
+    """
+
+    __slots__ = ('id', 'x', 'y', 'yaw', 't', 'velocity')
+
+    def __init__(self, id_, x, y, yaw, t, velocity):
+        """Take the fields (see the class docstring)."""
+        self.id, self.x, self.y, self.yaw, self.t = id_, x, y, yaw, t
+        self.velocity = velocity
+
+    def state(self, now=None, fresh=math.inf):
+        """
+        Return the BodyState of the hypothesis, stamped with its observation time.
+
+        With `now` [s] given and the observation older than `fresh` [s], the body is
+        remembered: it stands (velocity 0), its uncertainty is the planner's memory radius.
+        """
+        v = self.velocity
+        if now is not None and now - self.t > fresh:
+            return BodyState(self.x, self.y, self.yaw, 0.0, 0.0, self.t)
+        return BodyState(self.x, self.y, self.yaw, v.vx, v.vy, self.t)
+
+
+class HumanTrack(PoseTrack):
+    """
+    The pose stream of one human: hypotheses that are remembered, repairs that are counted.
+
+    A PoseTrack whose `offer` takes every pose with a finite position in the expected frame
+    (module docstring: HUMAN_REPAIRS, hypotheses). `repaired` counts the repairs per kind;
+    `last_repairs` holds the kinds of the last offered pose (for the caller's log line).
+    `state` is the freshest hypothesis; `hypotheses` all of them (the planner's obstacles).
+    """
+
+    def __init__(self, name, rules=PoseRules()):
+        """Track human `name` under `rules`."""
+        super().__init__(name, rules)
+        self.repaired = {r: 0 for r in HUMAN_REPAIRS}
+        self.last_repairs = ()
+        self.hypotheses = []
+        self.newest_stamp = None    # newest finite header stamp taken [s]
+        self._serial = 1
+        self._yaw = 0.0
+
+    def reset(self):
+        """Forget the hypotheses (the clock went back); the counts stay."""
+        super().reset()
+        self.hypotheses = []
+        self.newest_stamp = None
+
+    @property
+    def state(self):
+        """Return the freshest hypothesis as a BodyState (tracked velocity), or None."""
+        if not self.hypotheses:
+            return None
+        return max(self.hypotheses, key=lambda h: h.t).state()
+
+    def set_state(self, state):
+        """Take a BodyState as an observation of this body at its stamp, unchecked."""
+        self._observe(state.x, state.y, state.yaw, state.stamp)
+        self.accepted += 1
+
+    def forget(self, hypothesis):
+        """Drop one hypothesis (the planner found it out of reach)."""
+        self.hypotheses.remove(hypothesis)
+        if not self.hypotheses:
+            self.last_stamp = None
+
+    def offer(self, stamp, position, quaternion, frame_id, now=None):
+        """
+        Take one human pose; returns the skip reason code or None (taken, maybe repaired).
+
+        Skipped only for a non-finite or absurd position ('nan') or another frame ('frame');
+        without `now`, also as the robot's stamps are ('nan', 'duplicate', 'backwards').
+        """
+        self.last_repairs = ()
+        if self.rules.up_axis == 'y':
+            position, quaternion = y_up_to_z_up(position, quaternion)
+        x, y, z = (float(c) for c in position)
+        finite = math.isfinite
+        if not (finite(x) and finite(y) and finite(z)) or abs(x) > MAX_COORDINATE \
+                or abs(y) > MAX_COORDINATE or abs(z) > MAX_COORDINATE:
+            return self._skip('nan')
+        if self.rules.frame_id and frame_id != self.rules.frame_id:
+            return self._skip('frame')
+        repairs = []
+        if all(finite(c) for c in quaternion) and abs(math.sqrt(
+                sum(c * c for c in quaternion)) - 1.0) <= self.rules.quaternion_tolerance:
+            self._yaw = yaw_of(quaternion)
+        else:
+            repairs.append('orientation')
+        newest = self.newest_stamp
+        if now is None:
+            if not finite(stamp):
+                return self._skip('nan')
+            if newest is not None and stamp <= newest:
+                return self._skip('duplicate' if stamp == newest else 'backwards')
+            t = stamp
+        else:
+            t = now
+            if not finite(stamp) or now - stamp > self.rules.human_timeout:
+                repairs.append('stale_stamp')
+            elif stamp - now > self.rules.future_tolerance:
+                repairs.append('future_stamp')
+            elif newest is not None and stamp <= newest and newest <= now:
+                repairs.append('frozen_stamp')
+            else:
+                t = stamp
+        if finite(stamp) and (newest is None or stamp > newest or t == stamp):
+            self.newest_stamp = stamp
+        for r in repairs:
+            self.repaired[r] += 1
+        self.last_repairs = tuple(repairs)
+        self._observe(x, y, self._yaw, t)
+        self.accepted += 1
+        return None
+
+    def _skip(self, reason):
+        self.skipped[reason] += 1
+        return reason
+
+    def _observe(self, x, y, yaw, t):
+        """Add an observation at (x, y) [m], time t [s]: update, merge or add hypotheses."""
+        reach, slack = self.rules.human_max_speed, JUMP_SLACK
+        explained, best, best_d = [], None, math.inf
+        for h in self.hypotheses:
+            d = math.hypot(x - h.x, y - h.y)
+            if d <= reach * max(0.0, t - h.t) + slack:
+                explained.append(h)
+                if d < best_d:
+                    best, best_d = h, d
+        if best is None:
+            ids = {h.id for h in self.hypotheses}
+            id_ = self.name
+            while id_ in ids:
+                self._serial += 1
+                id_ = f'{self.name}#{self._serial}'
+            best = Hypothesis(id_, x, y, yaw, t, VelocityEstimator(
+                self.rules.velocity_tau, self.rules.velocity_max_gap))
+            self.hypotheses.append(best)
+            if len(self.hypotheses) > MAX_HYPOTHESES:
+                self.hypotheses.remove(min((h for h in self.hypotheses if h is not best),
+                                           key=lambda h: h.t))
+        else:
+            for h in explained:
+                if h is not best:
+                    self.hypotheses.remove(h)
+            best.x, best.y, best.yaw, best.t = x, y, yaw, t
+        best.velocity.update(x, y, t)
+        self.last_stamp = max(h.t for h in self.hypotheses)

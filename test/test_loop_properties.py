@@ -188,11 +188,10 @@ def test_no_single_outlier_blocks_the_stream_that_follows(code):
         assert loop.human_pose('h1', now, stamp, 'world', (4.0, 0.0, 0.0), (0, 0, 0, 1)) is None
     k = before
     now = real(k)[1] - 0.5 * period
-    stamp, frame, position, q = _spoil(kind, now, 0.01 * k, 0.0, 0.0, size)
     if body == 'robot':
-        loop.robot_pose(now, stamp, frame, position, q)
-    else:
-        loop.human_pose('h1', now, stamp, frame, position, q)
+        loop.robot_pose(now, *_spoil(kind, now, 0.01 * k, 0.0, 0.0, size))
+    else:     # where the human is: a human pose with a valid position is a person there
+        loop.human_pose('h1', now, *_spoil(kind, now, 4.0, 0.0, 0.0, size))
     for j in range(after + 1):
         stamp, now = real(k + j)
         took_robot = loop.robot_pose(now, stamp, 'world', (0.01 * (k + j), 0.0, 0.0),
@@ -204,7 +203,9 @@ def test_no_single_outlier_blocks_the_stream_that_follows(code):
             continue      # the outlier may cost the one real pose right after it
         assert took_robot and took_human, (kind, j)
         assert tick.reason == 'ok', (kind, j, tick)
-        assert tick.names == ('h1',) and tick.humans[0].x == 4.0
+        # the real human is tracked (an outlier far away may be kept as a second place)
+        # (at its stamp, or at its arrival while the outlier's stamp was newer)
+        assert 4.0 in [h.x for h in tick.humans if h.stamp >= stamp], tick
         assert loop.robot.state.x == 0.01 * (k + j)
 
 

@@ -44,6 +44,8 @@ def _loop_params(options, rules):
     return NodeParams(rate_hz=options.rate_hz, max_dt=options.max_dt,
                       stale_timeout=rules.stale_timeout, human_timeout=rules.human_timeout,
                       future_tolerance=rules.future_tolerance,
+                      human_max_speed=rules.human_max_speed,
+                      human_memory_speed=rules.human_memory_speed,
                       stop_distance=options.stop_distance)
 
 

@@ -101,7 +101,9 @@ def options_from_args(args):
     # used, and replay only requires that they all share it
     rules = PoseRules(frame_id='', stale_timeout=node.stale_timeout,
                       human_timeout=node.human_timeout,
-                      future_tolerance=node.future_tolerance, up_axis=args.up_axis)
+                      future_tolerance=node.future_tolerance, up_axis=args.up_axis,
+                      human_max_speed=node.human_max_speed,
+                      human_memory_speed=node.human_memory_speed)
     return ReplayOptions(mode=args.mode, robot_topic=robot_topic, human_topics=humans,
                          goal=args.goal, start=args.start, params=params,
                          rate_hz=args.rate or node.rate_hz, max_dt=node.max_dt, rules=rules,

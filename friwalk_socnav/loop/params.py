@@ -56,9 +56,16 @@ class NodeParams(_Validated):
     goal_x: float = _p(math.nan, 'goal x in the mocap frame (NaN: wait for goal_pose)', 'm')
     goal_y: float = _p(math.nan, 'goal y in the mocap frame (NaN: wait for goal_pose)', 'm')
     stamped: bool = _p(True, 'publish cmd_vel as TwistStamped (else Twist)')
-    stale_timeout: float = _p(0.2, 'robot pose older than this is not used', 's', 0.001, 10.0)
-    human_timeout: float = _p(1.0, 'a human not seen for this long is dropped', 's',
+    stale_timeout: float = _p(0.2, 'robot pose older than this is not used; a human seen '
+                              'longer ago is remembered standing', 's', 0.001, 10.0)
+    human_timeout: float = _p(1.0, 'a human not seen for this long is dropped once its '
+                              'memory disc is clear of the stop zone (a near one is kept)', 's',
                               0.001, 60.0)
+    human_memory_speed: float = _p(1.5, 'walking-speed bound: a human not seen is remembered '
+                                   'within a disc growing at this speed', 'm/s', 0.1, 10.0)
+    human_max_speed: float = _p(3.0, 'a human pose farther from the last than this speed '
+                                'allows is a second place the body may be (both kept)', 'm/s',
+                                0.5, 50.0)
     future_tolerance: float = _p(0.5, 'a pose stamped more than this after the node clock '
                                  'is rejected (and does not block the poses that follow)',
                                  's', 0.0, 5.0)

@@ -14,11 +14,22 @@ No rclpy, no files. A shell converts its inputs into calls:
 Rules of a tick, in order (the README's 'Safety rules'): the clock going back forgets every
 pose; no human source -> 'no_human_source'; no accepted robot pose -> 'no_robot_pose'; robot
 pose older than stale_timeout -> 'robot_stale' (or stamped that much ahead, 'robot_future');
-no goal -> 'no_goal'; humans not seen for human_timeout are left out; the controller steps
-(dt = time since the last tick, at most max_dt); a tracked human closer than stop_distance
-ahead (or at the robot's position) -> 'human_too_close'; at the goal -> 'at_goal'; a
-non-finite command -> 'nonfinite_command'. Each of these gives a zero command (v = omega = 0,
-the steering angle held); otherwise 'ok' with the command clipped to the physical caps.
+no goal -> 'no_goal'; the controller steps (dt = time since the last tick, at most max_dt)
+with every human hypothesis kept (memory, below); a human whose uncertainty disc reaches into
+the stop zone (closer than stop_distance + its memory radius ahead, or at the robot's
+position) -> 'human_too_close'; at the goal -> 'at_goal'; a non-finite command ->
+'nonfinite_command'. Each of these gives a zero command (v = omega = 0, the steering angle
+held); otherwise 'ok' with the command clipped to the physical caps.
+
+Memory (issue 28: a person the walker stops seeing is a person it still stops for): each human
+track keeps hypotheses (pose_filter.HumanTrack). A hypothesis seen `age` seconds ago may be
+anywhere within `memory_radius` = human_memory_speed * age of where it was seen. Older than
+stale_timeout it is *remembered*: the controller gets it as a standing body (velocity 0) at its
+last position; the stop rule adds the radius to stop_distance for it (the half-disc ahead of
+the robot, grown by the radius, `stop_zone_gap`). A hypothesis older than human_timeout is
+dropped only when its disc is clear of the stop zone; a near one stays (and holds the walker)
+until the body is seen again. The controller's clearance guard has no per-human radius: the
+remembered body is a standing point obstacle there, the disc acts through the stop rule.
 """
 import math
 from typing import Any, NamedTuple, Optional, Sequence
@@ -26,7 +37,8 @@ from typing import Any, NamedTuple, Optional, Sequence
 from .params import NodeParams, PHYSICAL_CAPS
 from ..core.controller import make_controller
 from ..core.types import BodyState, Command, Internals
-from ..pose_filter import age_problem, explain, PoseRules, PoseTrack, REASONS
+from ..pose_filter import (age_problem, explain, HumanTrack, memory_radius,
+                           PoseRules, PoseTrack, REASONS)
 
 HOLD_REASONS = ('no_human_source', 'no_robot_pose', 'robot_stale', 'robot_future', 'no_goal',
                 'human_too_close', 'at_goal', 'nonfinite_command')
@@ -42,7 +54,9 @@ class Tick(NamedTuple):
 
     command: the Command to send; reason: 'ok' or one of HOLD_REASONS; detail: one line for
     logs and diagnostics; internals: the controller's Internals when it stepped, else None;
-    humans, names: the human states it used and their names; dt: the step [s].
+    humans, names: the human states it used and their names (a human seen in two places
+    has two: '<name>' and '<name>#k'); dt: the step [s]; radii: per human, its memory radius
+    [m] (how far it may be from where it was seen).
     """
 
     command: Command
@@ -52,6 +66,7 @@ class Tick(NamedTuple):
     humans: tuple = ()
     names: tuple = ()
     dt: float = 0.0
+    radii: tuple = ()
 
     @property
     def stepped(self) -> bool:
@@ -63,7 +78,8 @@ def rules_of(node: NodeParams, **changes) -> PoseRules:
     """Return the PoseRules of NodeParams `node` (frame, timeouts, future tolerance), changed."""
     values: dict[str, Any] = {
         'frame_id': node.frame_id, 'stale_timeout': node.stale_timeout,
-        'human_timeout': node.human_timeout, 'future_tolerance': node.future_tolerance}
+        'human_timeout': node.human_timeout, 'future_tolerance': node.future_tolerance,
+        'human_max_speed': node.human_max_speed, 'human_memory_speed': node.human_memory_speed}
     values.update(changes)
     return PoseRules(**values)
 
@@ -84,14 +100,40 @@ def clip_to_caps(command: Command) -> Command:
                    max(-s_cap, min(s_cap, command.steering)))
 
 
-def human_in_stop_zone(robot: BodyState, humans: Sequence[BodyState], distance: float) -> int:
-    """Index of the closest human closer than `distance` [m] ahead of the robot, or -1."""
+def stop_zone_gap(robot: BodyState, x: float, y: float, distance: float) -> float:
+    """
+    Distance [m] from the point (x, y) to the stop zone: the half-disc of radius `distance`.
+
+    The half-disc ahead of the robot (robot-frame forward >= 0) within `distance` [m]; 0 inside.
+    """
     c, s = math.cos(robot.yaw), math.sin(robot.yaw)
-    best, best_d = -1, distance
+    dx, dy = x - robot.x, y - robot.y
+    forward = dx * c + dy * s
+    if forward >= 0.0:
+        return max(0.0, math.hypot(dx, dy) - distance)
+    return math.hypot(forward, max(0.0, abs(dy * c - dx * s) - distance))
+
+
+def human_in_stop_zone(robot: BodyState, humans: Sequence[BodyState], distance: float,
+                       radii: Optional[Sequence[float]] = None) -> int:
+    """
+    Index of the closest human whose disc reaches into the stop zone, or -1.
+
+    A human without radius (radii None or 0) reaches it closer than `distance` [m] ahead of
+    the robot (or at its position); one with radius r [m] when its disc of radius r does:
+    closer than distance + r ahead, or within r of the zone when behind.
+    """
+    c, s = math.cos(robot.yaw), math.sin(robot.yaw)
+    best, best_d = -1, math.inf
     for i, h in enumerate(humans):
+        r = radii[i] if radii else 0.0
         dx, dy = h.x - robot.x, h.y - robot.y
         d = math.hypot(dx, dy)
-        if d < best_d and dx * c + dy * s >= 0.0:
+        if dx * c + dy * s >= 0.0:
+            inside = d < distance + r
+        else:
+            inside = r > 0.0 and stop_zone_gap(robot, h.x, h.y, distance) < r
+        if inside and d < best_d:
             best, best_d = i, d
     return best
 
@@ -126,11 +168,11 @@ class PlannerLoop:
         self.clock_resets = 0
 
     # --- events -----------------------------------------------------------------------------
-    def add_human(self, name: str) -> PoseTrack:
-        """Track a human `name` (idempotent); returns its PoseTrack."""
+    def add_human(self, name: str) -> HumanTrack:
+        """Track a human `name` (idempotent); returns its HumanTrack."""
         track = self.humans.get(name)
         if track is None:
-            track = self.humans[name] = PoseTrack(name, self.rules)
+            track = self.humans[name] = HumanTrack(name, self.rules)
         return track
 
     def robot_pose(self, now: float, stamp: float, frame: str, position: Sequence[float],
@@ -141,7 +183,12 @@ class PlannerLoop:
 
     def human_pose(self, name: str, now: float, stamp: float, frame: str,
                    position: Sequence[float], quaternion: Sequence[float]) -> Optional[str]:
-        """Offer a pose of human `name`; returns None or the skip reason."""
+        """
+        Offer a pose of human `name`; returns None (taken) or the skip reason.
+
+        A taken pose may have been repaired (its track's `last_repairs`, counted in
+        `repaired()`): a human is still a person when its stamp or orientation is wrong.
+        """
         self._clock(now)
         track = self.humans.get(name) or self.add_human(name)
         return track.offer(stamp, position, quaternion, frame, now)
@@ -185,6 +232,10 @@ class PlannerLoop:
             out.setdefault(name, {r: 0 for r in REASONS})['undecodable'] = n
         return out
 
+    def repaired(self):
+        """Return {human: {kind: count}} of the human poses taken with a repair (HUMAN_REPAIRS)."""
+        return {n: dict(t.repaired) for n, t in self.humans.items()}
+
     def _clock(self, now):
         """Forget every pose and the controller's state when the clock went back."""
         if self.last_now is not None and now < self.last_now:
@@ -196,14 +247,39 @@ class PlannerLoop:
             self.clock_resets += 1
 
     # --- the tick ---------------------------------------------------------------------------
+    def obstacles(self, now: float) -> tuple[list[str], list[BodyState], list[float]]:
+        """
+        (ids, states, radii) of every human hypothesis kept at `now` [s].
+
+        First drops the hypotheses older than human_timeout whose memory disc is clear of the
+        stop zone of the latest robot pose (none while there is no robot pose). States of
+        hypotheses older than stale_timeout stand (velocity 0); radii [m]: memory_radius.
+        """
+        rules, robot = self.rules, self.robot.state
+        distance = self.node.stop_distance
+        ids, states, radii = [], [], []
+        for track in self.humans.values():
+            for h in list(track.hypotheses):
+                age = now - h.t
+                r = memory_radius(rules, age)
+                if age > rules.human_timeout and robot is not None \
+                        and stop_zone_gap(robot, h.x, h.y, distance) >= r:
+                    track.forget(h)
+                    continue
+                ids.append(h.id)
+                states.append(h.state(now, rules.stale_timeout))
+                radii.append(r)
+        return ids, states, radii
+
     def present(self, now: float) -> tuple[list[str], list[BodyState]]:
-        """(names, states) of the humans seen within human_timeout of `now`."""
+        """(names, states) of the humans kept at `now`: per track its freshest hypothesis."""
+        self.obstacles(now)
         names, states = [], []
-        timeout = self.rules.human_timeout
+        fresh = self.rules.stale_timeout
         for name, track in self.humans.items():
-            if track.last_stamp is not None and now - track.last_stamp <= timeout:
+            if track.hypotheses:
                 names.append(name)
-                states.append(track.state)
+                states.append(max(track.hypotheses, key=lambda h: h.t).state(now, fresh))
         return names, states
 
     def tick(self, now: float, opinions: Optional[dict[str, float]] = None) -> Tick:
@@ -225,11 +301,11 @@ class PlannerLoop:
         self.last_tick = tick = self._decide(now, dt, opinions)
         return tick
 
-    def _hold(self, reason, detail, dt, internals=None, names=(), humans=()):
+    def _hold(self, reason, detail, dt, internals=None, names=(), humans=(), radii=()):
         steering = max(-PHYSICAL_CAPS['steering_max'],
                        min(PHYSICAL_CAPS['steering_max'], self.controller.steering))
         return Tick(Command(0.0, 0.0, steering), reason, detail, internals, tuple(humans),
-                    tuple(names), dt)
+                    tuple(names), dt, tuple(radii))
 
     def _decide(self, now, dt, opinions):
         if not self.has_human_source:
@@ -250,7 +326,7 @@ class PlannerLoop:
                               f'future{clock_hint(-age)}', dt)
         if self.goal is None:
             return self._hold('no_goal', 'no goal: set goal_x/goal_y or publish goal_pose', dt)
-        names, humans = self.present(now)
+        names, humans, radii = self.obstacles(now)
         z_of = None
         if opinions:
             z_of = [opinions.get(n) for n in names]
@@ -258,20 +334,23 @@ class PlannerLoop:
                 z_of = None
         command, internals = self.controller.step(robot, humans, self.goal, dt, ids=names,
                                                   opinions=z_of)
-        close = human_in_stop_zone(robot, humans, self.node.stop_distance)
+        close = human_in_stop_zone(robot, humans, self.node.stop_distance, radii)
         if close >= 0:
-            h = humans[close]
+            h, r = humans[close], radii[close]
+            seen = (f'; last seen {now - h.stamp:.2f} s ago, may be {r:.2f} m from there'
+                    if now - h.stamp > self.rules.stale_timeout else '')
             return self._hold('human_too_close', f"human '{names[close]}' is "
                               f'{math.hypot(h.x - robot.x, h.y - robot.y):.2f} m ahead '
-                              f'(stop_distance {self.node.stop_distance:g} m): stopped', dt,
-                              internals, names, humans)
+                              f'(stop_distance {self.node.stop_distance:g} m{seen}): stopped',
+                              dt, internals, names, humans, radii)
         if internals.at_goal:
-            return self._hold('at_goal', 'at goal: stopped', dt, internals, names, humans)
+            return self._hold('at_goal', 'at goal: stopped', dt, internals, names, humans,
+                              radii)
         if not all(math.isfinite(v) for v in command):
             return self._hold('nonfinite_command', f'the controller gave a non-finite command '
-                              f'{tuple(command)}', dt, internals, names, humans)
+                              f'{tuple(command)}', dt, internals, names, humans, radii)
         return Tick(clip_to_caps(command), 'ok', 'driving', internals, tuple(humans),
-                    tuple(names), dt)
+                    tuple(names), dt, tuple(radii))
 
 
 def explain_skip(reason, stamp, now, quaternion, frame_id, expected_frame, last_stamp):
