@@ -551,7 +551,7 @@ def test_read_only_list_and_capped_speed_refused_at_run_time():
 
 @pytest.mark.parametrize('body', ['robot', 'human'])
 def test_one_future_stamped_pose_does_not_blind_the_planner(body):
-    """A pose stamped 1e6 s ahead: rejected, and the real stream right after it is used."""
+    """A pose stamped 1e6 s ahead: rejected (robot) or taken now (human), the stream used."""
     with RosContext() as ros:
         planner, probe, pub, cmds = _planner_only(ros, human_bodies=['h1'],
                                                   discover_humans=False)
@@ -578,7 +578,10 @@ def test_one_future_stamped_pose_does_not_blind_the_planner(body):
         assert feed(5.0, -0.7, lambda: len(cmds) > n + 10 and is_zero(cmds[-1].twist)
                     and planner._last_tick.reason == 'human_too_close')
         track = planner.loop.robot if body == 'robot' else planner.loop.humans['h1']
-        assert track.skipped['future'] == 1 and track.state.stamp < _now(probe) + 1.0
+        # a robot pose is rejected; a human one is still a person, taken at its arrival
+        counts = track.skipped if body == 'robot' else track.repaired
+        assert counts['future' if body == 'robot' else 'future_stamp'] == 1
+        assert track.state.stamp < _now(probe) + 1.0
     assert any('future' in t for t in rec.texts())
 
 

@@ -34,6 +34,20 @@ class Throttle:
         return True
 
 
+def publisher_nodes(node, topic):
+    """
+    Names ('<namespace>/<node>', sorted) of the publishers of `topic` that `node` sees.
+
+    From the graph (get_publishers_info_by_topic): counts every endpoint, so a node with two
+    publishers on the topic is listed twice. Used to flag a second source on a pose topic.
+    """
+    out = []
+    for info in node.get_publishers_info_by_topic(topic):
+        ns = info.node_namespace.rstrip('/')
+        out.append(f'{ns}/{info.node_name}')
+    return sorted(out)
+
+
 def string_list(node, name):
     """Return a declared STRING_ARRAY parameter's value, [] when it was never set."""
     try:

@@ -29,13 +29,13 @@ from std_msgs.msg import Float64, Float64MultiArray, Int8, MultiArrayDimension, 
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import topics
-from .common import help_requested, parameter_help, run, Throttle
+from .common import help_requested, parameter_help, publisher_nodes, run, Throttle
 from .conversions import fill_twist
 from .parameters import PlannerParameters, refuse_undeclared_overrides
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
 from ..loop.params import NodeParams
-from ..loop.planner_loop import explain_skip, PlannerLoop
+from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
 
 NODE_NAME = 'planner'
@@ -89,6 +89,8 @@ class PlannerNode(Node):
         self.goal_source = ''
         self._goal_from_params()
         self.status, self.status_level = 'starting', DiagnosticStatus.WARN
+        self._repairs_warned, self._publishers_warned = set(), {}
+        self.human_publishers = {}    # human topic -> its publisher count (checked at 1 Hz)
         self.at_goal = False
         self.present_names = ()
         self.last_command = Command()
@@ -244,7 +246,41 @@ class PlannerNode(Node):
         stamp, frame, _position, quaternion = values
         text = explain_skip(reason, stamp, now, quaternion, frame, self.loop.rules.frame_id,
                             track.last_stamp)
-        self.throttle.warn(f'pose:{name}', f"ignoring pose of '{name}' on {topic}: {text}")
+        self.throttle.warn(f'pose:{name}:{reason}',
+                           f"ignoring pose of '{name}' on {topic}: {text}")
+
+    def _repaired(self, name, topic, values, now, kinds):
+        """Warn once per human and kind of repair (then counted in /diagnostics only)."""
+        stamp = values[0]
+        for kind in kinds:
+            if (name, kind) in self._repairs_warned:
+                continue
+            self._repairs_warned.add((name, kind))
+            if kind == 'orientation':
+                why = 'its orientation quaternion is not finite or not unit (position used)'
+            elif kind == 'frozen_stamp':
+                why = f'its stamp {stamp:.3f} s does not advance: frozen or repeated'
+            elif kind == 'future_stamp':
+                why = (f'its stamp is {stamp - now:.3f} s after the clock (more than '
+                       f'future_tolerance){clock_hint(stamp - now)}')
+            else:
+                why = (f'its stamp is {now - stamp:.3f} s old on arrival (more than '
+                       f'human_timeout){clock_hint(stamp - now)}')
+            tail = ('' if kind == 'orientation' else ': taken at its arrival time')
+            self.throttle.logger.warning(
+                f"human '{name}' on {topic}: {why}{tail}; still a person, further such poses "
+                'are counted in /diagnostics (repaired_poses)')
+
+    def _check_human_publishers(self):
+        """Warn when a human topic has more than one publisher (a ghost source)."""
+        for name, topic in self.topics.items():
+            nodes = publisher_nodes(self, topic)
+            if len(nodes) > 1 and self._publishers_warned.get(topic) != nodes:
+                self.throttle.logger.warning(
+                    f"human '{name}': {len(nodes)} publishers on {topic} ({', '.join(nodes)}): "
+                    'poses from two places are both kept as obstacles')
+            self._publishers_warned[topic] = nodes if len(nodes) > 1 else None
+            self.human_publishers[topic] = len(nodes)
 
     def _on_robot_pose(self, data):
         arrival = time.perf_counter()
@@ -271,6 +307,8 @@ class PlannerNode(Node):
         reason = self.loop.human_pose(name, now, *values)
         if reason is not None:
             self._rejected(name, topic, reason, values, now, self.loop.humans[name])
+        elif self.loop.humans[name].last_repairs:
+            self._repaired(name, topic, values, now, self.loop.humans[name].last_repairs)
 
     def _on_opinion(self, body, data):
         try:
@@ -465,6 +503,7 @@ class PlannerNode(Node):
         return out
 
     def _publish_diagnostics(self):
+        self._check_human_publishers()
         now = self.get_clock().now()
         st = DiagnosticStatus(level=self.status_level, name='planner',
                               message=self.status, hardware_id=self.node_params.robot_body)
@@ -482,6 +521,9 @@ class PlannerNode(Node):
             'at_goal': str(self.at_goal),
             'rejected_poses': str(sum(sum(s.values()) for s in skipped.values())),
             'undecodable_messages': str(sum(self.loop.undecodable_counts.values())),
+            'repaired_poses': str(sum(sum(r.values()) for r in self.loop.repaired().values())),
+            'humans_multiple_publishers': ','.join(
+                t for t, n in self.human_publishers.items() if n > 1),
             'steps': str(self.steps),
             'guarded_steps': str(self.guarded_steps),
         }
