@@ -293,6 +293,12 @@ class PoseTrack:
         return None
 
 
+def track_of(hypothesis_id):
+    """Name of the track of a hypothesis id: '<name>#k' -> '<name>' (a name is its own)."""
+    head, sep, tail = hypothesis_id.rpartition('#')
+    return head if sep and tail.isdigit() else hypothesis_id
+
+
 def memory_radius(rules, age):
     """Radius [m] of the disc a human seen `age` [s] ago may be in: human_memory_speed * age."""
     return rules.human_memory_speed * max(0.0, age)

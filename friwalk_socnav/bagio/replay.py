@@ -28,7 +28,7 @@ from ..core.types import BodyState
 from ..core.world import step_world
 from ..loop.params import NodeParams
 from ..loop.planner_loop import PlannerLoop
-from ..pose_filter import PoseRules, PoseTrack, quaternion_of_yaw, REASONS
+from ..pose_filter import PoseRules, PoseTrack, quaternion_of_yaw, REASONS, track_of
 
 MODES = ('open-loop', 'closed-loop')
 MAX_SPAN = 6 * 3600.0   # longest replayed span of bag time [s]
@@ -355,10 +355,12 @@ class _Trace:
         self.stepped[k] = True
         self.z[k], self.u[k], self.gamma[k] = internals.z, internals.u, internals.gamma
         self.k_rep[k] = internals.k_rep
-        used = [index[t] for t in tick.names]
+        # a human seen in two places has two hypotheses ('<topic>#k'): one column, max level
+        used = [index[track_of(t)] for t in tick.names]
         self.attended[k] = used[internals.attended] if internals.attended >= 0 else -1
         for j, i in enumerate(used[:len(internals.rho)]):   # the opinion baseline has none
-            self.rho[k, i] = internals.rho[j]
+            level = self.rho[k, i]
+            self.rho[k, i] = internals.rho[j] if not level >= internals.rho[j] else level
         self.inside[k] = any(level > 0.0 for level in internals.rho)
 
     def result(self, last, period_ns, t0, names, goal, frame_id):
