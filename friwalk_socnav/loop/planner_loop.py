@@ -165,6 +165,13 @@ class PlannerLoop:
         self.controller.reset()
         return True
 
+    def clear_goal(self) -> bool:
+        """Forget the goal (ticks then hold 'no_goal'); returns True if there was one."""
+        had = self.goal is not None
+        self.goal = None
+        self.controller.reset()
+        return had
+
     def set_params(self, params):
         """Take new core Params: the controller restarts (z, u afresh)."""
         self.params = params

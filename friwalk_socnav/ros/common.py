@@ -22,6 +22,13 @@ class Throttle:
 
     def warn(self, key, text):
         """Warn about `key`: now if the last one is older than the period, else count it."""
+        return self._log(key, text, self.logger.warning)
+
+    def info(self, key, text):
+        """Log `text` at info level, rate-limited per `key` like warn (goal changes)."""
+        return self._log(key, text, self.logger.info)
+
+    def _log(self, key, text, write):
         now = time.monotonic()
         self.counts[key] = self.counts.get(key, 0) + 1
         last = self._last.get(key)
@@ -30,7 +37,7 @@ class Throttle:
             return False
         n = self._suppressed.pop(key, 0)
         self._last[key] = now
-        self.logger.warning(text + (f' ({n} more like this since the last warning)' if n else ''))
+        write(text + (f' ({n} more like this since the last one)' if n else ''))
         return True
 
 
@@ -62,12 +69,24 @@ def make_executor(kind, node=None, context=None):
     return SingleThreadedExecutor(context=context)
 
 
+STOP_SIGNALS = tuple(getattr(signal, name) for name in (
+    'SIGINT', 'SIGTERM', 'SIGHUP', 'SIGQUIT', 'SIGUSR1', 'SIGUSR2', 'SIGPIPE')
+    if hasattr(signal, name))
+"""Every catchable signal whose default would end the process: each one is a clean stop
+(the planner's zero command first). SIGKILL and SIGSTOP cannot be caught (doc/safety.md)."""
+
+ORDINARY_STOPS = (signal.SIGINT, signal.SIGTERM)
+"""Stops asked for on purpose: exit status 0; any other stop signal N exits with 128 + N."""
+
+
 def run(make_node, args=None, on_stop=None, flush=0.3):
     """
-    Init rclpy, build the node, spin until SIGINT/SIGTERM or node.done, then clean up.
+    Init rclpy, build the node, spin until a stop signal or node.done, then clean up.
 
-    rclpy's own signal handlers are off so that the node can still publish after the signal
-    (the planner's last zero command). make_node() raising ValueError (a configuration error)
+    Stop signals: STOP_SIGNALS (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1/2, SIGPIPE). rclpy's
+    own signal handlers are off so that the node can still publish after the signal (the
+    planner's last zero command); the exit status is 0 after SIGINT/SIGTERM, 128 + N after
+    another signal N. make_node() raising ValueError (a configuration error)
     prints the message and exits with code 2. An exception out of any callback calls
     node.emergency_stop() (a zero command) before anything else, then the node shuts down as
     on a signal and the exit code is 1. Returns the process exit code.
@@ -76,10 +95,13 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
+    received = []
 
     def handler(signum, _frame):
+        if not received:
+            received.append(signum)
         stop.set()
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     node, code = None, 0
     try:
         try:
@@ -100,6 +122,11 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
                   file=sys.stderr, flush=True)
             node.exit_code = 1
         code = getattr(node, 'exit_code', 0)
+        if received:
+            name = signal.Signals(received[0]).name
+            node.get_logger().info(f'{name} received: stopping')
+            if received[0] not in ORDINARY_STOPS:
+                code = code or 128 + received[0]
         if on_stop is not None:
             on_stop(node)
         elif hasattr(node, 'shutdown'):

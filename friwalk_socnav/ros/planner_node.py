@@ -12,8 +12,12 @@ publishes its command on `cmd_vel` (TwistStamped, or Twist with stamped:=false),
 Safety (README, 'Safety rules'): every pose subscription takes raw CDR bytes, decoded by
 friwalk_socnav.pose_cdr, so a malformed message is counted and dropped; any exception in a
 callback or the timer publishes a zero command first, then the process exits with status 1;
-on SIGINT/SIGTERM the node publishes a zero command before it exits. `planner --help` prints
-the parameters.
+on every catchable stop signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1/2, SIGPIPE) the node
+publishes a zero command before it exits. A steady-clock watchdog (ros.watchdog) publishes a
+zero command whenever no command was decided for stale_timeout, whatever /clock, the timer or
+a callback do; a second publisher on the robot pose topic stops the walker until one remains;
+a NaN goal_x/goal_y or a message on `goal_cancel` cancels the goal. doc/safety.md lists every
+fault and its reaction. `planner --help` prints the parameters.
 """
 from collections import deque
 import math
@@ -22,20 +26,26 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped, Twist, TwistStamped
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import qos_policy_name_from_kind
 from rclpy.serialization import deserialize_message
-from std_msgs.msg import Float64, Float64MultiArray, Int8, MultiArrayDimension, String
+from std_msgs.msg import Empty, Float64, Float64MultiArray, Int8, MultiArrayDimension, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import topics
 from .common import help_requested, parameter_help, run, Throttle
 from .conversions import fill_twist
 from .parameters import PlannerParameters, refuse_undeclared_overrides
+from .watchdog import SteadyWatchdog
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
 from ..loop.params import NodeParams
 from ..loop.planner_loop import explain_skip, PlannerLoop
+from ..loop.robot_source import impossible_jump, publisher_conflict
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
 
 NODE_NAME = 'planner'
@@ -44,6 +54,8 @@ MARKER_SAMPLES = 24
 POSE_QOS_DEPTH = 1
 """Keep only the newest pose per body: an older one queued behind it is never needed."""
 LEVELS = {'ok': DiagnosticStatus.OK, 'at_goal': DiagnosticStatus.OK}
+WATCHDOG_MIN_PERIOD = 0.005
+"""Shortest check period of the steady watchdog [s] (it checks at the control period)."""
 
 
 def _point(x, y):
@@ -65,6 +77,7 @@ class PlannerNode(Node):
         node = self.parameters.node_params
         self.executor_kind = node.executor
         self.throttle = Throttle(self.get_logger(), node.warn_period)
+        self.info_throttle = Throttle(self.get_logger(), node.warn_period)   # goal changes
         prefix = node.mocap_prefix.rstrip('/')
         self.mocap_prefix = prefix
         self.robot_topic = node.robot_topic or topics.mocap_topic(node.robot_body, prefix)
@@ -76,7 +89,10 @@ class PlannerNode(Node):
         self.loop = PlannerLoop(self.parameters.params, node, humans=list(self.topics))
         self.pose_qos = topics.mocap_qos(node.mocap_qos, depth=POSE_QOS_DEPTH)
         self._sim_time = self.get_parameter('use_sim_time').value
-        self.add_post_set_parameters_callback(self._use_sim_time_changed)
+        # runs before rclpy's TimeSource callback (rclpy calls the newest first)
+        self.add_on_set_parameters_callback(self._refuse_use_sim_time)
+        self.robot_conflict = None    # text naming the robot topic's publishers, or None
+        self._robot_prev = None       # (stamp [s], x [m], y [m]) of the last accepted pose
         # human_intake 'tick': the human subscriptions live on a hidden node that no executor
         # spins; each tick takes the newest pose of each (depth 1), so DDS drops the rest in C++
         # and no Python callback runs per human message
@@ -115,18 +131,35 @@ class PlannerNode(Node):
         # raw: the CDR bytes are decoded here (pose_cdr), never by rclpy, so bad bytes are
         # counted and dropped instead of raising inside the executor
         self.create_subscription(PoseStamped, self.robot_topic, self._on_robot_pose,
-                                 self.pose_qos, raw=True)
+                                 self.pose_qos, raw=True,
+                                 event_callbacks=self._qos_events(self.robot_topic))
         for name, topic in self.topics.items():
             self._subscribe_human(name, topic)
         self.agent_opinions = {}       # body -> (z, receipt time on the node clock [s])
         for body in node.agent_bodies:
             topic = node.agent_opinion_topic.replace('{body}', body)
             self.create_subscription(Float64, topic, lambda m, b=body: self._on_opinion(b, m),
-                                     topics.reliable_qos(), raw=True)
+                                     topics.reliable_qos(), raw=True,
+                                     event_callbacks=self._qos_events(topic))
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.latched_qos(), raw=True)
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
                                  topics.reliable_qos(), raw=True)
+        self.create_subscription(Empty, topics.GOAL_CANCEL,
+                                 lambda _m: self._cancel_goal(f'message on {topics.GOAL_CANCEL}'),
+                                 topics.reliable_qos(), raw=True)
+
+    def _qos_events(self, topic):
+        """Event callbacks of a subscription on `topic`: warn about incompatible publishers."""
+        return SubscriptionEventCallbacks(
+            incompatible_qos=lambda event, t=topic: self._incompatible_qos(t, event))
+
+    def _incompatible_qos(self, topic, event):
+        policy = qos_policy_name_from_kind(event.last_policy_kind)
+        self.throttle.warn(f'qos:{topic}', f'a publisher on {topic} offers a QoS incompatible '
+                           f'with this subscription (policy {policy}; mocap_qos '
+                           f"'{self.node_params.mocap_qos}' for poses): none of its messages "
+                           f'arrive ({event.total_count} such publisher(s) so far)')
 
     def _advertise(self, node):
         """Create the publishers: command, steering, internals, ovals, diagnostics."""
@@ -145,11 +178,17 @@ class PlannerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, rel)
 
     def _start_timers(self, node):
-        """Start the control timer, the diagnostics timer and human discovery."""
+        """Start the control timer, the steady watchdog, diagnostics and human discovery."""
         self.timer = self.create_timer(1.0 / node.rate_hz, self._on_timer)
-        self.diag_timer = self.create_timer(1.0, self._publish_diagnostics)
+        # steady clock: diagnostics, the robot publisher check and discovery go on when
+        # /clock stops (the control timer is on the node clock, simulated time included)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.diag_timer = self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         if node.discover_humans:
-            self.discover_timer = self.create_timer(1.0, self._discover_humans)
+            self.discover_timer = self.create_timer(1.0, self._discover_humans, clock=steady)
+        self.watchdog = SteadyWatchdog(max(WATCHDOG_MIN_PERIOD, 1.0 / node.rate_hz),
+                                       lambda: self.node_params.stale_timeout,
+                                       self._on_stale_command).start()
 
     # --- parameters -------------------------------------------------------------------------
     @property
@@ -168,20 +207,49 @@ class PlannerNode(Node):
             self.loop.set_params(params)
         self.loop.set_node_params(node)
         if names & {'goal_x', 'goal_y'}:
-            self._goal_from_params()
+            self._goal_from_params(names & {'goal_x', 'goal_y'})
         if 'warn_period' in names:
-            self.throttle.period = node.warn_period
+            self.throttle.period = self.info_throttle.period = node.warn_period
 
-    def _goal_from_params(self):
+    def _goal_from_params(self, changed=()):
+        """Take goal_x/goal_y; `changed` (names set at run time) set to NaN cancels the goal."""
         gx, gy = self.node_params.goal_x, self.node_params.goal_y
         if math.isfinite(gx) and math.isfinite(gy):
             self._set_goal((gx, gy), 'parameters')
+            return
+        nan = sorted(n for n in changed if not math.isfinite(getattr(self.node_params, n)))
+        if nan:
+            self._cancel_goal(f"{' and '.join(nan)} set to NaN")
 
     def _set_goal(self, goal, source):
         if self.loop.set_goal(goal):
-            self.get_logger().info(f'new goal ({goal[0]:.3f}, {goal[1]:.3f}) m from {source}')
+            self.info_throttle.info('goal', f'new goal ({goal[0]:.3f}, {goal[1]:.3f}) m from '
+                                    f'{source}')
         self.goal_source = source
         self.at_goal = False
+
+    def _cancel_goal(self, why):
+        """Cancel the goal: a zero command now, then the ticks hold 'no_goal' (idle)."""
+        had = self.loop.clear_goal()
+        self.goal_source = ''
+        self.at_goal = False
+        if not self._stopped:
+            self._publish_command(Command(0.0, 0.0, self.last_command.steering))
+        self.status, self.status_level = f'no goal: cancelled ({why})', DiagnosticStatus.WARN
+        text = (f'goal cancelled ({why}): zero command, idle until a new goal' if had
+                else f'cancel ({why}): no goal was set; zero command')
+        self.info_throttle.info('goal_cancel', text)
+
+    def _refuse_use_sim_time(self, parameters):
+        """use_sim_time is read-only after start: the timers and pose clocks are built on it."""
+        for p in parameters:
+            if p.name == 'use_sim_time' and p.value != self._sim_time:
+                reason = (f"parameter 'use_sim_time' is read-only: it is fixed at start-up "
+                          f'({self._sim_time}; the control timer and the pose ages are built '
+                          'on it); restart the planner to change it')
+                self.get_logger().warning(f'refused: {reason}')
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
 
     # --- inputs -----------------------------------------------------------------------------
     def _now(self):
@@ -190,18 +258,18 @@ class PlannerNode(Node):
             return self.get_clock().now().nanoseconds * 1e-9
         return time.time_ns() * 1e-9
 
-    def _use_sim_time_changed(self, parameters):
-        for p in parameters:
-            if p.name == 'use_sim_time':
-                self._sim_time = bool(p.value)
-
     def _subscribe_human(self, name, topic):
         if self.intake_node is not None:
-            self.intake[name] = self.intake_node.create_subscription(
-                PoseStamped, topic, lambda _m: None, self.pose_qos, raw=True)
+            sub = self.intake[name] = self.intake_node.create_subscription(
+                PoseStamped, topic, lambda _m: None, self.pose_qos, raw=True,
+                callback_group=self.default_callback_group,
+                event_callbacks=self._qos_events(topic))
+            # no executor spins the intake node: its QoS events are waited on by this one
+            for handler in sub.event_handlers:
+                self.add_waitable(handler)
             return
         self.create_subscription(PoseStamped, topic, lambda m, n=name: self._on_human_pose(n, m),
-                                 self.pose_qos, raw=True)
+                                 self.pose_qos, raw=True, event_callbacks=self._qos_events(topic))
 
     def _take_humans(self):
         """human_intake 'tick': hand the newest waiting pose of each human to the loop."""
@@ -258,6 +326,11 @@ class PlannerNode(Node):
                            self.loop.robot)
             return
         self.robot_arrival = arrival
+        state = self.loop.robot.state
+        jump = impossible_jump(self._robot_prev, (state.stamp, state.x, state.y))
+        self._robot_prev = (state.stamp, state.x, state.y)
+        if jump is not None:
+            self._check_robot_publishers(jump)
         if self.node_params.trigger == 'pose':
             self._step(arrival)
 
@@ -271,6 +344,40 @@ class PlannerNode(Node):
         reason = self.loop.human_pose(name, now, *values)
         if reason is not None:
             self._rejected(name, topic, reason, values, now, self.loop.humans[name])
+
+    def _check_robot_publishers(self, symptom=None):
+        """
+        Stop while the robot pose topic has more than one publisher; resume when one remains.
+
+        Called at 1 Hz (with the diagnostics) and on an impossible jump (`symptom`).
+        """
+        names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                 for i in self.get_publishers_info_by_topic(self.robot_topic)]
+        conflict = publisher_conflict(self.robot_topic, names)
+        if conflict is not None and conflict != self.robot_conflict:
+            self.get_logger().error(f'zero command: {conflict}'
+                                    + (f' ({symptom})' if symptom else ''))
+        elif conflict is None and self.robot_conflict is not None:
+            self.get_logger().info(f'one publisher left on {self.robot_topic}: resuming')
+        elif conflict is None and symptom:
+            self.throttle.warn('robot_jump', f'{symptom}, with one publisher on '
+                               f'{self.robot_topic}')
+        new = conflict is not None and self.robot_conflict is None
+        self.robot_conflict = conflict
+        if new and not self._stopped:
+            self._publish_command(Command(0.0, 0.0, self.last_command.steering))
+
+    def _on_stale_command(self, age):
+        """Steady watchdog (its own thread): no command decided for `age` [s]: zero."""
+        if self._stopped or not self.context.ok():
+            return
+        self._publish_command(Command(0.0, 0.0, self.last_command.steering))
+        why = ('is /clock running? (use_sim_time is true)' if self._sim_time else
+               'the control timer or a callback is stuck?')
+        self.status = (f'no command decided for {age:.3f} s of steady time (stale_timeout '
+                       f'{self.node_params.stale_timeout:g} s): {why}')
+        self.status_level = DiagnosticStatus.ERROR
+        self.throttle.warn('watchdog', f'zero command: {self.status}')
 
     def _on_opinion(self, body, data):
         try:
@@ -337,8 +444,15 @@ class PlannerNode(Node):
             return        # simulated time has not advanced: nothing new to compute
         self._last_tick = tick
         self._report(tick)
-        self._publish_command(tick.command)
-        if tick.reason in ('ok', 'at_goal', 'human_too_close'):
+        command, conflict = tick.command, self.robot_conflict
+        if conflict is not None:
+            command = Command(0.0, 0.0, command.steering)
+            self.status, self.status_level = f'robot_publishers: {conflict}', \
+                DiagnosticStatus.ERROR
+            self.throttle.warn('robot_publishers', f'zero command: {conflict}')
+        self._publish_command(command)
+        self.watchdog.feed()
+        if conflict is None and tick.reason in ('ok', 'at_goal', 'human_too_close'):
             out = time.perf_counter()
             newest = self.robot_arrival if arrival is None else arrival
             if newest is not None:
@@ -465,6 +579,7 @@ class PlannerNode(Node):
         return out
 
     def _publish_diagnostics(self):
+        self._check_robot_publishers()
         now = self.get_clock().now()
         st = DiagnosticStatus(level=self.status_level, name='planner',
                               message=self.status, hardware_id=self.node_params.robot_body)
@@ -484,6 +599,8 @@ class PlannerNode(Node):
             'undecodable_messages': str(sum(self.loop.undecodable_counts.values())),
             'steps': str(self.steps),
             'guarded_steps': str(self.guarded_steps),
+            'watchdog_zeros': str(self.watchdog.fired),
+            'robot_publishers': str(len(self.get_publishers_info_by_topic(self.robot_topic))),
         }
         for k, v in self.stats().items():
             if k != 'steps':
@@ -494,7 +611,9 @@ class PlannerNode(Node):
         self.pub_diag.publish(msg)
 
     def destroy_node(self):
-        """Destroy the hidden intake node too."""
+        """Stop the watchdog; destroy the hidden intake node too."""
+        if getattr(self, 'watchdog', None) is not None:
+            self.watchdog.stop()
         if self.intake_node is not None:
             self.intake_node.destroy_node()
             self.intake_node = None
@@ -511,6 +630,7 @@ class PlannerNode(Node):
             return
         self._stopped = True
         self.timer.cancel()
+        self.watchdog.stop()
         self._publish_command(Command(0.0, 0.0, self.loop.controller.steering))
         self.get_logger().info('shutting down: published a zero command')
         try:

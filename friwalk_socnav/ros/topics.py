@@ -23,6 +23,10 @@ STEERING = 'steering_angle'
 GOAL = 'goal_pose'
 """Goal: geometry_msgs/PoseStamped in the mocap frame (RViz, Foxglove, the simulator)."""
 
+GOAL_CANCEL = 'goal_cancel'
+"""std_msgs/Empty: cancel the goal in force (zero command, then idle: 'no_goal'); a NaN
+goal_x or goal_y set at run time does the same."""
+
 OPINION = '~/opinion'
 """std_msgs/Float64: opinion z (> 0: the robot passes moving to its left)."""
 
