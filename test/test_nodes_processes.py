@@ -76,8 +76,11 @@ def _robot_probe(ros):
     return probe, pub, cmds
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT,
+                                 signal.SIGUSR1, signal.SIGUSR2, signal.SIGPIPE],
+                         ids=lambda s: signal.Signals(s).name)
 def test_signal_leaves_zero_command_last(sig):
+    """Every catchable stop signal to a driving planner: a zero command last, then it exits."""
     with RosContext() as ros:
         planner = _start('planner', ros.domain, '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0')
         try:
@@ -96,9 +99,10 @@ def test_signal_leaves_zero_command_last(sig):
             ros.spin_for(0.3)
         finally:
             rc, log = _stop(planner)
-    assert rc == 0, log
+    assert rc == (0 if sig in (signal.SIGINT, signal.SIGTERM) else 128 + sig), log
     assert is_zero(cmds[-1].twist), cmds[-1]
     assert 'published a zero command' in log
+    assert f'{signal.Signals(sig).name} received' in log
     assert 'Traceback' not in log
 
 

@@ -22,23 +22,31 @@ class Throttle:
 
     def warn(self, key, text):
         """Warn about `key`: now if the last one is older than the period, else count it."""
-        return self._log(key, text, self.logger.warning)
+        text = self._due(key, text)
+        if text is None:
+            return False
+        self.logger.warning(text)     # rclpy: one severity per call site, so one line each
+        return True
 
     def info(self, key, text):
         """Log `text` at info level, rate-limited per `key` like warn (goal changes)."""
-        return self._log(key, text, self.logger.info)
+        text = self._due(key, text)
+        if text is None:
+            return False
+        self.logger.info(text)
+        return True
 
-    def _log(self, key, text, write):
+    def _due(self, key, text):
+        """Return the text to log now (with the count of suppressed ones), or None."""
         now = time.monotonic()
         self.counts[key] = self.counts.get(key, 0) + 1
         last = self._last.get(key)
         if last is not None and now - last < self.period:
             self._suppressed[key] = self._suppressed.get(key, 0) + 1
-            return False
+            return None
         n = self._suppressed.pop(key, 0)
         self._last[key] = now
-        write(text + (f' ({n} more like this since the last one)' if n else ''))
-        return True
+        return text + (f' ({n} more like this since the last one)' if n else '')
 
 
 def string_list(node, name):
