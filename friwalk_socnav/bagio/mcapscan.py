@@ -18,6 +18,8 @@ Data End record and the summary CRC of the footer. When the summary holds a Stat
 record, its message counts (total and per channel) must match the messages found, so a chunk
 lost to a damaged record header is an error, not a silent gap.
 """
+import os
+import stat
 import struct
 import zlib
 
@@ -135,8 +137,13 @@ def scan(path):
     """
     Read every message of an MCAP file: (channels {id: (topic, type)}, messages).
 
-    messages: list of (log time [ns], channel id, data memoryview) in file order.
+    messages: list of (log time [ns], channel id, data memoryview) in file order. Only a
+    regular file is read (symlinks followed): anything else is McapError, before opening it
+    (a FIFO would block, a device never end).
     """
+    mode = os.stat(path).st_mode
+    if not stat.S_ISREG(mode):
+        raise McapError(f'{path} is not a regular file')
     with open(path, 'rb') as fh:
         buf = fh.read()
     return scan_buffer(buf)

@@ -7,7 +7,9 @@ fails, metadata.yaml that is malformed or whose message counts are not those of 
 (bagio.validate). Topic names are matched with or without their leading slash (some
 recorders drop it).
 """
+import os
 from pathlib import Path
+import stat
 import struct
 
 from rosbags.rosbag2 import Reader
@@ -20,6 +22,30 @@ class BagError(ValueError):
     """The bag cannot be used; the message names the bag (and the topic) and the reason."""
 
 
+_KINDS = ((stat.S_ISFIFO, 'a FIFO (named pipe)'), (stat.S_ISCHR, 'a character device'),
+          (stat.S_ISBLK, 'a block device'), (stat.S_ISSOCK, 'a socket'),
+          (stat.S_ISDIR, 'a directory'))
+
+
+def require_regular(path, what='bag'):
+    """
+    Raise BagError unless `path` (symlinks followed) is a regular file; never opens it.
+
+    A FIFO would block the reader forever, a device (/dev/zero) never ends, a socket cannot
+    be read: every file of a bag is checked here before anything opens it.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise BagError(f'{what} {path} cannot be read: {exc.strerror}') from None
+    if stat.S_ISREG(mode):
+        return
+    kind = next((name for test, name in _KINDS if test(mode)), 'not a regular file')
+    link = f' (a symlink to {os.path.realpath(path)})' if os.path.islink(path) else ''
+    raise BagError(f'{what} {path} is {kind}{link}, not a regular file: replay reads only '
+                   'regular files')
+
+
 def _bag_path(path):
     path = Path(path)
     if not path.exists():
@@ -29,11 +55,14 @@ def _bag_path(path):
             mcaps = sorted(path.glob('*.mcap'))
             if len(mcaps) == 1:
                 # a recorder that died before writing metadata.yaml: read the file itself
+                require_regular(mcaps[0], f'bag {path}: storage file')
                 return mcaps[0]
             raise BagError(f'bag {path} is not a rosbag2 directory: it has no metadata.yaml')
+        require_regular(path / 'metadata.yaml', f'bag {path}:')
         return path
     if path.suffix not in ('.mcap', '.db3'):
         raise BagError(f'bag {path} is neither a rosbag2 directory nor a .mcap file')
+    require_regular(path)
     return path
 
 
@@ -119,6 +148,9 @@ class Bag:
                 raise BagError(str(exc)) from None
             self._declared = meta.topics
             self._files = list(meta.files)
+            for f in self._files:
+                if Path(f).exists():      # a missing one: the metadata check names it
+                    require_regular(f, f'bag {self.path}: storage file')
             if meta.storage == 'mcap' and meta.compression_mode in ('', 'file'):
                 files, packed = meta.files, meta.compression_mode == 'file'
         if files is not None:

@@ -10,6 +10,11 @@ Replay a recorded bag through the core controller, offline (no ROS graph, no rcl
 `replay(bag_path, options)` returns a `ReplayResult` (arrays per control tick and the metrics
 dict); `write_outputs` writes metrics.json, replay.png and the recomputed bag. All times in
 the arrays are seconds since the first control tick; positions in metres in the mocap frame.
+
+Memory follows the messages, not the span: a tick with nothing to act on (no robot pose or
+a stale one, no human present; the same hold until the next message) is counted in
+held_ticks but neither stored nor stepped one by one, so a sparse bag whose topics span hours
+keeps only the ticks near its messages (`ReplayResult.tick` numbers the stored ones).
 """
 from dataclasses import dataclass, field, replace
 import json
@@ -103,6 +108,8 @@ class ReplayResult:
     metrics: dict
     frame_id: str = ''
     warnings: list = field(default_factory=list)
+    tick: np.ndarray = None    # (T,) control tick number of each stored row (t = tick * period)
+    ticks_total: int = 0       # control ticks of the whole span, the unstored idle ones included
 
 
 def body_name(topic):
@@ -317,33 +324,64 @@ class _Counts:
     t_goal: float = math.nan        # when [s since the first tick]
     was_stale: bool = False
 
-    def count(self, reason):
-        """Count one tick's hold reason ('ok': none) and the robot stream gaps."""
+    def count(self, reason, n=1):
+        """Count n ticks' hold reason ('ok': none) and the robot stream gaps."""
         stale = reason in ('robot_stale', 'robot_future')
         if stale and not self.was_stale:
             self.gaps += 1
         self.was_stale = stale
         if reason != 'ok':
-            self.holds[HOLD_KEYS.get(reason, reason)] += 1
+            self.holds[HOLD_KEYS.get(reason, reason)] += n
+
+
+IDLE_REASONS = ('no_robot_pose', 'robot_stale')
+"""Holds that last, with no human present, until the next message arrives."""
+TRACE_CHUNK = 1024
+"""Initial rows of the per-tick arrays; they double when full [rows]."""
 
 
 class _Trace:
-    """The per-tick arrays of a ReplayResult, filled tick by tick (T ticks, N humans)."""
+    """
+    The per-tick arrays of a ReplayResult, one row per stored tick (N humans).
+
+    Rows are added with `row(k)` for control tick k; the arrays start at TRACE_CHUNK rows (or
+    `ticks` if fewer) and double when full, so their size follows the stored ticks.
+    """
 
     def __init__(self, ticks, n):
-        self.robot = np.full((ticks, 4), np.nan)
-        self.humans = np.full((ticks, n, 3), np.nan)
-        self.command = np.zeros((ticks, 3))
-        self.z, self.u = np.zeros(ticks), np.zeros(ticks)
-        self.gamma = np.zeros(ticks, dtype=int)
-        self.k_rep = np.zeros(ticks)
-        self.attended = np.full(ticks, -1, dtype=int)
-        self.rho = np.full((ticks, n), np.nan)
-        self.inside = np.zeros(ticks, dtype=bool)
-        self.stepped = np.zeros(ticks, dtype=bool)
+        self.n, self.rows = n, 0
+        self._alloc(max(1, min(ticks, TRACE_CHUNK)))
+
+    def _alloc(self, size):
+        n = self.n
+        new = {'tick': np.zeros(size, dtype=np.int64), 'robot': np.full((size, 4), np.nan),
+               'humans': np.full((size, n, 3), np.nan), 'command': np.zeros((size, 3)),
+               'z': np.zeros(size), 'u': np.zeros(size), 'gamma': np.zeros(size, dtype=int),
+               'k_rep': np.zeros(size), 'attended': np.full(size, -1, dtype=int),
+               'rho': np.full((size, n), np.nan), 'inside': np.zeros(size, dtype=bool),
+               'stepped': np.zeros(size, dtype=bool)}
+        for name, arr in new.items():
+            old = getattr(self, name, None)
+            if old is not None:
+                arr[:self.rows] = old[:self.rows]
+            setattr(self, name, arr)
+
+    @property
+    def capacity(self):
+        """Rows allocated."""
+        return len(self.tick)
+
+    def row(self, k):
+        """Add a row for control tick k; returns its index."""
+        if self.rows == self.capacity:
+            self._alloc(2 * self.capacity)
+        r = self.rows
+        self.rows += 1
+        self.tick[r] = k
+        return r
 
     def record(self, k, robot, tick, index):
-        """Keep tick k: the robot (or None), the loop's Tick; index: {human topic: column}."""
+        """Keep row k: the robot (or None), the loop's Tick; index: {human topic: column}."""
         if robot is not None:
             self.robot[k] = robot.x, robot.y, robot.yaw, robot.speed
         command, internals = tick.command, tick.internals
@@ -360,13 +398,15 @@ class _Trace:
         self.inside[k] = any(level > 0.0 for level in internals.rho)
 
     def result(self, last, period_ns, t0, names, goal, frame_id):
-        """Return the ReplayResult of the first `last` ticks (metrics still empty)."""
-        sl = slice(0, last)
-        t = (np.arange(len(self.z))[sl] * period_ns) * 1e-9
+        """Return the ReplayResult of the rows of the ticks before `last` (metrics empty)."""
+        rows = int(np.searchsorted(self.tick[:self.rows], last))
+        sl = slice(0, rows)
+        tick = self.tick[sl].copy()
+        t = (tick * period_ns) * 1e-9
         return ReplayResult(t, t0, self.robot[sl], self.humans[sl], names, self.command[sl],
                             self.z[sl], self.u[sl], self.gamma[sl], self.k_rep[sl],
                             self.attended[sl], self.rho[sl], self.inside[sl],
-                            self.stepped[sl], goal, {}, frame_id)
+                            self.stepped[sl], goal, {}, frame_id, tick=tick, ticks_total=last)
 
 
 class _Intake:
@@ -457,13 +497,24 @@ def _run(path, options, rules, topics, msgs, corrupt):
     if closed and options.start is not None:
         sim_robot = BodyState(*(float(v) for v in options.start))
     last = ticks
-    for k in range(ticks):
+    k = 0
+    while k < ticks:
         now_ns = t0 + k * period_ns
         intake.until(now_ns)
         now = (now_ns - t0) * 1e-9
         present, states = loop.present(now)
+        idle = _idle_until(loop, intake, present, closed and sim_robot is not None, now,
+                           t0, period_ns, k, ticks)
+        if idle is not None:
+            # nothing to act on until tick `idle`: count those holds, tick the loop at the
+            # one before it only (the dt of the next step is then the one of every tick)
+            reason, until = idle
+            counts.count(reason, until - 1 - k)
+            k = until - 1
+            continue
+        r = trace.row(k)
         for topic, st in zip(present, states):
-            trace.humans[k, intake.index[topic]] = st.x, st.y, st.yaw
+            trace.humans[r, intake.index[topic]] = st.x, st.y, st.yaw
         if closed:
             if sim_robot is None and recorded_robot is not None \
                     and recorded_robot.state is not None:
@@ -473,7 +524,7 @@ def _run(path, options, rules, topics, msgs, corrupt):
                 loop.set_robot_state(sim_robot)
         tick = loop.tick(now)
         counts.count(tick.reason)
-        trace.record(k, sim_robot if closed else loop.robot.state, tick, intake.index)
+        trace.record(r, sim_robot if closed else loop.robot.state, tick, intake.index)
         if tick.internals is not None and tick.internals.at_goal and not counts.reached:
             counts.reached, counts.t_goal = True, now
         if closed and sim_robot is not None:
@@ -484,6 +535,7 @@ def _run(path, options, rules, topics, msgs, corrupt):
                                   options.limits, v_robot)
             sim_robot = _restamp(moved, now + dt_nominal)
             v_robot = sim_robot.speed
+        k += 1
 
     result = trace.result(last, period_ns, t0, [body_name(t) for t in topics.humans],
                           intake.goal, rules.frame_id)
@@ -503,6 +555,38 @@ def _run(path, options, rules, topics, msgs, corrupt):
     return result
 
 
+def _idle_until(loop, intake, present, simulated, now, t0, period_ns, k, ticks):
+    """
+    (hold reason, tick of the next message) when tick k and all before that one are idle.
+
+    Idle: no human present and a robot hold that only a message ends (IDLE_REASONS), with no
+    simulated robot. Returns None when tick k must run (or the next tick already has news).
+    """
+    if present or simulated or loop.last_now is None:
+        return None
+    robot = loop.robot.state
+    if robot is None:
+        reason = 'no_robot_pose'
+    elif now - robot.stamp > loop.rules.stale_timeout:
+        reason = 'robot_stale'
+    else:
+        return None
+    if not loop.has_human_source or (loop.last_tick is not None
+                                     and loop.last_tick.reason not in IDLE_REASONS):
+        return None
+    if intake.next < len(intake.msgs):
+        until = min(ticks, -(-(intake.msgs[intake.next][0] - t0) // period_ns))
+    else:
+        until = ticks
+    return (reason, until) if until - 1 > k else None
+
+
+def _row_of(result, k):
+    """Row of control tick k in the result, or None when it was an unstored idle tick."""
+    r = int(np.searchsorted(result.tick, k, side='right')) - 1
+    return r if r >= 0 and result.tick[r] == k else None
+
+
 def _compare(recorded, result, t0, period_ns):
     """Compare each recorded command with the recomputed one of the last tick <= it."""
     if not recorded:
@@ -510,10 +594,12 @@ def _compare(recorded, result, t0, period_ns):
     dv, dw = [], []
     for ns, (v, w) in recorded:
         k = (ns - t0) // period_ns
-        if k < 0 or k >= len(result.t) or not (math.isfinite(v) and math.isfinite(w)):
+        if k < 0 or k >= result.ticks_total or not (math.isfinite(v) and math.isfinite(w)):
             continue
-        dv.append(v - result.command[k, 0])
-        dw.append(w - result.command[k, 1])
+        r = _row_of(result, k)
+        recomputed = (0.0, 0.0) if r is None else result.command[r, :2]   # idle: a hold
+        dv.append(v - recomputed[0])
+        dw.append(w - recomputed[1])
     dv, dw = np.abs(np.array(dv)), np.abs(np.array(dw))
     if not len(dv):
         return {'compared': 0}
@@ -531,8 +617,9 @@ def _compare_opinion(recorded, result, t0, period_ns):
     d = []
     for ns, z in recorded:
         k = (ns - t0) // period_ns
-        if 0 <= k < len(result.t) and result.stepped[k] and math.isfinite(z):
-            d.append(abs(z - result.z[k]))
+        r = _row_of(result, k) if 0 <= k < result.ticks_total else None
+        if r is not None and result.stepped[r] and math.isfinite(z):
+            d.append(abs(z - result.z[r]))
     if not d:
         return {'compared': 0}
     d = np.array(d)
@@ -579,6 +666,7 @@ def _metrics(result, options, path, topics, skipped, counts, period_ns):
         'up_axis': options.rules.up_axis,
         'rate_hz': options.rate_hz,
         'ticks': int(len(result.t)),
+        'idle_ticks_not_stored': int(result.ticks_total - len(result.t)),
         'controller_steps': int(result.stepped.sum()),
         'duration': float(result.t[-1]) if len(result.t) else 0.0,
         'start_bag_time_ns': int(t0),

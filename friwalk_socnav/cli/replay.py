@@ -124,6 +124,10 @@ def main(argv=None):
         outputs.discard(args.out)          # no output of an earlier replay is left to pass
         print(f'replay: error: {_one_line(exc)}', file=sys.stderr)
         return EXIT_USAGE
+    except MemoryError:
+        outputs.discard(args.out)
+        print(f'replay: error: not enough memory to replay {args.bag}', file=sys.stderr)
+        return EXIT_USAGE
     m = result.metrics
     for w in m['warnings']:
         print(f'replay: warning: {w}', file=sys.stderr)
