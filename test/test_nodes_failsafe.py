@@ -114,6 +114,7 @@ def test_nan_goal_at_run_time_cancels_zero_then_no_goal():
             [Parameter('goal_x', value=math.nan)]))
         assert 'goal_x set to NaN' in planner.status or planner.status.startswith('no goal')
     REACTION['nan_goal'] = reaction
+    print(f'NaN goal: zero {reaction:.3f} s after the parameter was set')
 
 
 def test_goal_cancel_topic_zero_then_no_goal_and_a_new_goal_drives_again():
@@ -123,6 +124,7 @@ def test_goal_cancel_topic_zero_then_no_goal_and_a_new_goal_drives_again():
         assert ros.spin_until(lambda: cancel.get_subscription_count() > 0, 5.0)
         reaction = _cancelled(ros, probe, pub, cmds, planner, lambda: cancel.publish(Empty()))
         REACTION['goal_cancel'] = reaction
+        print(f'goal_cancel: zero {reaction:.3f} s after the message was published')
         planner.set_parameters([Parameter('goal_x', value=4.0)])
         n = _moving(cmds)
         assert _drive(ros, probe, pub, cmds, until=lambda: _moving(cmds) > n + 5)
