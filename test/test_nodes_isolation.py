@@ -1,7 +1,7 @@
 """The test suite's own DDS isolation: domains no other process holds, foreign publishers seen."""
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 from geometry_msgs.msg import TwistStamped
 import pytest
@@ -10,13 +10,13 @@ from test_nodes_support import new_domain, RosContext
 
 HERE = Path(__file__).resolve().parent
 
-_OTHER_SUITE = f'''
+_OTHER_SUITE = f"""
 import sys
 sys.path.insert(0, {str(HERE)!r})
 import test_nodes_support as s
 print(' '.join(str(s.new_domain()) for _ in range(s.POOL)), flush=True)
 sys.stdin.read()        # hold the locks until the parent closes stdin
-'''
+"""
 
 
 def test_two_processes_never_share_a_domain():
