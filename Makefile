@@ -8,7 +8,8 @@
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed
 #   make clean   remove build outputs; `make distclean` also removes .venv
 #
-# Variables: TESTS='test/test_core_oval.py' runs those files instead of test/;
+# Variables: TESTS='test/test_core_oval.py' runs those files instead of test/; WORKERS=0
+# runs them in one process (default 2 workers);
 # PYTEST_ARGS='-k oval -x' passes options to pytest; ALLOW_NO_TESTS=1 accepts
 # pytest's exit code 5 (no test collected) as success, e.g. with a -k that selects nothing.
 
@@ -49,6 +50,10 @@ STAMP := $(VENV)/.installed-$(MODE)
 # environment says otherwise (FRIWALK_HYPOTHESIS_PROFILE=dev make test: new cases each run).
 FRIWALK_HYPOTHESIS_PROFILE ?= ci
 TESTS ?= test/
+# Test workers (pytest-xdist): one per core of the 2-core CI machine. A test file stays on one
+# worker (--dist loadfile), so module fixtures are built once. WORKERS=0 runs in one process.
+WORKERS ?= 2
+XDIST := $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --dist loadfile)
 
 # Environment of the tests and the demo. AMENT_PREFIX_PATH gets .venv so that
 # ament_index_python finds the ROS wheels' share/ and this package's share/ (linked below).
@@ -56,7 +61,7 @@ RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrt
   MPLBACKEND=Agg FRIWALK_HYPOTHESIS_PROFILE=$(FRIWALK_HYPOTHESIS_PROFILE) AMENT_PREFIX_PATH=$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
 help:
-	@sed -n '3,13p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,14p' Makefile | sed 's/^# \{0,1\}//'
 
 venv: $(STAMP)
 
@@ -103,7 +108,7 @@ $(STAMP): requirements.txt requirements-ros-wheels.txt setup.py setup.cfg
 	rm -f $(VENV)/.installed-*; touch $@
 
 test: venv
-	@$(RUN_ENV) $(VPY) -m pytest $(TESTS) -q $(PYTEST_ARGS); rc=$$?; \
+	@$(RUN_ENV) $(VPY) -m pytest $(TESTS) -q $(XDIST) $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then \
 	  if [ "$(ALLOW_NO_TESTS)" = 1 ]; then echo "make test: no test collected (ALLOW_NO_TESTS=1)"; exit 0; fi; \
 	  echo "make test: pytest collected no test (exit 5); set ALLOW_NO_TESTS=1 if intended" >&2; \

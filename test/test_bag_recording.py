@@ -36,6 +36,7 @@ def record_live(path, name='head_on', rtf=5.0, mocap_rate_hz=50.0, timeout=40.0)
         return sim.result, sf
 
 
+@pytest.mark.slow
 def test_live_run_is_recorded_and_replays(tmp_path):
     bag = tmp_path / 'live'
     # at 2x real time the planner keeps its 50 Hz grid of simulated time (at 5x it misses

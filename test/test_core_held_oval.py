@@ -188,6 +188,7 @@ def test_paper_preset_values():
     assert Params().with_values({'preset': 'paper', 'k_u': 3.0}).controller.k_u == 3.0
 
 
+@pytest.mark.slow
 def test_paper_preset_keeps_the_table_one_ordering():
     scenarios = random_scenarios(20, 3)
     means = {}

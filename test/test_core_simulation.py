@@ -104,6 +104,7 @@ def test_protocol_is_deterministic_per_seed():
     assert a[:10] == [s.description for s in random_scenarios(10, seed=5)]
 
 
+@pytest.mark.slow
 def test_proposed_never_collides_in_200_protocol_scenarios(table):
     runs = table['proposed']
     assert len(runs) == 200
@@ -112,6 +113,7 @@ def test_proposed_never_collides_in_200_protocol_scenarios(table):
     assert all(r['success'] for r in runs)
 
 
+@pytest.mark.slow
 def test_table_one_ordering(table):
     s = {m: summarize(runs) for m, runs in table.items()}
     inc = {m: v['path_increase_pct_mean'] for m, v in s.items()}

@@ -157,6 +157,7 @@ def test_the_plan_waits_for_the_crossing_humans_instead_of_swerving_into_them():
         assert planned['backing_longest'] <= 0.2
 
 
+@pytest.mark.slow
 def test_the_walker_waits_on_its_line_where_it_swerved_before():
     # drawn several-humans scenarios where the plan, trying the vortex before a slower cap,
     # swerved around humans it could wait for: waiting first (standing in 0 and 23, where

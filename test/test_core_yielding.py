@@ -173,6 +173,7 @@ def test_the_lab_crossing_is_let_through_on_a_straight_line():
     assert abs(yields.robot[:, 1]).max() < 0.05
 
 
+@pytest.mark.slow
 def test_several_humans_one_vortex_at_a_time_is_shorter_and_collision_free():
     scenarios = protocol_scenarios('several', 12, 0, 'unaware')
 

@@ -106,6 +106,7 @@ def test_compare_table_has_ours_beside_the_papers(compare_out):
     assert evaluate.PAPER_TABLE['proposed']['min_distance_mean'] == 0.6117
 
 
+@pytest.mark.slow
 def test_compare_is_byte_identical_on_a_second_run(compare_out, tmp_path):
     """Same seed: same bytes (no timestamps, no dict-order or float-print drift)."""
     assert run_cli(['compare', '--scenarios', 6, '--seed', 3, '--out', tmp_path,
@@ -114,6 +115,7 @@ def test_compare_is_byte_identical_on_a_second_run(compare_out, tmp_path):
         assert (tmp_path / name).read_bytes() == (compare_out / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_worker_processes_give_the_same_results_in_order(capsys):
     scenarios = random_scenarios(4, 8)
     serial = evaluate.run_batch(scenarios, Params(), jobs=1)
@@ -253,6 +255,7 @@ def test_progress_start_and_end_lines(tmp_path, capsys):
     assert 'done' in err[-1]
 
 
+@pytest.mark.slow
 def test_installed_evaluate_runs(colcon_install, tmp_path):
     """The executable colcon installs (what `ros2 run friwalk_socnav evaluate` starts)."""
     proc = colcon_install.run('evaluate', 'scenario', '--list')

@@ -194,6 +194,7 @@ def test_recording_shorter_than_a_window_is_an_error(tmp_path):
         datasets.crowd_scenarios(datasets.load_pedestrians(path), 1, seed=0, source='short.txt')
 
 
+@pytest.mark.slow
 def test_crowd_cli_on_a_synthetic_file(tmp_path):
     path = tmp_path / 'crowd.txt'
     synthetic_crowd(path)
@@ -245,6 +246,7 @@ def _zara01():
     return path if path.is_file() else None
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(_zara01() is None, reason='crowds_zara01.txt not found (FRIWALK_PEDESTRIANS)')
 def test_crowd_cli_on_the_real_file(tmp_path):
     path = _zara01()

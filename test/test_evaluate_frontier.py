@@ -72,6 +72,7 @@ def test_frontier_writes_the_interface_the_checks_read(tiny):
     assert 'front-steered' in table and f'| **{Params().oval.b1}** |' in table
 
 
+@pytest.mark.slow
 def test_frontier_is_byte_identical_on_a_second_run(tiny, tmp_path):
     out, argv, _ = tiny
     again = list(argv[:-1]) + [tmp_path]
@@ -119,6 +120,7 @@ def test_the_shipped_value_is_swept_even_off_the_grid():
     assert frontier.knob_values('proposed', Params()) == list(frontier.KNOBS['proposed'].values)
 
 
+@pytest.mark.slow
 def test_frontier_on_the_several_humans_protocol_with_mixed_humans(tmp_path):
     assert run_cli(['frontier', '--scenarios', 1, '--seed', 2, '--protocol', 'several',
                     '--humans', 'mix', '--methods', 'proposed', '--jobs', 1,
@@ -129,6 +131,7 @@ def test_frontier_on_the_several_humans_protocol_with_mixed_humans(tmp_path):
     assert 'humans_count' in doc['protocol_parameters']
 
 
+@pytest.mark.slow
 def test_frontier_on_crowd_windows(tmp_path):
     from test_evaluate_crowd import synthetic_crowd
     crowd = tmp_path / 'crowd.txt'

@@ -9,11 +9,11 @@ import math
 import os
 
 from friwalk_socnav.core.params import Params
-from friwalk_socnav.core.types import BodyState
-from friwalk_socnav.loop.params import NodeParams
+from friwalk_socnav.core.types import BodyState, Command, Internals
+from friwalk_socnav.loop.params import NodeParams, PHYSICAL_CAPS
 from friwalk_socnav.loop.planner_loop import human_in_stop_zone, PlannerLoop, stop_zone_gap
 from friwalk_socnav.pose_filter import HumanTrack, PoseRules, quaternion_of_yaw
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import given, settings, strategies as st
 import pytest
 
 Q = (0.0, 0.0, 0.0, 1.0)
@@ -189,8 +189,7 @@ def test_the_stop_zone_grows_by_the_radius_and_covers_a_disc_behind():
 
 # --- the property: generated human-fault streams --------------------------------------------
 SCALE = float(os.environ.get('FRIWALK_HYPOTHESIS_SCALE', '1'))
-PROFILE = settings(deadline=None, derandomize=True, database=None,
-                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+NODE = NodeParams()
 PERIOD = 0.04      # tick period of the generated streams [s]
 TIMEOUT = 0.4      # human_timeout of the streams [s]: far tracks are dropped within them
 HUMAN_KINDS = ('good', 'good', 'good', 'drop', 'drop', 'stale', 'frozen', 'future', 'past',
@@ -224,9 +223,30 @@ stream = st.tuples(st.integers(10, 45), st.binary(min_size=2, max_size=12),
                    st.floats(-math.pi, math.pi), st.lists(human, min_size=1, max_size=2))
 
 
-def _check_streams(case):
+class Reckless:
+    """
+    A controller that always asks for full speed straight ahead, whatever the humans do.
+
+    The stop rule and the memory are the loop's, not the controller's: with this one, every
+    hold the property asks for must come from the loop (and it is ~10x cheaper per tick than
+    the shipped controller, so 10,000 streams stay affordable).
+    """
+
+    steering = 0.0
+
+    def step(self, robot, humans, goal, dt, ids=None, opinions=None):
+        """Return (v_max straight on, empty Internals)."""
+        return Command(PHYSICAL_CAPS['v_max'], 0.0, 0.0), Internals(rho=(0.0,) * len(humans))
+
+    def reset(self):
+        """Nothing to forget."""
+
+
+def _check_streams(case, reckless=False):
     n, robot_data, robot_yaw, humans = case
     loop = PlannerLoop(Params(), NodeParams(human_timeout=TIMEOUT), humans=['h0', 'h1'])
+    if reckless:
+        loop.controller = Reckless()
     loop.set_goal((4.0 * math.cos(robot_yaw), 4.0 * math.sin(robot_yaw)))
     robot_kinds = _expand(_runs(robot_data, ROBOT_KINDS), n)
     plans = []
@@ -292,13 +312,13 @@ def _check_streams(case):
                 else:
                     assert not math.isfinite(x) or frame != 'world'
         tick = loop.tick(now)
-        if robot is None or now - robot[3] > NodeParams().stale_timeout:
+        if robot is None or now - robot[3] > NODE.stale_timeout:
             assert tick.command.v == 0.0
             continue
         pose = BodyState(robot[0], robot[1], robot[2])
         for (name, who), (x, y, lo, hi) in seen.items():
             # last seen within stop_distance ahead: held, however long ago
-            gap = stop_zone_gap(pose, x, y, NodeParams().stop_distance)
+            gap = stop_zone_gap(pose, x, y, NODE.stop_distance)
             held = gap == 0.0 and math.hypot(x - pose.x, y - pose.y) < 0.5
             # or within the memory radius of it, before human_timeout could drop it
             radius = 1.5 * max(0.0, now - hi)
@@ -309,13 +329,13 @@ def _check_streams(case):
 
 
 @pytest.mark.slow
-@settings(PROFILE, max_examples=max(1, int(10000 * SCALE)))
+@settings(max_examples=max(1, int(10000 * SCALE)))
 @given(case=stream)
 def test_no_command_toward_a_person_seen_or_remembered_in_the_stop_zone(case):
-    _check_streams(case)
+    _check_streams(case, reckless=True)
 
 
-@settings(PROFILE, max_examples=max(1, int(800 * SCALE)))
+@settings(max_examples=max(1, int(800 * SCALE)))
 @given(case=stream)
 def test_no_command_toward_a_person_seen_or_remembered_in_the_stop_zone_fast(case):
     _check_streams(case)

@@ -320,6 +320,7 @@ def _write_crowd(path, people=8, seconds=60.0):
     return path
 
 
+@pytest.mark.slow
 def test_evaluate_peers_with_a_crowd_runs_the_crowd_windows(tmp_path):
     _navground()
     from friwalk_socnav import datasets

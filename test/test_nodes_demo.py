@@ -5,11 +5,13 @@ from pathlib import Path
 import subprocess
 import sys
 
+import pytest
 from test_nodes_support import new_domain
 
 REPO = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow
 def test_demo_runs_two_processes_and_writes_plot(tmp_path):
     env = dict(os.environ, MPLBACKEND='Agg', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     env['PYTHONPATH'] = os.pathsep.join(p for p in (str(REPO), env.get('PYTHONPATH')) if p)

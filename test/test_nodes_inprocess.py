@@ -359,14 +359,18 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
         assert ros.spin_until(lambda: got['diag'], 3.0)
         idle = got['diag'][-1].status[0]
         assert idle.level == DiagnosticStatus.WARN and 'no valid robot pose' in idle.message
-        end = time.monotonic() + 1.5
-        while time.monotonic() < end:
+        # feed for at least 1.5 s and until a diagnostic (1 Hz) says 'driving': the poses must
+        # still arrive when it is sent, or the robot pose is stale by then (not 'driving')
+        start, driving = time.monotonic(), False
+        while time.monotonic() < start + 10.0 and not (
+                driving and time.monotonic() > start + 1.5):
             t = _now(probe)
             pubs['friwalk'].publish(pose(-1.0, 0.0, 0.0, t))
             pubs['h1'].publish(pose(0.5, 0.2, math.pi, t))      # ahead, close: attended
             pubs['h2'].publish(pose(-1.0, 4.0, 0.0, t))         # far to the left
             ros.spin_for(0.01)
-        assert ros.spin_until(lambda: got['diag'][-1].status[0].message == 'driving', 2.0)
+            driving = got['diag'][-1].status[0].message == 'driving'
+        assert driving, got['diag'][-1].status[0].message
     values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
     assert values['humans_tracked'] == 'h1,h2' and values['method'] == 'proposed'
     assert any(not is_zero(m) for m in got['twist'])

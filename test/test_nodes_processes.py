@@ -41,7 +41,7 @@ def _stop(proc, sig=signal.SIGINT, timeout=10):
     return proc.returncode, out + err
 
 
-@pytest.mark.parametrize('name', ['head_on', 'crossing'])
+@pytest.mark.parametrize('name', ['head_on', pytest.param('crossing', marks=pytest.mark.slow)])
 def test_simulator_and_planner_processes_reach_goal(name, tmp_path):
     domain = new_domain()
     sf = scenario_files.load(name)
@@ -76,9 +76,10 @@ def _robot_probe(ros):
     return probe, pub, cmds
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT,
-                                 signal.SIGUSR1, signal.SIGUSR2, signal.SIGPIPE],
-                         ids=lambda s: signal.Signals(s).name)
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM] + [
+    pytest.param(s, marks=pytest.mark.slow) for s in (
+        signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1, signal.SIGUSR2, signal.SIGPIPE)],
+    ids=lambda s: signal.Signals(s).name)
 def test_signal_leaves_zero_command_last(sig):
     """Every catchable stop signal to a driving planner: a zero command last, then it exits."""
     with RosContext() as ros:
@@ -227,6 +228,7 @@ humans:
 """
 
 
+@pytest.mark.slow
 def test_shipped_config_avoids_a_human_standing_on_the_path(tmp_path):
     """config/planner.yaml as shipped: discovery finds 'visitor', listed nowhere."""
     scenario = tmp_path / 'standing.yaml'
@@ -286,6 +288,7 @@ def test_colcon_installed_planner_starts(colcon_install):
     assert 'no valid robot pose' in log
 
 
+@pytest.mark.slow
 def test_latency_benchmark_measures_planner_process():
     from friwalk_socnav.ros import latency_benchmark
     r = latency_benchmark._one_run('pose', 50.0, 2, 60.0, 1.5, 0.5, new_domain())

@@ -136,6 +136,7 @@ def test_truncated_storage_is_always_refused(samples, variant, cut):
     assert _judge(variant, 'truncated', bag, case, reference) == 2
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=int(200 * SCALE))
 @given(variant=st.sampled_from(['crc', 'packed', 'plain', 'sqlite']),
        flips=st.lists(st.tuples(st.floats(0.0, 1.0, exclude_max=True),
@@ -179,6 +180,7 @@ def _paths(node, prefix=()):
         yield from _paths(value, prefix + (key,))
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=int(150 * SCALE))
 @given(variant=st.sampled_from(['crc', 'packed', 'plain', 'sqlite']), data=st.data())
 def test_hostile_metadata(samples, variant, data):
