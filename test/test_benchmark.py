@@ -18,6 +18,9 @@ def run_cli(argv):
         return exc.code
 
 
+pytestmark = pytest.mark.slow     # the benchmark's quick run takes 5 s
+
+
 def positive(value):
     return isinstance(value, (int, float)) and math.isfinite(value) and value > 0
 

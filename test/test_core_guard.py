@@ -237,6 +237,7 @@ def test_a_human_whose_prediction_was_wrong_gets_a_wider_berth():
     assert widened[0] == plain and widened[1] != plain
 
 
+@pytest.mark.slow
 def test_the_widening_only_acts_for_humans_who_leave_their_course():
     """Unaware humans keep their course: the runs are the same with the widening on or off."""
     off = Params().with_values({'guard_growth_gain': 0.0})

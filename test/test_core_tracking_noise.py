@@ -110,6 +110,7 @@ def test_parse_reads_sway_sigma_and_frequency():
     assert not parse_tracking_noise('0').active
 
 
+@pytest.mark.slow
 def test_compare_with_tracking_noise_records_it_and_says_so(tmp_path, capsys):
     out = tmp_path / 'c'
     assert evaluate.main(['compare', '--scenarios', '2', '--seed', '3', '--jobs', '1',

@@ -264,6 +264,7 @@ def _spy_simulate(monkeypatch):
     return calls
 
 
+@pytest.mark.slow
 def test_evaluate_peers_gives_every_method_the_same_scenarios(tmp_path, monkeypatch, capsys):
     _navground()
     from friwalk_socnav.cli import evaluate
@@ -371,6 +372,7 @@ def test_peer_step_times_cover_1_10_100_neighbours_on_the_same_states():
     assert table.count('\n') == 5 and '| 100 |' in table
 
 
+@pytest.mark.slow
 def test_benchmark_json_has_peers_step_us(tmp_path):
     _navground()
     from friwalk_socnav.cli import benchmark

@@ -41,7 +41,8 @@ def _run_scenario(name, timeout=30.0, **sim_params):
         return sim.result, got[0], planner
 
 
-@pytest.mark.parametrize('name', ['head_on', 'crossing', 'several_humans'])
+@pytest.mark.parametrize('name', ['head_on', 'crossing',
+                                  pytest.param('several_humans', marks=pytest.mark.slow)])
 def test_scenario_reaches_goal_over_topics(name):
     import json
     result, text, planner = _run_scenario(name)
@@ -327,7 +328,7 @@ def test_simulator_gait_sway_moves_humans_across_their_walk_only():
     assert max(abs(y - true) for y, true in seen['robot']) == 0.0
 
 
-@pytest.mark.parametrize('name', ['indecisive'])
+@pytest.mark.parametrize('name', [pytest.param('indecisive', marks=pytest.mark.slow)])
 def test_other_paper_scenarios_over_topics(name):
     result, _, _ = _run_scenario(name)
     assert result['done'] == 'goal reached'
