@@ -114,8 +114,13 @@ test: venv
 	  echo "make test: pytest collected no test (exit 5); set ALLOW_NO_TESTS=1 if intended" >&2; \
 	fi; exit $$rc
 
+# test-fast takes a third worker unless WORKERS is given: its tests are mostly node tests that
+# wait on DDS discovery and the planner's timers, so two workers leave the cores half idle
+# (measured on the 2-core machine: 100 s with 2, 81 s with 3).
+FAST_WORKERS := $(if $(filter file,$(origin WORKERS)),3,$(WORKERS))
+
 test-fast:
-	@$(MAKE) --no-print-directory test PYTEST_ARGS="-m 'not slow' $(PYTEST_ARGS)"
+	@$(MAKE) --no-print-directory test WORKERS=$(FAST_WORKERS) PYTEST_ARGS="-m 'not slow' $(PYTEST_ARGS)"
 
 demo: venv
 	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.demo --scenario head_on --method proposed --out out/demo
