@@ -60,3 +60,20 @@ def decode_pose_stamped(data):
         frame = ''
     v = _SEVEN[little].unpack_from(data, off)
     return sec * 1_000_000_000 + nsec, frame, v[0:3], v[3:7]
+
+
+def encode_pose_stamped(stamp_ns, frame, position, quaternion):
+    """
+    Encode a PoseStamped as little-endian plain CDR bytes: the inverse of decode_pose_stamped.
+
+    stamp_ns: header stamp [ns, int >= 0]; frame: frame_id; position (x, y, z) [m];
+    quaternion (qx, qy, qz, qw). For feeders that publish raw bytes (rclpy's
+    `publish(bytes)`), so no Python message object is built per pose.
+    """
+    name = frame.encode('utf-8') + b'\0'
+    n = len(name)
+    end = 16 + n
+    pad = ((end - 4 + 7) & ~7) + 4 - end
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return (b'\x00\x01\x00\x00' + _HEAD[True].pack(sec, nsec, n) + name + b'\0' * pad
+            + _SEVEN[True].pack(*position, *quaternion))

@@ -48,7 +48,7 @@ def _quantiles(values):
 
 
 def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, executor='events',
-             human_intake='tick'):
+             human_intake='tick', near=None):
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -57,8 +57,9 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     from rclpy.signals import SignalHandlerOptions
 
     from . import topics
-    from .conversions import fill_pose, stamp_to_sec
+    from ..pose_cdr import encode_pose_stamped
     bodies = [f'h{k}' for k in range(humans)]
+    near = humans if near is None else near     # humans near the robot; the rest far away
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     args = ['--ros-args', '-p', f'rate_hz:={float(rate_hz)}', '-p', f'trigger:={trigger}',
             '-p', 'goal_x:=5.0', '-p', 'goal_y:=0.0', '-p', 'warn_period:=60.0',
@@ -74,16 +75,20 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     qos = topics.sensor_qos()
     robot_pub = node.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY), qos)
     human_pubs = [node.create_publisher(PoseStamped, topics.mocap_topic(b), qos) for b in bodies]
-    sent = {}          # robot pose stamp [s] -> perf_counter() when sent
-    round_trip, diag = [], {}
-    state = {'measuring': False, 'commands': 0}
+    sent = {}          # robot pose stamp [ns] -> perf_counter() when sent
+    round_trip, diag, arrivals = [], {}, []
+    state = {'measuring': False, 'commands': 0, 'human_poses': 0}
+    frame = topics.MOCAP_FRAME
+    facing_back = (0.0, 0.0, 1.0, 0.0)       # yaw pi
+    facing_on = (0.0, 0.0, 0.0, 1.0)         # yaw 0
 
-    def now():
-        return node.get_clock().now().nanoseconds * 1e-9
+    def now_ns():
+        return node.get_clock().now().nanoseconds
 
     def on_cmd(msg):
         if state['measuring']:
             state['commands'] += 1
+            arrivals.append(time.perf_counter())
         if state['measuring'] and trigger == 'pose':
             # the command answers the newest pose: match by send order
             if sent:
@@ -101,20 +106,30 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
     t_start = time.monotonic()
 
     def publish_humans():
-        t = now()
+        # raw CDR bytes: building a message object per pose would make the feeder, not the
+        # planner, the bottleneck at 200 humans x 120 Hz
+        t = now_ns()
         s = time.monotonic() - t_start
         for k, pub in enumerate(human_pubs):
-            # spread ahead of the robot, walking slowly: most are inside an oval
-            x = -1.0 + 0.5 * (k % 5) + 0.2 * math.sin(0.5 * s + k)
-            y = (-1.0 if k % 2 else 1.0) * (0.5 + 0.3 * (k // 5))
-            pub.publish(fill_pose(PoseStamped(), x, y, math.pi, t, topics.MOCAP_FRAME))
+            if k < near:
+                # spread ahead of the robot, walking slowly: most are inside an oval
+                x = -1.0 + 0.5 * (k % 5) + 0.2 * math.sin(0.5 * s + k)
+                y = (-1.0 if k % 2 else 1.0) * (0.5 + 0.3 * (k // 5))
+            else:
+                # the rest of the room: swaying on a ring 12-20 m from the robot, out of reach
+                a = 2.399963 * k             # golden angle [rad]: an even spread
+                r = 12.0 + 8.0 * ((k * 0.618034) % 1.0)
+                x = -2.0 + r * math.cos(a) + 0.2 * math.sin(0.5 * s + k)
+                y = r * math.sin(a)
+            pub.publish(encode_pose_stamped(t, frame, (x, y, 0.0), facing_back))
+        if state['measuring']:
+            state['human_poses'] += len(human_pubs)
 
     def publish_robot():
-        t = now()
-        msg = fill_pose(PoseStamped(), -2.0, 0.0, 0.0, t, topics.MOCAP_FRAME)
+        t = now_ns()
         if state['measuring']:
-            sent[stamp_to_sec(msg.header.stamp)] = time.perf_counter()
-        robot_pub.publish(msg)
+            sent[t] = time.perf_counter()
+        robot_pub.publish(encode_pose_stamped(t, frame, (-2.0, 0.0, 0.0), facing_on))
 
     node.create_timer(1.0 / mocap_hz, publish_humans)
     node.create_timer(1.0 / (rate_hz if trigger == 'pose' else mocap_hz), publish_robot)
@@ -153,13 +168,23 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
 
     def ms(key):
         return float(diag.get(key, 'nan'))
+    gaps = sorted(b - a for a, b in zip(arrivals, arrivals[1:]))
     out = {
         'trigger': trigger, 'executor': executor, 'human_intake': human_intake,
-        'rate_hz': rate_hz, 'humans': humans,
+        'rate_hz': rate_hz, 'humans': humans, 'near': near,
         'mocap_hz': mocap_hz,
         'cpu_share_of_one_core': (cpu1 - cpu0) / (wall1 - wall0),
         'commands_received': state['commands'],
         'measured_s': wall1 - wall0,
+        'human_poses_per_s': state['human_poses'] / (wall1 - wall0),
+        # as received by the feeder (DDS and the feeder's own load included)
+        'command_rate_hz': ((len(arrivals) - 1) / (arrivals[-1] - arrivals[0])
+                            if len(arrivals) > 1 else math.nan),
+        'command_gap_max_ms': 1e3 * gaps[-1] if gaps else math.nan,
+        'command_gap_p99_ms': 1e3 * _quantiles(gaps)['p99'] if gaps else math.nan,
+        # as published by the planner (its steady clock, the last diagnostics window)
+        'planner_command_rate_hz': float(diag.get('command_rate_hz', 'nan')),
+        'planner_command_gap_max_ms': ms('command_gap_max_ms'),
         'step_ms_median': ms('step_median_ms'), 'step_ms_p99': ms('step_p99_ms'),
         'pose_to_cmd_ms_median': ms('latency_median_ms'),
         'pose_to_cmd_ms_p99': ms('latency_p99_ms'),
@@ -183,6 +208,34 @@ def measure(duration=10.0, rate_hz=100.0, humans=10, mocap_hz=120.0, warmup=2.0,
     return {trigger: _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain,
                               executor, human_intake)
             for trigger in ('timer', 'pose')}
+
+
+def measure_scale(humans=200, mocap_hz=120.0, rate_hz=50.0, duration=10.0, warmup=2.0,
+                  domain=None, human_intake='tick', near=10):
+    """
+    The planner's command rate under a crowd: timer trigger at `rate_hz` [Hz], `humans` at
+    `mocap_hz` [Hz], `near` of them around the robot as in `measure`, the others 12-20 m
+    away (the intake's load, not the controller's); returns one run's numbers (command rate
+    [Hz], longest gap [ms], CPU).
+    """
+    domain = domain if domain is not None else 100 + os.getpid() % 2
+    return _one_run('timer', rate_hz, humans, mocap_hz, duration, warmup, domain, 'events',
+                    human_intake, near)
+
+
+def format_scale(r):
+    """Text summary of `measure_scale()`."""
+    period = 1e3 / r['rate_hz']
+    return (
+        f"planner at {r['rate_hz']:g} Hz, {r['humans']} humans at {r['mocap_hz']:g} Hz "
+        f"({r['human_poses_per_s']:,.0f} poses/s offered), human_intake {r['human_intake']}:\n"
+        f"  commands as published: {r['planner_command_rate_hz']:.2f} Hz, longest gap "
+        f"{r['planner_command_gap_max_ms']:.1f} ms (last 1 s diagnostics window)\n"
+        f"  commands as received:  {r['command_rate_hz']:.2f} Hz over {r['measured_s']:.1f} s, "
+        f"longest gap {r['command_gap_max_ms']:.1f} ms ({r['command_gap_max_ms'] / period:.2f} "
+        f"periods), p99 {r['command_gap_p99_ms']:.1f} ms; step {r['step_ms_median']:.3f} ms "
+        f"median, {r['step_ms_p99']:.3f} ms p99; CPU {100 * r['cpu_share_of_one_core']:.1f} % "
+        'of one core\n')
 
 
 def format_result(result):

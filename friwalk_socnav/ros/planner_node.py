@@ -64,6 +64,14 @@ def _point(x, y):
     return p
 
 
+def command_rate(times):
+    """(rate [Hz], longest gap [s]) of commands published at steady `times` [s]; NaN: < 2."""
+    if len(times) < 2:
+        return math.nan, math.nan
+    gap = max(b - a for a, b in zip(times, times[1:]))
+    return (len(times) - 1) / (times[-1] - times[0]), gap
+
+
 class PlannerNode(Node):
     """Socially-aware planner: opinion dynamics choose the side, ovals make the path."""
 
@@ -116,6 +124,9 @@ class PlannerNode(Node):
         self._last_marker = -math.inf
         self.latency = deque(maxlen=2000)     # newest robot pose arrival -> command out [s]
         self.step_time = deque(maxlen=2000)   # step start -> command out [s]
+        # steady times [s] of the commands published since the last diagnostics, after the
+        # last one before them: the command rate and its longest gap, reported at 1 Hz
+        self._command_times = []
         self._start_timers(node)
         sources = ', '.join(self.topics) or 'none listed'
         self.get_logger().info(
@@ -535,6 +546,7 @@ class PlannerNode(Node):
     # --- outputs ----------------------------------------------------------------------------
     def _publish_command(self, command):
         self.last_command = command
+        self._command_times.append(time.monotonic())
         if self.stamped:
             msg = TwistStamped()
             msg.header.stamp = self.get_clock().now().to_msg()
@@ -645,6 +657,10 @@ class PlannerNode(Node):
         for k, v in self.stats().items():
             if k != 'steps':
                 values[k + '_ms'] = f'{1e3 * v:.3f}'
+        rate, gap = command_rate(self._command_times)
+        self._command_times = self._command_times[-1:]
+        values['command_rate_hz'] = f'{rate:.2f}'
+        values['command_gap_max_ms'] = f'{1e3 * gap:.1f}'
         st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = now.to_msg()
