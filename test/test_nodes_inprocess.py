@@ -374,6 +374,9 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
         assert driving, got['diag'][-1].status[0].message
     values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
     assert values['humans_tracked'] == 'h1,h2' and values['method'] == 'proposed'
+    # commands went out over the last window: a rate up to the nominal 50 Hz, a gap >= 20 ms
+    assert 0.0 < float(values['command_rate_hz']) <= 50.0 * 1.05
+    assert float(values['command_gap_max_ms']) >= 19.0
     assert any(not is_zero(m) for m in got['twist'])
     assert all(math.isfinite(m.data) and abs(m.data) <= planner.parameters.params.controller
                .steering_max for m in got['steer'])
@@ -388,6 +391,13 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     xs = [p.x for p in ovals[0].points]
     ys = [p.y for p in ovals[0].points]
     assert min(xs) < 0.5 < max(xs) and min(ys) < 0.2 < max(ys)
+
+
+def test_command_rate_is_commands_per_second_and_the_longest_gap():
+    from friwalk_socnav.ros.planner_node import command_rate
+    assert all(math.isnan(v) for v in command_rate([]) + command_rate([3.0]))
+    rate, gap = command_rate([0.0, 0.02, 0.04, 0.10, 0.12])
+    assert rate == pytest.approx(4 / 0.12) and gap == pytest.approx(0.06)
 
 
 def test_clock_going_back_forgets_poses():

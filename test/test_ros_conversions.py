@@ -3,7 +3,7 @@ import math
 
 from friwalk_socnav import pose_filter as pf
 from friwalk_socnav.core.types import Command
-from friwalk_socnav.pose_cdr import decode_pose_stamped, PoseDecodeError
+from friwalk_socnav.pose_cdr import decode_pose_stamped, encode_pose_stamped, PoseDecodeError
 from friwalk_socnav.ros import conversions as cv
 from friwalk_socnav.ros.simulator_node import parse_lost_tracking
 from geometry_msgs.msg import PoseStamped, Twist
@@ -134,6 +134,18 @@ def test_parse_pose_cdr_matches_deserialised_message(frame):
     assert (ns * 1e-9, f, p, q) == (pytest.approx(t), frame_of, position, quaternion)
     assert ns == 1234_000_000_789 and f == frame
     assert decode_pose_stamped(bytearray(data)) == decode_pose_stamped(memoryview(data))
+
+
+@pytest.mark.parametrize('frame', ['', 'w', 'world', 'abcdefg', 'abcdefgh', 'mocap_world_1'])
+def test_encoded_pose_is_the_message_rclpy_reads(frame):
+    from rclpy.serialization import deserialize_message, serialize_message
+    position, quaternion = (1.25, -3.5, 0.7), (0.0, 0.0, 0.6, 0.8)
+    data = encode_pose_stamped(1234_000_000_789, frame, position, quaternion)
+    assert decode_pose_stamped(data) == (1234_000_000_789, frame, position, quaternion)
+    msg = deserialize_message(data, PoseStamped)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 789)
+    assert cv.pose_values(msg)[1:] == (frame, position, quaternion)
+    assert len(serialize_message(msg)) == len(data)
 
 
 def test_parse_pose_cdr_refuses_other_bytes():
