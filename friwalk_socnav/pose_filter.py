@@ -304,6 +304,11 @@ def memory_radius(rules, age):
     return rules.human_memory_speed * max(0.0, age)
 
 
+def hypothesis_owner(hypothesis_id):
+    """The human name a hypothesis id belongs to: '<name>' or '<name>#k' -> '<name>'."""
+    return hypothesis_id.split('#', 1)[0]     # '#' cannot occur in a ROS name
+
+
 class Hypothesis:
     """
     One place a human body was seen: position [m], heading [rad], time of the observation [s].
@@ -386,16 +391,18 @@ class HumanTrack(PoseTrack):
         self.last_repairs = ()
         if self.rules.up_axis == 'y':
             position, quaternion = y_up_to_z_up(position, quaternion)
-        x, y, z = (float(c) for c in position)
+        x, y, z = float(position[0]), float(position[1]), float(position[2])
         finite = math.isfinite
-        if not (finite(x) and finite(y) and finite(z)) or abs(x) > MAX_COORDINATE \
-                or abs(y) > MAX_COORDINATE or abs(z) > MAX_COORDINATE:
+        # |c| <= MAX_COORDINATE is False for NaN and infinities too
+        if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE
+                and abs(z) <= MAX_COORDINATE):
             return self._skip('nan')
         if self.rules.frame_id and frame_id != self.rules.frame_id:
             return self._skip('frame')
         repairs = []
-        if all(finite(c) for c in quaternion) and abs(math.sqrt(
-                sum(c * c for c in quaternion)) - 1.0) <= self.rules.quaternion_tolerance:
+        qx, qy, qz, qw = quaternion
+        norm2 = qx * qx + qy * qy + qz * qz + qw * qw     # NaN or inf if any part is
+        if finite(norm2) and abs(math.sqrt(norm2) - 1.0) <= self.rules.quaternion_tolerance:
             self._yaw = yaw_of(quaternion)
         else:
             repairs.append('orientation')
@@ -457,4 +464,5 @@ class HumanTrack(PoseTrack):
                     self.hypotheses.remove(h)
             best.x, best.y, best.yaw, best.t = x, y, yaw, t
         best.velocity.update(x, y, t)
-        self.last_stamp = max(h.t for h in self.hypotheses)
+        hyps = self.hypotheses
+        self.last_stamp = t if len(hyps) == 1 else max(h.t for h in hyps)

@@ -74,3 +74,6 @@ def test_a_second_publisher_on_a_human_topic_is_named_once():
         warned = [w for w in rec.texts() if 'publishers on' in w]
         assert len(warned) == 1 and 'ghost_source' in warned[0], rec.texts()
         assert planner.human_publishers[topics.mocap_topic('h1')] == 2
+        # both places are kept as obstacles, under one person's name
+        assert len(planner.loop.humans['h1'].hypotheses) == 2
+        assert planner.present_names == ('h1',)

@@ -400,6 +400,16 @@ def test_command_rate_is_commands_per_second_and_the_longest_gap():
     assert rate == pytest.approx(4 / 0.12) and gap == pytest.approx(0.06)
 
 
+def test_receipt_age_is_the_time_since_dds_received_the_message():
+    from friwalk_socnav.ros.planner_node import receipt_age
+    wall = 1_798_000_000_000_000_000
+    assert receipt_age({'received_timestamp': wall - 12_000_000}, wall) == pytest.approx(0.012)
+    assert receipt_age({'received_timestamp': 0}, wall) == 0.0            # not given
+    assert receipt_age({'received_timestamp': wall + 5}, wall) == 0.0     # clock skew
+    assert receipt_age({'received_timestamp': wall - 10**12}, wall) == 1.0
+    assert receipt_age(None, wall) == 0.0
+
+
 def test_clock_going_back_forgets_poses():
     from rosgraph_msgs.msg import Clock
     from friwalk_socnav.ros.conversions import sec_to_stamp

@@ -89,6 +89,20 @@ def test_velocity_estimator_converges_and_restarts_after_gap():
     assert est.update(50.0, 50.0, 2.0) == (0.0, 0.0)
 
 
+def test_velocity_estimator_takes_poses_given_the_same_time():
+    # a pose at the time of the one before (a repeated sample, or two poses given one
+    # receipt time): the later position replaces the earlier, the estimate stands
+    est = pf.VelocityEstimator(tau=0.05, max_gap=0.5)
+    for k in range(50):
+        t = k / 50.0
+        v = est.update(1.0 * t, 0.0, t)
+        assert est.update(1.0 * t, 0.0, t) == v
+    assert est.vx == pytest.approx(1.0, abs=1e-6)
+    est.update(2.0, 0.0, 0.98)
+    assert est.last == (2.0, 0.0, 0.98) and est.vx == pytest.approx(1.0, abs=1e-6)
+    assert est.update(0.0, 0.0, 0.5) == (0.0, 0.0)         # time going back restarts
+
+
 def test_velocity_estimator_low_passes_noise():
     import random
     rng = random.Random(1)

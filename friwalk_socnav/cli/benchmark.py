@@ -236,6 +236,15 @@ def _ros_planner(quick, out):
     return doc
 
 
+def _ros_scale(quick, out):
+    """Measure the planner node's command rate under 200 humans at 120 Hz."""
+    from friwalk_socnav.ros import latency_benchmark    # rclpy: only for this measurement
+    doc = latency_benchmark.measure_scale(duration=3.0 if quick else 10.0,
+                                          warmup=1.0 if quick else 2.0)
+    out.write(latency_benchmark.format_scale(doc))
+    return doc
+
+
 def main(argv=None):
     """Entry point; returns the exit status (0 ok, 2 bad input)."""
     parser = _Parser(prog='benchmark', description=__doc__.strip().split('\n\n')[0])
@@ -248,6 +257,10 @@ def main(argv=None):
     parser.add_argument('--ros', action='store_true',
                         help='also measure the planner node: pose -> command latency and CPU at '
                              '100 Hz with 10 humans at 120 Hz (starts ROS 2 processes)')
+    parser.add_argument('--ros-scale', action='store_true',
+                        help='also measure the planner node\'s command rate and longest gap at '
+                             '50 Hz with 200 humans at 120 Hz, 10 of them near (starts ROS 2 '
+                             'processes)')
     args = parser.parse_args(argv)
     if args.json:
         folder = os.path.dirname(os.path.abspath(args.json))
@@ -259,6 +272,8 @@ def main(argv=None):
         result = run(args.quick, args.jobs, args.compare_scenarios)
         if args.ros:
             result['ros_planner'] = _ros_planner(args.quick, sys.stdout)
+        if args.ros_scale:
+            result['ros_scale'] = _ros_scale(args.quick, sys.stdout)
     except KeyboardInterrupt:
         sys.stderr.write('benchmark: interrupted\n')
         return 130

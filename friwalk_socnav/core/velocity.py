@@ -16,8 +16,9 @@ class VelocityEstimator:
     World-frame velocity [m/s] of a body from successive positions, low-passed.
 
     v_k = v_(k-1) + a (dp/dt - v_(k-1)) with a = dt / (tau + dt); the first pair of samples sets
-    v directly; a gap longer than max_gap [s] (or time not moving forward) restarts the
-    estimate, with velocity 0 until two close samples arrive.
+    v directly; a gap longer than max_gap [s] (or time going back) restarts the estimate, with
+    velocity 0 until two close samples arrive; a second position at the same time replaces the
+    first and keeps the estimate.
     """
 
     def __init__(self, tau=VELOCITY_TAU, max_gap=VELOCITY_MAX_GAP):
@@ -36,7 +37,12 @@ class VelocityEstimator:
         if self.last is not None:
             lx, ly, lt = self.last
             dt = t - lt
-            if dt <= 0.0 or dt > self.max_gap:
+            if dt == 0.0:
+                # a newer position at the same time (poses taken together, each at the tick's
+                # time): it replaces the last one, the estimate stands
+                self.last = (x, y, t)
+                return self.vx, self.vy
+            if dt < 0.0 or dt > self.max_gap:
                 self.reset()
             else:
                 rx, ry = (x - lx) / dt, (y - ly) / dt

@@ -77,7 +77,7 @@ class NodeParams(_Validated):
     executor: str = _p('events', "executor of the process: 'single' (rclpy's "
                        "SingleThreadedExecutor) or 'events' (rclpy's EventsExecutor, cheaper "
                        'per message)', choices=('single', 'events'))
-    human_intake: str = _p('tick', "'tick': each control tick takes the newest pose of every "
+    human_intake: str = _p('tick', "'tick': each control tick takes every pose waiting for each "
                            "human (no callback per message, cheaper); 'callback': one callback "
                            'per human pose message', choices=('tick', 'callback'))
 

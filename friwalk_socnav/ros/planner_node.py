@@ -47,12 +47,20 @@ from ..loop.params import NodeParams
 from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..loop.robot_source import impossible_jump, publisher_conflict
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
+from ..pose_filter import hypothesis_owner
 
 NODE_NAME = 'planner'
 MARKER_SAMPLES = 24
 """Points per half of an oval marker (the marker has 2 (n + 1))."""
 POSE_QOS_DEPTH = 1
-"""Keep only the newest pose per body: an older one queued behind it is never needed."""
+"""The robot's pose queue: only the newest is needed (a second publisher shows as jumps)."""
+HUMAN_QOS_DEPTH = 8
+"""
+A human's pose queue, drained at every tick (human_intake 'tick'): every pose is offered to
+the track, so poses from a second publisher interleaved with the person's are all seen (with
+depth 1 the newest alone was taken and a ghost publishing right after the person hid them).
+Two publishers at 120 Hz give about 5 poses per 50 Hz tick.
+"""
 LEVELS = {'ok': DiagnosticStatus.OK, 'at_goal': DiagnosticStatus.OK}
 WATCHDOG_MIN_PERIOD = 0.005
 """Shortest check period of the steady watchdog [s] (it checks at the control period)."""
@@ -62,6 +70,20 @@ def _point(x, y):
     p = Point()
     p.x, p.y = float(x), float(y)
     return p
+
+
+def receipt_age(info, wall_ns):
+    """
+    How long ago [s] a taken message arrived: wall_ns minus its DDS `received_timestamp`
+    (system clock [ns]), within [0, 1] s; 0 when the middleware gives none.
+
+    Poses taken together at a tick keep their own arrival times (a repaired stamp falls back
+    to it), so two of them never share one time and their differences give the velocity.
+    """
+    received = info.get('received_timestamp') if isinstance(info, dict) else None
+    if not received:
+        return 0.0
+    return min(max(0.0, (wall_ns - received) * 1e-9), 1.0)
 
 
 def command_rate(times):
@@ -96,6 +118,7 @@ class PlannerNode(Node):
             self.topics[t] = t
         self.loop = PlannerLoop(self.parameters.params, node, humans=list(self.topics))
         self.pose_qos = topics.mocap_qos(node.mocap_qos, depth=POSE_QOS_DEPTH)
+        self.human_qos = topics.mocap_qos(node.mocap_qos, depth=HUMAN_QOS_DEPTH)
         self._sim_time = self.get_parameter('use_sim_time').value
         # runs before rclpy's TimeSource callback (rclpy calls the newest first)
         self.add_on_set_parameters_callback(self._refuse_use_sim_time)
@@ -274,7 +297,7 @@ class PlannerNode(Node):
     def _subscribe_human(self, name, topic):
         if self.intake_node is not None:
             sub = self.intake[name] = self.intake_node.create_subscription(
-                PoseStamped, topic, lambda _m: None, self.pose_qos, raw=True,
+                PoseStamped, topic, lambda _m: None, self.human_qos, raw=True,
                 callback_group=self.default_callback_group,
                 event_callbacks=self._qos_events(topic))
             # no executor spins the intake node: its QoS events are waited on by this one
@@ -282,16 +305,18 @@ class PlannerNode(Node):
                 self.add_waitable(handler)
             return
         self.create_subscription(PoseStamped, topic, lambda m, n=name: self._on_human_pose(n, m),
-                                 self.pose_qos, raw=True, event_callbacks=self._qos_events(topic))
+                                 self.human_qos, raw=True, event_callbacks=self._qos_events(topic))
 
     def _take_humans(self):
-        """human_intake 'tick': hand the newest waiting pose of each human to the loop."""
-        now = self._now()
+        """human_intake 'tick': hand every waiting pose of each human to the loop, oldest first."""
+        now, wall = self._now(), time.time_ns()
         for name, sub in self.intake.items():
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is not None:
-                self._on_human_pose(name, taken[0], now)
+            for _ in range(HUMAN_QOS_DEPTH):        # bounded: poses keep arriving meanwhile
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    break
+                self._on_human_pose(name, taken[0], now - receipt_age(taken[1], wall))
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
@@ -353,13 +378,16 @@ class PlannerNode(Node):
     def _check_human_publishers(self):
         """Warn when a human topic has more than one publisher (a ghost source)."""
         for name, topic in self.topics.items():
-            nodes = publisher_nodes(self, topic)
+            # count first (~10 us a topic), name the publishers only when there are several:
+            # listing them for every topic took 13 ms of the executor at 200 humans
+            count = self.count_publishers(topic)
+            nodes = publisher_nodes(self, topic) if count > 1 else []
             if len(nodes) > 1 and self._publishers_warned.get(topic) != nodes:
                 self.throttle.logger.warning(
                     f"human '{name}': {len(nodes)} publishers on {topic} ({', '.join(nodes)}): "
                     'poses from two places are both kept as obstacles')
             self._publishers_warned[topic] = nodes if len(nodes) > 1 else None
-            self.human_publishers[topic] = len(nodes)
+            self.human_publishers[topic] = max(count, len(nodes))
 
     def _on_robot_pose(self, data):
         arrival = time.perf_counter()
@@ -523,13 +551,20 @@ class PlannerNode(Node):
     def _report(self, tick):
         """Status, log lines and throttled warnings of a tick."""
         if tick.stepped:
-            names = set(tick.names)
-            for n in names - set(self.present_names):
-                self.get_logger().info(f"human '{n}' tracked")
-            for n in set(self.present_names) - names:
-                self.get_logger().info(f"human '{n}' dropped: not seen for "
-                                       f'{self.node_params.human_timeout:g} s')
-            self.present_names = tuple(tick.names)
+            # one line per tick however many appear (a crowd entering the room is one line,
+            # not a stall of one log call each); names of humans, not of their hypotheses
+            names = tuple(dict.fromkeys(hypothesis_owner(i) for i in tick.names))
+            new = [n for n in names if n not in self.present_names]
+            gone = [n for n in self.present_names if n not in names]
+            if new:
+                self.get_logger().info(f"tracking human{'s' if len(new) > 1 else ''} "
+                                       f"{', '.join(repr(n) for n in new)}")
+            if gone:
+                self.get_logger().info(
+                    f"dropped human{'s' if len(gone) > 1 else ''} "
+                    f"{', '.join(repr(n) for n in gone)}: not seen for more than "
+                    f'{self.node_params.human_timeout:g} s and out of reach')
+            self.present_names = names
         was_at_goal = self.at_goal
         self.at_goal = tick.reason == 'at_goal'
         if self.at_goal and not was_at_goal:
