@@ -4,6 +4,7 @@
 #   make test-fast  the same without the tests marked slow (the long property-based hunts)
 #   make demo    one scenario with the proposed method, results in out/demo
 #   make results README results (compare, crowd, peers, frontier at N=100, seed 0; ~25 min)
+#   make readme  regenerate the README's parameter tables from what the nodes declare
 #   make build   colcon build of the ament_python package into ./build ./install ./log
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed
 #   make clean   remove build outputs; `make distclean` also removes .venv
@@ -15,7 +16,7 @@
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast demo results build clean distclean
+.PHONY: help venv test test-fast demo results readme build clean distclean
 
 VENV := .venv
 VPY := $(VENV)/bin/python
@@ -61,7 +62,7 @@ RUN_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrt
   MPLBACKEND=Agg FRIWALK_HYPOTHESIS_PROFILE=$(FRIWALK_HYPOTHESIS_PROFILE) AMENT_PREFIX_PATH=$(CURDIR)/$(VENV)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))
 
 help:
-	@sed -n '3,14p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,15p' Makefile | sed 's/^# \{0,1\}//'
 
 venv: $(STAMP)
 
@@ -128,6 +129,9 @@ demo: venv
 # RESULTS_ARGS='--n 100 --seed 0 --crowd FILE' is passed to friwalk_socnav/cli/results.py.
 results: venv
 	$(RUN_ENV) $(VPY) -m friwalk_socnav.cli.results $(RESULTS_ARGS)
+
+readme: venv
+	$(RUN_ENV) $(VPY) -m friwalk_socnav.ros.parameter_tables README.md
 
 build: venv
 	$(VENV)/bin/colcon --log-base log build --base-paths . --build-base build --install-base install

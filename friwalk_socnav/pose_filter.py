@@ -305,7 +305,7 @@ def memory_radius(rules, age):
 
 
 def hypothesis_owner(hypothesis_id):
-    """The human name a hypothesis id belongs to: '<name>' or '<name>#k' -> '<name>'."""
+    """Return the human name a hypothesis id belongs to: '<name>' or '<name>#k' -> '<name>'."""
     return hypothesis_id.split('#', 1)[0]     # '#' cannot occur in a ROS name
 
 

@@ -74,8 +74,10 @@ def _point(x, y):
 
 def receipt_age(info, wall_ns):
     """
-    How long ago [s] a taken message arrived: wall_ns minus its DDS `received_timestamp`
-    (system clock [ns]), within [0, 1] s; 0 when the middleware gives none.
+    Return how long ago [s] a taken message arrived, within [0, 1] s.
+
+    wall_ns minus its DDS `received_timestamp` (system clock [ns]); 0 when the middleware
+    gives none.
 
     Poses taken together at a tick keep their own arrival times (a repaired stamp falls back
     to it), so two of them never share one time and their differences give the velocity.
