@@ -106,7 +106,7 @@ def time_span(pedestrians):
     return (min(float(p.t[0]) for p in pedestrians), max(float(p.t[-1]) for p in pedestrians))
 
 
-# Crowd-crossing windows (the README's "crowd window protocol") ------------------------------
+# Crowd-crossing windows (doc/evaluation.md, "crowd window protocol") -----------------------
 
 CROWD_PROTOCOL = {'duration': 40.0, 'path_length': 8.0, 'min_present_at_middle': 2,
                   'min_start_clearance': 1.0, 'max_draws': 1000}

@@ -304,7 +304,7 @@ def test_make_results_shows_the_frontiers_in_the_readme(tmp_path, monkeypatch):
     assert text.startswith('# title\n\nbefore\n') and text.endswith('after\n')
     assert '#### frontier frontier\n' in text and '#### frontier frontier_mix\n' in text
     for name in ('frontier', 'frontier_mix', 'frontier_mix_noise'):
-        assert f'](doc/results/{name}.png)' in text
-        assert (tmp_path / 'doc' / 'results' / f'{name}.png').read_bytes() == \
+        assert f'](results/{name}.png)' in text
+        assert (tmp_path / 'results' / f'{name}.png').read_bytes() == \
             PNG_MAGIC + name.encode()
     assert 'evaluate frontier --scenarios 3 --seed 0 --humans mix --out' in text

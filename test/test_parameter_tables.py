@@ -47,3 +47,11 @@ def test_update_replaces_only_the_marked_blocks_and_is_idempotent():
         pt.update('<!-- parameters:nodes -->\n<!-- /parameters -->\n')
     with pytest.raises(ValueError, match='has no'):
         pt.update('<!-- parameters:planner -->\n')
+
+
+def test_the_readme_tables_are_the_generated_ones():
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / 'README.md').read_text(encoding='utf-8')
+    for table in pt.TABLES:
+        assert f'<!-- parameters:{table} -->\n' in readme, table
+    assert pt.update(readme) == readme, 'README parameter tables are stale: run make readme'

@@ -258,7 +258,7 @@ def main(argv=None):
                         help='also measure the planner node: pose -> command latency and CPU at '
                              '100 Hz with 10 humans at 120 Hz (starts ROS 2 processes)')
     parser.add_argument('--ros-scale', action='store_true',
-                        help='also measure the planner node\'s command rate and longest gap at '
+                        help="also measure the planner node's command rate and longest gap at "
                              '50 Hz with 200 humans at 120 Hz, 10 of them near (starts ROS 2 '
                              'processes)')
     args = parser.parse_args(argv)

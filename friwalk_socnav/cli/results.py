@@ -1,5 +1,5 @@
 """
-Regenerate the README's results section: `evaluate compare`, `crowd`, `peers`, `frontier`.
+Regenerate doc/results.md: `evaluate compare`, `crowd`, `peers`, `frontier`.
 
     python -m friwalk_socnav.cli.results [--n 100] [--seed 0] [--crowd FILE]
         [--out out/results] [--jobs J]
@@ -16,9 +16,10 @@ Runs, with this interpreter (`make results` uses .venv):
 
 then the per-step timing beside ORCA and HL (friwalk_socnav.navground_plugin.timing), and
 writes the tables between the `<!-- results:begin -->` and `<!-- results:end -->` markers of
-README.md (everything else in the README is left alone); the frontier plots are copied to
-doc/results/ beside the README, which the section shows. The crowd file defaults to
-$FRIWALK_PEDESTRIANS, else ../shared/data/pedestrians/crowds_zara01.txt beside the repository.
+doc/results.md (`--readme` names another file; everything outside the block is left alone);
+the frontier plots are copied to results/ beside that file (doc/results/), which it shows.
+The crowd file defaults to $FRIWALK_PEDESTRIANS, else
+../shared/data/pedestrians/crowds_zara01.txt beside the repository.
 Exit status 2 with a one-line message on bad input.
 """
 import argparse
@@ -33,7 +34,7 @@ import sys
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BEGIN, END = '<!-- results:begin -->', '<!-- results:end -->'
 DEFAULT_CROWD = os.path.join('..', 'shared', 'data', 'pedestrians', 'crowds_zara01.txt')
-FIGURES = os.path.join('doc', 'results')     # beside the README, tracked with it
+FIGURES = 'results'     # beside doc/results.md: doc/results/, tracked with it
 # (output folder, extra frontier arguments, what the figure shows)
 FRONTIERS = (('frontier', [], 'Table I protocol, unaware humans'),
              ('frontier_mix', ['--humans', 'mix'], 'Table I protocol, humans drawn from '
@@ -57,7 +58,7 @@ def _evaluate(args):
 
 
 def _demote(markdown):
-    """Headings of the generated tables become level-4 headings inside the README section."""
+    """Headings of the generated tables become level-4 headings inside the results block."""
     return re.sub(r'^#+ ', '#### ', markdown.strip(), flags=re.M)
 
 
@@ -67,7 +68,7 @@ def _read(path):
 
 
 def _copy_figures(out, readme_dir):
-    """Copy each frontier's frontier.png to doc/results/<name>.png; return the README links."""
+    """Copy each frontier's frontier.png to results/<name>.png there; return the links."""
     folder = os.path.join(readme_dir, FIGURES)
     os.makedirs(folder, exist_ok=True)
     links = []
@@ -79,14 +80,15 @@ def _copy_figures(out, readme_dir):
 
 
 def main(argv=None):
-    """Run everything and rewrite the README block; return 0."""
+    """Run everything and rewrite the results block; return 0."""
     p = argparse.ArgumentParser(description=__doc__.strip().split('\n')[0])
     p.add_argument('--n', type=int, default=100, help='scenarios and crowd windows (100)')
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--crowd', default=os.environ.get('FRIWALK_PEDESTRIANS', DEFAULT_CROWD))
     p.add_argument('--out', default=os.path.join('out', 'results'))
     p.add_argument('--jobs', type=int, default=os.cpu_count() or 1)
-    p.add_argument('--readme', default=os.path.join(REPO, 'README.md'))
+    p.add_argument('--readme', default=os.path.join(REPO, 'doc', 'results.md'),
+                   help='the markdown file whose results block is rewritten (doc/results.md)')
     a = p.parse_args(argv)
     if a.n < 1:
         _fail('--n must be >= 1')

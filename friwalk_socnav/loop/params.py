@@ -21,7 +21,7 @@ PHYSICAL_CAPS = {
     'omega_max': 1.5,     # rad/s: a full turn in 4.2 s, beyond what a user walking in it follows
     'steering_max': 1.2,  # rad (69 deg): the front wheels' mechanical steering stop
 }
-"""Hard limits of the FriWalk [SI]; see README, 'Safety rules'."""
+"""Hard limits of the FriWalk [SI]; see doc/safety.md, 'Safety rules'."""
 
 PRE_DECLARED = ('use_sim_time',)
 """Parameters every rclpy node declares itself; allowed in a parameter file."""
@@ -155,7 +155,7 @@ def check_caps(params):
         value = getattr(c, name)
         if value > cap:
             raise ParameterError(name, value, f"must be <= {cap:g}, the FriWalk's physical "
-                                 'limit (README, Safety rules)')
+                                 'limit (doc/safety.md, Safety rules)')
     return params
 
 

@@ -11,7 +11,7 @@ No rclpy, no files. A shell converts its inputs into calls:
 - `set_goal((x, y))`, `set_params(params)`, `add_human(name)`;
 - `tick(now)` -> `Tick(command, reason, detail, internals, humans, names, dt)`.
 
-Rules of a tick, in order (the README's 'Safety rules'): the clock going back forgets every
+Rules of a tick, in order (doc/safety.md, 'Safety rules'): the clock going back forgets every
 pose; no human source -> 'no_human_source'; no accepted robot pose -> 'no_robot_pose'; robot
 pose older than stale_timeout -> 'robot_stale' (or stamped that much ahead, 'robot_future');
 no goal -> 'no_goal'; the controller steps (dt = time since the last tick, at most max_dt)

@@ -213,10 +213,11 @@ def measure(duration=10.0, rate_hz=100.0, humans=10, mocap_hz=120.0, warmup=2.0,
 def measure_scale(humans=200, mocap_hz=120.0, rate_hz=50.0, duration=10.0, warmup=2.0,
                   domain=None, human_intake='tick', near=10):
     """
-    The planner's command rate under a crowd: timer trigger at `rate_hz` [Hz], `humans` at
-    `mocap_hz` [Hz], `near` of them around the robot as in `measure`, the others 12-20 m
-    away (the intake's load, not the controller's); returns one run's numbers (command rate
-    [Hz], longest gap [ms], CPU).
+    Measure the planner's command rate under a crowd; return one run's numbers.
+
+    Timer trigger at `rate_hz` [Hz], `humans` at `mocap_hz` [Hz], `near` of them around the
+    robot as in `measure`, the others 12-20 m away (the intake's load, not the
+    controller's). Numbers: command rate [Hz], longest gap [ms], CPU share.
     """
     domain = domain if domain is not None else 100 + os.getpid() % 2
     return _one_run('timer', rate_hz, humans, mocap_hz, duration, warmup, domain, 'events',

@@ -41,6 +41,8 @@ def _value(value):
         return 'true' if value else 'false'
     if isinstance(value, float):
         return 'NaN' if math.isnan(value) else f'{value:g}'
+    if isinstance(value, int):
+        return str(value)
     if isinstance(value, (list, tuple)):
         return '[' + ', '.join(str(v) for v in value) + ']'
     return f'`{value}`' if value != '' else "`''`"

@@ -9,7 +9,7 @@ publishes its command on `cmd_vel` (TwistStamped, or Twist with stamped:=false),
 `steering_angle` [rad, + left], the controller's internals, the ovals as markers and
 /diagnostics. Topic names and types: friwalk_socnav.ros.topics.
 
-Safety (README, 'Safety rules'): every pose subscription takes raw CDR bytes, decoded by
+Safety (doc/safety.md, 'Safety rules'): every pose subscription takes raw CDR bytes, decoded by
 friwalk_socnav.pose_cdr, so a malformed message is counted and dropped; any exception in a
 callback or the timer publishes a zero command first, then the process exits with status 1;
 on every catchable stop signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1/2, SIGPIPE) the node
@@ -734,7 +734,7 @@ class PlannerNode(Node):
 
 USAGE = """usage: planner [-h] [--ros-args -p NAME:=VALUE ... | --params-file FILE]
 
-The friwalk_socnav planner node: mocap poses in, FriWalk command out (README, 'Safety
+The friwalk_socnav planner node: mocap poses in, FriWalk command out (doc/safety.md, 'Safety
 rules'). Parameters (a wrong type, a value out of range or an unknown name stops the node at
 start with one line and exit status 2):
 """
