@@ -1,10 +1,12 @@
 """
 Figures in the style of the paper (matplotlib, Agg backend: no screen needed).
 
-- `plot_trajectories(...)`: the Fig. 3 layout from plain arrays (robot red, humans blue,
-  targets as stars, the robot's line dashed while it is inside a limit cycle, one oval drawn
-  at a representative moment; opinion z and attention u over time on the right). The ROS and
-  bag shells call this one directly with what they recorded.
+- `plot_trajectories(...)`: the Fig. 3 layout from plain arrays (walker red, each human its
+  own colour and name, targets as stars, start points as dots, marks every TIME_MARK s, the
+  walker's line dashed while it is inside a limit cycle, the closest approach as a black
+  segment with its distance and time, one oval drawn at a representative moment; opinion z
+  and attention u over time on the right). The ROS and bag shells call this one directly with
+  what they recorded, so every figure of a run reads the same.
 - `plot_run(run, path)`: the same for a core `simulation.Run`.
 - `plot_comparison(runs_by_method, path)`: the Fig. 4 layout, one panel per method on the
   same scenario.
@@ -26,6 +28,11 @@ from .core.params import Params  # noqa: E402
 
 ROBOT = 'tab:red'
 HUMAN = 'tab:blue'
+HUMAN_COLORS = ('tab:blue', 'tab:green', 'tab:purple', 'tab:brown', 'tab:cyan', 'tab:olive',
+                'tab:pink', 'tab:gray')
+"""One colour per human, by column (the walker keeps red; the colours repeat after eight)."""
+TIME_MARK = 2.0
+"""Period of the time marks along the paths [s]."""
 METHOD_TITLES = {'opinion': 'opinion dynamics', 'ovals': 'oval limit cycles',
                  'proposed': 'proposed (opinion + ovals)'}
 
@@ -41,55 +48,108 @@ def _segments(mask):
     return [(int(a), int(b), bool(mask[a])) for a, b in zip(starts, stops)]
 
 
-def _draw_robot_path(ax, robot_xy, inside, label='robot'):
+def _draw_robot_path(ax, robot_xy, inside, label='walker'):
     """Robot line: solid outside the limit cycles, dashed inside (segments share endpoints)."""
     robot_xy = np.asarray(robot_xy, dtype=float)
     if inside is None:
         inside = np.zeros(len(robot_xy), dtype=bool)
-    first = True
+    drawn = set()
     for a, b, is_in in _segments(inside):
         seg = robot_xy[a:min(b + 1, len(robot_xy))]
+        name = f'{label} (inside a limit cycle)' if is_in else label
         ax.plot(seg[:, 0], seg[:, 1], color=ROBOT, lw=1.8, ls='--' if is_in else '-',
-                label=label if first else None)
-        first = False
+                label=None if name in drawn else name)
+        drawn.add(name)
     if len(robot_xy):
         ax.plot(*robot_xy[0], 'o', color=ROBOT, ms=5)
 
 
-def _draw_humans(ax, humans_xy, human_goals=None, label='human'):
+def human_color(i):
+    """Return the colour of human column i."""
+    return HUMAN_COLORS[i % len(HUMAN_COLORS)]
+
+
+def _draw_humans(ax, humans_xy, human_goals=None, names=None):
     humans_xy = np.asarray(humans_xy, dtype=float).reshape(
         (len(humans_xy), -1, 2)) if len(humans_xy) else np.zeros((0, 0, 2))
-    first = True
     for i in range(humans_xy.shape[1]):
         xy = humans_xy[:, i, :]
         ok = np.isfinite(xy).all(axis=1)
         if not ok.any():
             continue
-        ax.plot(xy[:, 0], xy[:, 1], color=HUMAN, lw=1.2, label=label if first else None)
+        name = names[i] if names is not None and i < len(names) else f'human {i + 1}'
+        ax.plot(xy[:, 0], xy[:, 1], color=human_color(i), lw=1.2, label=name)
         k = int(np.flatnonzero(ok)[0])
-        ax.plot(*xy[k], 'o', color=HUMAN, ms=4)
-        first = False
-    for g in human_goals or ():
+        ax.plot(*xy[k], 'o', color=human_color(i), ms=4)
+    for i, g in enumerate(human_goals or ()):
         if g is not None:
-            ax.plot(g[0], g[1], '*', color=HUMAN, ms=11)
+            ax.plot(g[0], g[1], '*', color=human_color(i), ms=11)
+
+
+def _time_marks(ax, t, robot_xy, humans_xy):
+    """Dots every TIME_MARK s on every path, the walker's labelled with the time."""
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return
+    marks = np.arange(t[0] + TIME_MARK, t[-1], TIME_MARK)
+    steps = np.searchsorted(t, marks)
+    steps = steps[steps < len(robot_xy)]
+    rob = np.asarray(robot_xy, dtype=float)
+    ax.plot(rob[steps, 0], rob[steps, 1], '.', color='black', ms=5,
+            label=f'every {TIME_MARK:g} s')
+    for k in steps:
+        ax.annotate(f'{t[k] - t[0]:.0f} s', rob[k], xytext=(3, 3), textcoords='offset points',
+                    fontsize=6)
+    hum = np.asarray(humans_xy, dtype=float)
+    if hum.size:
+        hum = hum.reshape(len(hum), -1, 2)
+        for i in range(hum.shape[1]):
+            xy = hum[steps, i]
+            ok = np.isfinite(xy).all(axis=1)
+            ax.plot(xy[ok, 0], xy[ok, 1], '.', color=human_color(i), ms=4)
+
+
+def closest_approach(robot_xy, humans_xy):
+    """(step k, human column i, distance [m]) of the closest approach, or None."""
+    hum = np.asarray(humans_xy, dtype=float)
+    rob = np.asarray(robot_xy, dtype=float)
+    if hum.size == 0 or rob.size == 0:
+        return None
+    hum = hum.reshape(len(hum), -1, 2)
+    d = np.hypot(hum[..., 0] - rob[:, None, 0], hum[..., 1] - rob[:, None, 1])
+    d = np.where(np.isfinite(d), d, np.inf)
+    k, i = np.unravel_index(int(np.argmin(d)), d.shape)
+    return (int(k), int(i), float(d[k, i])) if np.isfinite(d[k, i]) else None
 
 
 def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None, moment=None,
-             adjustable='datalim'):
+             adjustable='datalim', t=None, names=None):
     """Draw the trajectory panel shared by both figures."""
-    _draw_humans(ax, humans_xy, human_goals)
+    _draw_humans(ax, humans_xy, human_goals, names)
     _draw_robot_path(ax, robot_xy, inside)
+    ax.plot([], [], 'o', color='0.4', ms=4, label='start')
     if goal is not None:
-        ax.plot(goal[0], goal[1], '*', color=ROBOT, ms=14, label='target')
+        ax.plot(goal[0], goal[1], '*', color=ROBOT, ms=14, label='target (humans: theirs)')
+    if t is not None:
+        _time_marks(ax, t, robot_xy, humans_xy)
+    closest = closest_approach(robot_xy, humans_xy)
+    if closest is not None:
+        k, i, d = closest
+        a, b = np.asarray(robot_xy, dtype=float)[k], np.asarray(humans_xy, dtype=float)[k, i]
+        when = '' if t is None else f' at {t[k] - t[0]:.1f} s'
+        ax.plot([a[0], b[0]], [a[1], b[1]], '-', color='black', lw=1.2,
+                label=f'closest approach {d:.2f} m{when}')
     if oval is not None:
-        ax.plot(oval[0], oval[1], color='0.35', lw=1.0, ls=':', label='limit cycle')
+        when = '' if t is None or moment is None else f' at {t[moment] - t[0]:.1f} s'
+        ax.plot(oval[0], oval[1], color='0.35', lw=1.0, ls=':', label=f'limit cycle{when}')
     if moment is not None and 0 <= moment < len(robot_xy):
-        ax.plot(*np.asarray(robot_xy)[moment], 's', color=ROBOT, ms=6, mfc='none')
+        ax.plot(*np.asarray(robot_xy)[moment], 's', color=ROBOT, ms=6, mfc='none',
+                label='positions then' if oval is not None else None)
         hum = np.asarray(humans_xy, dtype=float)
         if hum.size:
-            for xy in hum[moment].reshape(-1, 2):
+            for i, xy in enumerate(hum[moment].reshape(-1, 2)):
                 if np.isfinite(xy).all():
-                    ax.plot(*xy, 's', color=HUMAN, ms=6, mfc='none')
+                    ax.plot(*xy, 's', color=human_color(i), ms=6, mfc='none')
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_aspect('equal', adjustable=adjustable)
@@ -97,7 +157,7 @@ def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None,
 
 
 def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title='', oval=None,
-                      moment=None, human_goals=None):
+                      moment=None, human_goals=None, human_names=None):
     """
     Write a Fig. 3 style figure to `path` (png, pdf, svg: by extension).
 
@@ -106,13 +166,15 @@ def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title=''
     z, u: (T,) opinion and attention (or None to leave the panels empty); goal: robot's target
     (x, y) [m] or None; oval: (xs, ys) [m] of one limit cycle to draw (e.g. core
     oval.boundary(...)) or None; moment: index into the arrays where the oval was taken (robot
-    and humans get a square marker there); human_goals: targets (x, y) of the humans, or None.
+    and humans get a square marker there); human_goals: targets (x, y) of the humans, or None;
+    human_names: the legend's name of each human column (default 'human 1', ...).
     """
     fig = plt.figure(figsize=(10.5, 4.8))
     grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0), hspace=0.35, wspace=0.25)
     ax = fig.add_subplot(grid[:, 0])
-    _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals, oval, moment)
-    ax.legend(loc='best', fontsize=8)
+    _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals, oval, moment, t=t,
+             names=human_names)
+    ax.legend(loc='upper left', bbox_to_anchor=(0.0, -0.13), fontsize=7, ncol=3, frameon=False)
     ax.set_title(title or 'trajectories')
     t = np.asarray(t, dtype=float)
     for row, (values, name) in enumerate(((z, 'opinion z'), (u, 'attention u'))):
@@ -169,7 +231,8 @@ def oval_at(robot_xy, human_xy, oval_params, u=None, u_max=None):
     return boundary(human_xy[0], human_xy[1], yaw, shape)
 
 
-def _human_goals(scenario):
+def human_goals(scenario):
+    """Targets (x, y) [m] of a scenario's second walker and humans (None: no target)."""
     goals = []
     if scenario is None:
         return goals
@@ -178,6 +241,14 @@ def _human_goals(scenario):
     for h in scenario.humans:
         goals.append(tuple(h['goal']) if 'goal' in h else None)
     return goals
+
+
+def _names(run):
+    """Legend names of a core run's human columns (the second walker first)."""
+    if run.scenario is None:
+        return None
+    agent = ['second walker'] if run.scenario.second_agent is not None else []
+    return agent + [f'human {i + 1}' for i in range(len(run.scenario.humans))]
 
 
 def _run_params(run, params):
@@ -206,7 +277,8 @@ def plot_run(run, path, params=None, title=None):
     return plot_trajectories(run.t, robot_xy, humans_xy, run.inside, run.z, run.u,
                              run.scenario.goal if run.scenario is not None else None, path,
                              title or f'{name} ({METHOD_TITLES.get(run.method, run.method)})',
-                             oval=oval, moment=k, human_goals=_human_goals(run.scenario))
+                             oval=oval, moment=k, human_goals=human_goals(run.scenario),
+                             human_names=_names(run))
 
 
 def plot_comparison(runs_by_method, path, title=None):

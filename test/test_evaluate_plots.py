@@ -36,6 +36,33 @@ def test_plot_trajectories_from_arrays(tmp_path):
     assert data[:8] == PNG_MAGIC and len(data) > 5000
 
 
+def test_the_trajectory_panel_explains_every_line_it_draws():
+    t, robot, hum, inside, _, _ = straight_run()
+    oval = plots.oval_at(robot[25], hum[25, 0], Params().oval)
+    fig, ax = plt.subplots()
+    plots._draw_xy(ax, robot, hum, inside, (2.0, 0.0), None, oval, 25, t=t,
+                   names=['alice', 'bob'])
+    labels = [line.get_label() for line in ax.get_lines() if not line.get_label().startswith('_')]
+    k, i, d = plots.closest_approach(robot, hum)
+    assert labels[:2] == ['alice', 'bob']          # one colour and name per person
+    assert 'walker' in labels and 'walker (inside a limit cycle)' in labels
+    assert 'start' in labels and f'every {plots.TIME_MARK:g} s' in labels
+    assert f'closest approach {d:.2f} m at {t[k]:.1f} s' in labels
+    assert f'limit cycle at {t[25]:.1f} s' in labels
+    colours = {line.get_label(): line.get_color() for line in ax.get_lines()}
+    assert colours['alice'] != colours['bob'] != plots.ROBOT
+    plt.close(fig)
+
+
+def test_closest_approach_is_the_smallest_distance_over_time_and_humans():
+    t, robot, hum, inside, _, _ = straight_run()
+    k, i, d = plots.closest_approach(robot, hum)
+    dist = np.hypot(hum[..., 0] - robot[:, None, 0], hum[..., 1] - robot[:, None, 1])
+    assert d == pytest.approx(np.nanmin(dist)) and dist[k, i] == pytest.approx(d) and i == 0
+    assert plots.closest_approach(robot, np.full_like(hum, np.nan)) is None
+    assert plots.closest_approach(robot, np.zeros((len(robot), 0, 2))) is None
+
+
 @pytest.mark.parametrize('humans', [0, 1])
 def test_plot_trajectories_without_humans_or_internals(tmp_path, humans):
     t, robot, hum, inside, _, _ = straight_run(humans=humans)

@@ -769,7 +769,8 @@ def plot(result, path, params=None):
     title = f"replay ({result.metrics.get('mode')}, {result.metrics.get('method')}): " \
             f"{result.metrics.get('bag')}"
     plots.plot_trajectories(result.t[have], rob, hum, inside, result.z[have], result.u[have],
-                            goal, path, title=title, oval=oval, moment=moment)
+                            goal, path, title=title, oval=oval, moment=moment,
+                            human_names=list(result.human_names))
 
 
 def output_names(bag=True, png=True):

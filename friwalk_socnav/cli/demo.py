@@ -160,8 +160,10 @@ def _plot(result, sf, method, path):
     goal = sf.scenario.goal
     if not math.isfinite(result['metrics']['min_distance']):
         title = f'{sf.scenario.name}: {method} over ROS 2'
+    names = ([sf.agent_body] if sf.agent_body else []) + list(sf.human_bodies)
     return plots.plot_trajectories(t, robot[:, :2], humans, zui[:, 2] > 0.5, z, u, goal,
-                                   str(path), title=title)
+                                   str(path), title=title, human_names=names,
+                                   human_goals=plots.human_goals(sf.scenario))
 
 
 def main(argv=None):
