@@ -23,8 +23,9 @@ PHYSICAL_CAPS = {
 }
 """Hard limits of the FriWalk [SI]; see doc/safety.md, 'Safety rules'."""
 
-PRE_DECLARED = ('use_sim_time',)
-"""Parameters every rclpy node declares itself; allowed in a parameter file."""
+PRE_DECLARED = ('use_sim_time', 'start_type_description_service')
+"""Parameters every rclpy node declares itself (so `ros2 param dump` writes them); allowed in a
+parameter file and left to rclpy."""
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,30 @@ def _coerce(f, value):
     if isinstance(f.default, tuple) and isinstance(value, list):
         return tuple(value)
     return value
+
+
+def field_bounds(f):
+    """
+    Range of a numeric field as its ROS descriptor states it: (low, high, '[' or '(', ']' or ')').
+
+    None for a field without a range (strings, lists, booleans, choices). The physical caps
+    (PHYSICAL_CAPS) bound v_max, omega_max and steering_max from above, inclusive; a missing
+    bound is infinite. `planner --help` and the descriptors both show this.
+    """
+    m, default = f.metadata, f.default
+    if m.get('choices') is not None or isinstance(default, bool) or \
+            not isinstance(default, (int, float)):
+        return None
+    capped = f.name in PHYSICAL_CAPS
+    if m.get('low') is None and m.get('high') is None and not capped:
+        return None
+    low = -math.inf if m.get('low') is None else m['low']
+    high = math.inf if m.get('high') is None else m['high']
+    if capped:
+        high = min(high, PHYSICAL_CAPS[f.name])
+    lo = '(' if m.get('low_open') else '['
+    hi = ')' if m.get('high_open') and not capped else ']'
+    return low, high, lo, hi
 
 
 def node_field_index():

@@ -9,6 +9,7 @@ import traceback
 from rclpy.exceptions import ParameterUninitializedException
 
 from ..core.params import parameter_index, Params
+from ..loop.params import field_bounds
 
 
 class Throttle:
@@ -108,14 +109,22 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
     Stop signals: STOP_SIGNALS (SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1/2, SIGPIPE). rclpy's
     own signal handlers are off so that the node can still publish after the signal (the
     planner's last zero command); the exit status is 0 after SIGINT/SIGTERM, 128 + N after
-    another signal N. make_node() raising ValueError (a configuration error)
-    prints the message and exits with code 2. An exception out of any callback calls
+    another signal N. Arguments rclpy.init refuses (`--ros-args --bogus`, an unreadable
+    parameter file) and make_node() raising ValueError (a configuration error) print one
+    `error:` line and give code 2. An exception out of any callback calls
     node.emergency_stop() (a zero command) before anything else, then the node shuts down as
     on a signal and the exit code is 1. Returns the process exit code.
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:    # rclpy's errors for bad ROS arguments are RuntimeErrors
+        first = (str(exc).splitlines() or [''])[0]
+        what = ('unknown ROS argument(s)' if type(exc).__name__ == 'UnknownROSArgsError'
+                else 'invalid ROS arguments')
+        print(f'error: {what}: {first}', file=sys.stderr)
+        return 2
     stop = threading.Event()
     received = []
 
@@ -171,21 +180,54 @@ def run(make_node, args=None, on_stop=None, flush=0.3):
     return code
 
 
-def help_requested(argv):
-    """Say whether -h/--help is among the arguments before --ros-args."""
-    args = list(argv[1:])
-    if '--ros-args' in args:
-        args = args[:args.index('--ros-args')]
-    return '-h' in args or '--help' in args
+def user_arguments(argv):
+    """
+    Return the arguments of `argv` (argv[0] left out) that are not ROS's.
+
+    ROS's are those from each `--ros-args` up to a `--` or the end (rcl's own grammar); they
+    are for rclpy.init, which checks them. Nothing is parsed here, no file is read.
+    """
+    out, ros = [], False
+    for a in argv[1:]:
+        if a == '--ros-args':
+            ros = True
+        elif a == '--' and ros:
+            ros = False
+        elif not ros:
+            out.append(a)
+    return out
+
+
+def check_command_line(argv, prog, help_text):
+    """
+    Handle the arguments that are not ROS's, before rclpy starts.
+
+    -h/--help prints `help_text` and exits 0; any other one (`--params-file F` without
+    `--ros-args`, a typo) prints one `error:` line and exits 2, so a parameter file is never
+    silently ignored.
+    """
+    args = user_arguments(argv)
+    if '-h' in args or '--help' in args:
+        print(help_text)
+        sys.exit(0)
+    if args:
+        hint = ''
+        if any(a in ('--params-file', '-p', '--param', '-r', '--remap') for a in args):
+            hint = f' (ROS arguments go after --ros-args: {prog} --ros-args --params-file FILE)'
+        print(f"error: {prog}: unrecognized argument(s) {' '.join(args)}{hint}; see "
+              f'{prog} --help', file=sys.stderr)
+        sys.exit(2)
 
 
 def _field_line(f, default):
     m = f.metadata
     unit = f" [{m['unit']}]" if m.get('unit') and m['unit'] != '-' else ''
+    bounds = field_bounds(f)
     if m.get('choices'):
         allowed = ' {' + '|'.join(m['choices']) + '}'
-    elif m.get('low') is not None or m.get('high') is not None:
-        allowed = f" in [{m.get('low', '')}, {m.get('high', '')}]"
+    elif bounds is not None:
+        low, high, lo, hi = bounds
+        allowed = f' in {lo}{low:g}, {high:g}{hi}'
     else:
         allowed = ''
     shown = list(default) if isinstance(default, tuple) else default

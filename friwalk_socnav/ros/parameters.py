@@ -20,7 +20,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 
 from ..core.params import parameter_index, ParameterError
-from ..loop.params import check_caps, node_and_core_params, NodeParams, PHYSICAL_CAPS
+from ..loop.params import check_caps, field_bounds, node_and_core_params, NodeParams
 from ..loop.params import node_field_index, PRE_DECLARED, with_node_values
 
 
@@ -34,30 +34,37 @@ def describe(f, read_only=False):
     d = ParameterDescriptor(name=f.name, description=text, read_only=read_only)
     if isinstance(f.default, tuple):
         d.type = Parameter.Type.STRING_ARRAY.value
+    bounds = field_bounds(f)
     if m.get('choices') is not None:
         constraints.append('one of: ' + ', '.join(m['choices']))
-    elif not isinstance(f.default, bool) and isinstance(f.default, (int, float)) and (
-            m.get('low') is not None or m.get('high') is not None or f.name in PHYSICAL_CAPS):
-        low = -math.inf if m.get('low') is None else m['low']
-        high = math.inf if m.get('high') is None else m['high']
-        if f.name in PHYSICAL_CAPS:
-            high = min(high, PHYSICAL_CAPS[f.name])
+    elif bounds is not None:
+        low, high, lo, hi = bounds
         if isinstance(f.default, int):
             d.integer_range = [IntegerRange(from_value=int(max(low, -2 ** 62)),
                                             to_value=int(min(high, 2 ** 62)), step=1)]
         else:
             d.floating_point_range = [FloatingPointRange(from_value=float(low),
                                                          to_value=float(high), step=0.0)]
-        lo = '(' if m.get('low_open') else '['
-        hi = ')' if m.get('high_open') and f.name not in PHYSICAL_CAPS else ']'
         constraints.append(f'{lo}{low}, {high}{hi}')
     d.additional_constraints = '; '.join(constraints)
     return d
 
 
+def override_value(p):
+    """
+    Return the value of a start-up override `p` (an rclpy Parameter).
+
+    rcl reads an empty YAML list (`human_bodies: []`, as `ros2 param dump` writes it) as a
+    parameter without a value (NOT_SET): an empty list has no element type. It is taken as the
+    empty list here; for a parameter that is not a list, the check then names it.
+    """
+    return [] if p.type_ == Parameter.Type.NOT_SET else p.value
+
+
 def overrides_of(node):
     """{name: value} of the node's start-up overrides (-p, --params-file), rclpy's excepted."""
-    return {name: p.value for name, p in getattr(node, '_parameter_overrides', {}).items()
+    return {name: override_value(p)
+            for name, p in getattr(node, '_parameter_overrides', {}).items()
             if name not in PRE_DECLARED}
 
 
@@ -66,9 +73,9 @@ def declare_value(node, name, value, descriptor):
     Declare `name` with an already validated `value` (overrides are not read again).
 
     A string list is declared by type, then set to its value, so that it has a value even
-    when empty (rclpy takes an empty list for a byte array). rclpy cannot set a read-only
-    parameter after declaring it, so a read-only list is declared writable and its changes
-    are refused by a set-parameters callback instead.
+    when empty (rclpy takes an empty list for a byte array); rclpy cannot set a read-only
+    parameter, so a read-only list gets its read-only descriptor only after that
+    (set_descriptor), and `ros2 param describe` and `set` then agree.
     """
     if descriptor.type != Parameter.Type.STRING_ARRAY.value:
         node.declare_parameter(name, value, descriptor, ignore_override=True)
@@ -77,19 +84,11 @@ def declare_value(node, name, value, descriptor):
     descriptor.type, descriptor.read_only = 0, False    # type: from the declared one
     node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor, ignore_override=True)
     node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, list(value))])
-    if fixed:
-        if not hasattr(node, '_fixed_lists'):
-            node._fixed_lists = set()
-            node.add_on_set_parameters_callback(lambda ps: _refuse_fixed(node, ps))
-        node._fixed_lists.add(name)
-
-
-def _refuse_fixed(node, parameters):
-    for p in parameters:
-        if p.name in node._fixed_lists:
-            return SetParametersResult(successful=False, reason=f"parameter '{p.name}' is "
-                                       'read-only: it is fixed at start-up')
-    return SetParametersResult(successful=True)
+    if fixed:     # a new descriptor: rclpy keeps the one it was declared with
+        node.set_descriptor(name, ParameterDescriptor(
+            name=name, type=Parameter.Type.STRING_ARRAY.value, read_only=True,
+            description=descriptor.description,
+            additional_constraints=descriptor.additional_constraints))
 
 
 class PlannerParameters:
@@ -180,7 +179,7 @@ def declare_strict(node, name, default, descriptor, choices=None):
     value in force.
     """
     overrides = getattr(node, '_parameter_overrides', {})
-    value = overrides[name].value if name in overrides else default
+    value = override_value(overrides[name]) if name in overrides else default
     check_type(name, value, default)
     if isinstance(default, float):
         value = float(value)

@@ -37,7 +37,7 @@ from std_msgs.msg import Empty, Float64, Float64MultiArray, Int8, MultiArrayDime
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import topics
-from .common import help_requested, parameter_help, publisher_nodes, run, Throttle
+from .common import check_command_line, parameter_help, publisher_nodes, run, Throttle
 from .conversions import fill_twist
 from .parameters import PlannerParameters, refuse_undeclared_overrides
 from .watchdog import SteadyWatchdog
@@ -732,7 +732,7 @@ class PlannerNode(Node):
             pass
 
 
-USAGE = """usage: planner [-h] [--ros-args -p NAME:=VALUE ... | --params-file FILE]
+USAGE = """usage: planner [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] ...]
 
 The friwalk_socnav planner node: mocap poses in, FriWalk command out (doc/safety.md, 'Safety
 rules'). Parameters (a wrong type, a value out of range or an unknown name stops the node at
@@ -742,10 +742,8 @@ start with one line and exit status 2):
 
 def main(args=None):
     """Entry point of `ros2 run friwalk_socnav planner`."""
-    argv = sys.argv if args is None else args
-    if help_requested(argv):
-        print(USAGE + parameter_help(NodeParams, with_core=True))
-        sys.exit(0)
+    check_command_line(sys.argv if args is None else args, 'planner',
+                       USAGE + parameter_help(NodeParams, with_core=True))
     sys.exit(run(lambda: PlannerNode(), args=args))
 
 

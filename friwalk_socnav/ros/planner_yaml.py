@@ -51,10 +51,7 @@ def _line(name, value, f, width):
     unit = f.metadata.get('unit')
     u = f' [{unit}]' if unit and unit != '-' else ''
     line = f'    {name}: {_value(value)}'
-    if isinstance(value, tuple) and not value:
-        # an empty list has no type in a ROS parameter file: leave it at its default
-        line = f'    # {name}: []'
-    elif isinstance(value, float) and math.isnan(value):
+    if isinstance(value, float) and math.isnan(value):
         line = f'    # {name}: 0.0'         # unset (NaN): the goal comes from goal_pose
     return line + '  # ' + _comment(f.metadata['description'], u, width - len(line) - 4)
 

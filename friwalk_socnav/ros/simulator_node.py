@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray, Int8, String
 
 from . import topics
-from .common import help_requested, run, string_list, Throttle
+from .common import check_command_line, run, string_list, Throttle
 from .conversions import fill_pose, sec_to_stamp, twist_to_v_omega
 from .parameters import declare_strict, refuse_undeclared_overrides
 from .. import scenario_files
@@ -270,8 +270,15 @@ class SimulatorNode(Node):
     @staticmethod
     def help_lines():
         """Lines of `simulator --help`: each parameter with its default and description."""
-        return [f'  {name} = {default!r}: {text}'
-                for name, default, text, _options in simulator_parameters()]
+        lines = []
+        for name, default, text, options in simulator_parameters():
+            allowed = ''
+            if options.get('choices'):
+                allowed = ' {' + '|'.join(options['choices']) + '}'
+            for r in options.get('floating_point_range', ()):
+                allowed = f' in [{r.from_value:g}, {r.to_value:g}]'
+            lines.append(f'  {name} = {default!r}{allowed}: {text}')
+        return lines
 
     def _open_recorder(self, path):
         if not path:
@@ -487,7 +494,7 @@ class SimulatorNode(Node):
             self.recorder = None
 
 
-USAGE = """usage: simulator [-h] [--ros-args -p NAME:=VALUE ... | --params-file FILE]
+USAGE = """usage: simulator [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] ...]
 
 The friwalk_socnav simulator node: a stand-in for the mocap (vrpn_mocap topics) and the
 FriWalk, driven by a scenario file (config/scenarios). A wrong type, a value out of range or
@@ -497,10 +504,8 @@ an unknown parameter name stops it at start with one line and exit status 2. Par
 
 def main(args=None):
     """Entry point of `ros2 run friwalk_socnav simulator`."""
-    argv = sys.argv if args is None else args
-    if help_requested(argv):
-        print(USAGE + '\n'.join(SimulatorNode.help_lines()))
-        sys.exit(0)
+    check_command_line(sys.argv if args is None else args, 'simulator',
+                       USAGE + '\n'.join(SimulatorNode.help_lines()))
     sys.exit(run(lambda: SimulatorNode(), args=args, flush=0.5))
 
 
