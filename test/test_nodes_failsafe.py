@@ -98,11 +98,14 @@ def _cancelled(ros, probe, pub, cmds, planner, cancel):
     n = len(cmds)
     t_cancel = time.monotonic()
     cancel()
-    assert _drive(ros, probe, pub, cmds, until=lambda: len(cmds) > n + 10)
+    assert _drive(ros, probe, pub, cmds, until=lambda: any(is_zero(c) for _t, c in cmds[n:]))
+    # the robot poses go on for 0.5 s (25 ticks): the cancel's zero stays the last command
+    _drive(ros, probe, pub, cmds, until=lambda: False, seconds=0.5)
     after = [c for _t, c in cmds[n:]]
     first_zero = next(k for k, c in enumerate(after) if is_zero(c))
     t_zero = cmds[n + first_zero][0]
     assert all(is_zero(c) for c in after[first_zero:]), 'drove again after the cancel'
+    assert len(after) - first_zero == 1, 'more than one zero after the cancel: not idle'
     assert planner.goal is None and planner._last_tick.reason == 'no_goal'
     return t_zero - t_cancel
 

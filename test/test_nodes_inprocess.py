@@ -227,12 +227,14 @@ def test_goal_from_goal_pose_and_wrong_frame_refused():
         probe = ros.add(probe_node(ros.context))
         pub = probe.create_publisher(PoseStamped, topics.GOAL, topics.reliable_qos())
         ros.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
-        pub.publish(pose(1.0, 2.0, 0.0, _now(probe), frame='map'))
+        pub.publish(pose(1.0, 2.0, 0.0, _now(probe), frame='odom'))
         ros.spin_for(0.2)
         assert planner.goal is None
         pub.publish(pose(1.0, 2.0, 0.0, _now(probe)))
         assert ros.spin_until(lambda: planner.goal is not None, 5.0)
         assert planner.goal == (1.0, 2.0)
+        pub.publish(pose(3.0, 2.0, 0.0, _now(probe), frame='map'))    # in goal_frames
+        assert ros.spin_until(lambda: planner.goal == (3.0, 2.0), 5.0)
 
 
 def test_simulator_records_bag_through_hook(tmp_path):

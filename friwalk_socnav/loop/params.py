@@ -47,6 +47,9 @@ class NodeParams(_Validated):
     agent_opinion_topic: str = _p('/{body}/opinion', "std_msgs/Float64 topic of an agent's "
                                   'opinion ({body}: its body name)')
     frame_id: str = _p('world', "frame of the poses and the goal ('' accepts any)")
+    goal_frames: tuple = _p(('world', 'map'), 'further frames a goal_pose may be in, taken as '
+                            "frame_id (RViz's 2D Goal Pose: 'map', where it coincides with "
+                            'the mocap world)')
     base_frame: str = _p('base_link', 'frame_id of the TwistStamped command')
     mocap_qos: str = _p('sensor_data', "QoS of the pose subscriptions: 'sensor_data' (best "
                         "effort, as vrpn_mocap) or 'reliable'",
@@ -57,6 +60,9 @@ class NodeParams(_Validated):
     goal_x: float = _p(math.nan, 'goal x in the mocap frame (NaN: wait for goal_pose)', 'm')
     goal_y: float = _p(math.nan, 'goal y in the mocap frame (NaN: wait for goal_pose)', 'm')
     stamped: bool = _p(True, 'publish cmd_vel as TwistStamped (else Twist)')
+    command_heartbeat: bool = _p(False, 'publish a command every tick, goal or not (for a '
+                                 'base that needs a heartbeat); false: commands while a goal '
+                                 'is active, one zero when it ends, then silence (nav2)')
     stale_timeout: float = _p(0.2, 'robot pose older than this is not used; a human seen '
                               'longer ago is remembered standing', 's', 0.001, 10.0)
     human_timeout: float = _p(1.0, 'a human not seen for this long is dropped once its '

@@ -5,7 +5,9 @@ A thin shell around friwalk_socnav.loop.PlannerLoop, which owns every rule: it s
 the robot's and the humans' geometry_msgs/PoseStamped (vrpn_mocap topics, best-effort
 sensor-data QoS by default; humans listed, or discovered on `<mocap_prefix>/<body>/pose`) and
 to `goal_pose`, hands each decoded pose to the loop, ticks it from a timer at `rate_hz` and
-publishes its command on `cmd_vel` (TwistStamped, or Twist with stamped:=false), the front
+publishes its command on `cmd_vel` (TwistStamped, or Twist with stamped:=false) while a goal
+is active, one zero when it ends, then nothing (loop.command_gate; `command_heartbeat` keeps
+a command every tick), the front
 `steering_angle` [rad, + left], the controller's internals, the ovals as markers and
 /diagnostics. Topic names and types: friwalk_socnav.ros.topics.
 
@@ -43,6 +45,7 @@ from .parameters import PlannerParameters, refuse_undeclared_overrides
 from .watchdog import SteadyWatchdog
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
+from ..loop.command_gate import CommandGate, FINAL, SEND
 from ..loop.params import NodeParams
 from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..loop.robot_source import impossible_jump, publisher_conflict
@@ -119,6 +122,7 @@ class PlannerNode(Node):
         for t in node.human_topics:
             self.topics[t] = t
         self.loop = PlannerLoop(self.parameters.params, node, humans=list(self.topics))
+        self.gate = CommandGate(node.command_heartbeat)
         self.pose_qos = topics.mocap_qos(node.mocap_qos, depth=POSE_QOS_DEPTH)
         self.human_qos = topics.mocap_qos(node.mocap_qos, depth=HUMAN_QOS_DEPTH)
         self._sim_time = self.get_parameter('use_sim_time').value
@@ -179,10 +183,11 @@ class PlannerNode(Node):
             self.create_subscription(Float64, topic, lambda m, b=body: self._on_opinion(b, m),
                                      topics.reliable_qos(), raw=True,
                                      event_callbacks=self._qos_events(topic))
+        # reliable and volatile: matches volatile (RViz) and transient-local (the simulator)
+        # publishers alike, so one subscription takes every goal without a QoS warning
         self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
-                                 topics.latched_qos(), raw=True)
-        self.create_subscription(PoseStamped, topics.GOAL, self._on_goal,
-                                 topics.reliable_qos(), raw=True)
+                                 topics.reliable_qos(), raw=True,
+                                 event_callbacks=self._qos_events(topics.GOAL))
         self.create_subscription(Empty, topics.GOAL_CANCEL,
                                  lambda _m: self._cancel_goal(f'message on {topics.GOAL_CANCEL}'),
                                  topics.reliable_qos(), raw=True)
@@ -248,6 +253,7 @@ class PlannerNode(Node):
             self._goal_from_params(names & {'goal_x', 'goal_y'})
         if 'warn_period' in names:
             self.throttle.period = self.info_throttle.period = node.warn_period
+        self.gate.heartbeat = node.command_heartbeat
 
     def _goal_from_params(self, changed=()):
         """Take goal_x/goal_y; `changed` (names set at run time) set to NaN cancels the goal."""
@@ -261,6 +267,7 @@ class PlannerNode(Node):
 
     def _set_goal(self, goal, source):
         if self.loop.set_goal(goal):
+            self.gate.goal_set()
             self.info_throttle.info('goal', f'new goal ({goal[0]:.3f}, {goal[1]:.3f}) m from '
                                     f'{source}')
         self.goal_source = source
@@ -273,6 +280,7 @@ class PlannerNode(Node):
         self.at_goal = False
         if not self._stopped:
             self._publish_command(Command(0.0, 0.0, self.last_command.steering))
+            self.gate.zero_sent()
         self.status, self.status_level = f'no goal: cancelled ({why})', DiagnosticStatus.WARN
         text = (f'goal cancelled ({why}): zero command, idle until a new goal' if had
                 else f'cancel ({why}): no goal was set; zero command')
@@ -481,14 +489,22 @@ class PlannerNode(Node):
             self.throttle.warn('goal', f'dropping a message on {topics.GOAL}: {exc}')
             return
         expected = self.loop.rules.frame_id
+        frames = (expected,) + tuple(f for f in self.node_params.goal_frames if f != expected)
         if not all(math.isfinite(v) for v in position[:2]):
-            self.throttle.warn('goal', f'ignoring goal on {topics.GOAL}: position is NaN or '
-                               'infinite')
-        elif expected and frame != expected:
-            self.throttle.warn('goal', f"ignoring goal on {topics.GOAL}: frame '{frame}' is "
-                               f"not '{expected}'")
+            self._refuse_goal('position is NaN or infinite')
+        elif expected and frame not in frames:
+            self._refuse_goal(f"frame '{frame}' is not one of {list(frames)} (frame_id and "
+                              'goal_frames)')
         else:
             self._set_goal((position[0], position[1]), topics.GOAL)
+
+    def _refuse_goal(self, why):
+        """Warn; with no goal being driven, one zero command says it was heard, not taken."""
+        driving = self.gate.streaming
+        self.throttle.warn('goal', f'ignoring goal on {topics.GOAL}: {why}'
+                           + ('' if driving else '; zero command'))
+        if not driving and not self._stopped:
+            self._publish_command(Command(0.0, 0.0, self.last_command.steering))
 
     # --- control ----------------------------------------------------------------------------
     def _on_timer(self):
@@ -527,7 +543,11 @@ class PlannerNode(Node):
             self.status, self.status_level = f'robot_publishers: {conflict}', \
                 DiagnosticStatus.ERROR
             self.throttle.warn('robot_publishers', f'zero command: {conflict}')
-        self._publish_command(command)
+        verdict = self.gate.decide(self.loop.goal is not None and tick.reason != 'at_goal')
+        if verdict == SEND:
+            self._publish_command(command)
+        elif verdict == FINAL:       # the goal ended: one zero, then silence
+            self._publish_command(Command(0.0, 0.0, command.steering))
         self.watchdog.feed()
         if conflict is None and tick.reason in ('ok', 'at_goal', 'human_too_close'):
             out = time.perf_counter()

@@ -5,9 +5,10 @@ Integrates the walker's kinematics (speed, acceleration, turn-rate and steering 
 kinematics) from `cmd_vel`, moves the humans of a scenario file (core human models) and
 publishes every body's PoseStamped on the vrpn_mocap topics with the mocap's QoS, at
 `mocap_rate_hz`, with optional noise (white, and the humans' gait sway of
-core.tracking_noise), dropouts, latency and lost-tracking windows. Publishes
-the scenario's goal once on `goal_pose` (transient local). On simulated time (default) it is
-the clock: it publishes /clock and advances it at `real_time_factor` times the wall clock.
+core.tracking_noise), dropouts, latency and lost-tracking windows. Publishes the scenario's
+goal on `goal_pose` (transient local), again to each new subscriber. On simulated time
+(default) it is the clock: it publishes /clock and advances it at `real_time_factor` times
+the wall clock.
 
 At the end (goal reached and stopped, or the scenario's duration) it computes the core's
 metrics, publishes them as JSON on `/simulator/metrics` (transient local), writes them to
@@ -246,8 +247,10 @@ class SimulatorNode(Node):
         self._record()
         self.recorder = self._open_recorder(self._p('bag_path'))
         self._publish_clock()
-        goal = fill_pose(PoseStamped(), sc.goal[0], sc.goal[1], 0.0, self._now(), self.frame_id)
-        self.pub_goal.publish(goal)
+        self.goal_msg = fill_pose(PoseStamped(), sc.goal[0], sc.goal[1], 0.0, self._now(),
+                                  self.frame_id)
+        self.pub_goal.publish(self.goal_msg)
+        self.goal_readers = 0        # subscriptions on goal_pose when last looked
         self._publish_poses()
         self.wall_start = time.monotonic()
         self.waiting = self._p('wait_for_planner')
@@ -338,6 +341,12 @@ class SimulatorNode(Node):
     def _on_timer(self):
         if self.done:
             return
+        # a volatile subscriber (the planner's) gets no latched message: each new one is sent
+        # the goal again once it is matched
+        readers = self.pub_goal.get_subscription_count()
+        if readers > self.goal_readers:
+            self.pub_goal.publish(self.goal_msg)
+        self.goal_readers = readers
         if self.waiting:
             waited = time.monotonic() - self.wall_start
             if self._planner_connected():
