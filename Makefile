@@ -73,10 +73,11 @@ venv: $(STAMP)
 # A plain `pip install -e .` has no pyproject.toml to go by, so pip 23/24 takes the legacy
 # `setup.py develop` path whenever setuptools and wheel are importable (always the case here,
 # and with a system ROS's python3-setuptools/python3-wheel): the five console scripts then land
-# in .venv/lib/friwalk_socnav and .venv/bin/<exe> does not exist. Without wheel, the editable
+# in .venv/lib/friwalk_socnav and .venv/bin/friwalk-<exe> does not exist. Without wheel, the editable
 # build fails outright ('invalid command bdist_wheel', setuptools 65.5 < 70.1).
 # --use-pep517 makes pip build a PEP 660 editable wheel instead; pip itself then writes the
-# console scripts into .venv/bin from the entry points, and setup.cfg does not apply. Editable:
+# console scripts into .venv/bin from the entry points, and setup.cfg does not apply; on PATH
+# they carry the package prefix (.venv/bin/friwalk-planner, ...; setup.py says why). Editable:
 # code changes need no reinstall (new top-level packages do: `rm .venv/.installed-*`).
 # --no-build-isolation builds with the pinned setuptools/wheel of requirements.txt already in
 # the venv rather than whatever setuptools the index serves that day, and works offline.
@@ -105,7 +106,7 @@ $(STAMP): requirements.txt requirements-ros-wheels.txt setup.py setup.cfg
 	touch $$share/ament_index/resource_index/packages/friwalk_socnav; \
 	for f in package.xml config bags; do ln -sfn $(CURDIR)/$$f $$share/friwalk_socnav/$$f; done; \
 	for exe in planner simulator evaluate benchmark replay; do \
-	  [ -x $(VENV)/bin/$$exe ] || { echo "$(VENV)/bin/$$exe is missing" >&2; exit 1; }; done; \
+	  [ -x $(VENV)/bin/friwalk-$$exe ] || { echo "$(VENV)/bin/friwalk-$$exe is missing" >&2; exit 1; }; done; \
 	rm -f $(VENV)/.installed-*; touch $@
 
 test: venv

@@ -8,9 +8,14 @@
     assistive walker: planner and simulator nodes, batch evaluation, benchmark and bag replay.
   </description>
   <maintainer email="friwalk-socnav@example.com">FriWalk socnav maintainers</maintainer>
-  <license>MIT</license>
+  <license file="LICENSE">MIT</license>
+
+  <url type="website">https://github.com/friwalk/friwalk_socnav</url>
+  <url type="repository">https://github.com/friwalk/friwalk_socnav.git</url>
+  <url type="bugtracker">https://github.com/friwalk/friwalk_socnav/issues</url>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
@@ -21,9 +26,10 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- mcap and rosbags (bag reading and writing) have no rosdep key in ros/rosdistro's
-       rosdep/python.yaml (neither python3-mcap nor python3-rosbags): they come from pip,
-       through setup.py's install_requires (pinned in requirements.txt for .venv). -->
+  <!-- rosbags (bag writing and reading): rosdep installs it from pip under this key. mcap has
+       no rosdep key in ros/rosdistro's rosdep/python.yaml: it comes from pip, through
+       setup.py's install_requires (pinned in requirements.txt for .venv). -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

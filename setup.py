@@ -7,6 +7,7 @@ Paths are relative to this directory: both colcon and pip run it from here.
 
 from glob import glob
 import os
+import sys
 
 from setuptools import find_packages
 from setuptools import setup
@@ -32,13 +33,29 @@ def _tree_data_files(root, dest):
     return entries
 
 
+COMMANDS = {
+    'planner': 'friwalk_socnav.ros.entry:planner',
+    'simulator': 'friwalk_socnav.ros.entry:simulator',
+    'evaluate': 'friwalk_socnav.cli.evaluate:main',
+    'benchmark': 'friwalk_socnav.cli.benchmark:main',
+    'replay': 'friwalk_socnav.cli.replay:main',
+}
+# Names of the executables. colcon runs the legacy `setup.py install` / `setup.py develop`,
+# which setup.cfg sends to lib/friwalk_socnav: there `ros2 run friwalk_socnav planner` wants
+# the ament names. A wheel (`pip install .`, or the editable wheel of `make venv`) puts them
+# on PATH, where `planner` or `replay` could be anybody's: there they carry the package
+# prefix (friwalk-planner, friwalk-replay, ...). setuptools' PEP 517 backend runs this file
+# with one of these commands when pip builds a wheel or its metadata.
+WHEEL_COMMANDS = ('bdist_wheel', 'editable_wheel', 'dist_info')
+SCRIPT_PREFIX = 'friwalk-' if any(c in sys.argv[1:] for c in WHEEL_COMMANDS) else ''
+
 setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        (share, ['package.xml']),
+        (share, ['package.xml', 'LICENSE']),
         (os.path.join(share, 'config'), sorted(glob('config/*.yaml'))),
         (os.path.join(share, 'config', 'scenarios'), sorted(glob('config/scenarios/*.yaml'))),
     ] + _tree_data_files('bags', os.path.join(share, 'bags')),
@@ -54,13 +71,8 @@ setup(
     # The navground plugin (friwalk_socnav/navground_plugin) needs navground; nothing else does.
     extras_require={'navground': ['navground==0.7.0']},
     entry_points={
-        'console_scripts': [
-            'planner = friwalk_socnav.ros.planner_node:main',
-            'simulator = friwalk_socnav.ros.simulator_node:main',
-            'evaluate = friwalk_socnav.cli.evaluate:main',
-            'benchmark = friwalk_socnav.cli.benchmark:main',
-            'replay = friwalk_socnav.cli.replay:main',
-        ],
+        'console_scripts': [f'{SCRIPT_PREFIX}{name} = {target}'
+                            for name, target in COMMANDS.items()],
         # --- navground plugin entry points ----------------------------------------------------
         # navground.core.load_plugins() imports this module, which registers the behaviours
         # friwalk_proposed, friwalk_opinion and friwalk_ovals.

@@ -70,8 +70,10 @@ def test_installed_evaluate_help(colcon_install):
                     reason='checks the .venv made by `make venv`')
 @pytest.mark.parametrize('name', EXECUTABLES)
 def test_venv_bin_executable(name):
-    # `make venv` installs the package editable; the console scripts must be in .venv/bin and
-    # not in .venv/lib/friwalk_socnav, where setup.cfg sends legacy `setup.py develop`.
-    exe = Path(sys.prefix) / 'bin' / name
+    # `make venv` installs the package editable; the console scripts must be in .venv/bin,
+    # with the package prefix (on PATH `planner` could be anybody's), and not in
+    # .venv/lib/friwalk_socnav, where setup.cfg sends legacy `setup.py develop`.
+    exe = Path(sys.prefix) / 'bin' / f'friwalk-{name}'
     assert exe.is_file() and os.access(exe, os.X_OK), f'{exe} missing'
+    assert not (Path(sys.prefix) / 'bin' / name).exists(), f'generic {name} on PATH'
     assert not (Path(sys.prefix) / 'lib' / PACKAGE / name).exists()

@@ -13,13 +13,13 @@ REPO = Path(__file__).resolve().parent.parent
 EXEC_DEPENDS = {
     'rclpy', 'geometry_msgs', 'std_msgs', 'visualization_msgs', 'diagnostic_msgs',
     'rosgraph_msgs', 'rcl_interfaces', 'builtin_interfaces', 'python3-numpy', 'python3-yaml',
-    'python3-matplotlib',
+    'python3-matplotlib', 'ament_index_python', 'python3-rosbags-pip',
 }
 TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest', 'python3-hypothesis'}
-PIP_ONLY = {'mcap', 'rosbags'}
+PIP_ONLY = {'mcap'}
 """Runtime dependencies without a rosdep key: setup.py's install_requires carries them."""
 ROSDEP_KEY = {'numpy': 'python3-numpy', 'PyYAML': 'python3-yaml',
-              'matplotlib': 'python3-matplotlib'}
+              'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip'}
 
 
 @pytest.fixture(scope='module')
@@ -54,6 +54,19 @@ def test_maintainer_and_license(package):
     for maintainer in package.maintainers:
         assert re.fullmatch(r'[^@\s]+@[^@\s]+\.[a-z]+', maintainer.email or ''), maintainer
     assert package.licenses == ['MIT']
+
+
+def test_license_file_is_the_license_package_xml_names(package):
+    license_file = package.licenses[0].file
+    assert license_file == 'LICENSE'
+    text = (REPO / license_file).read_text()
+    assert text.startswith('MIT License\n') and 'Permission is hereby granted' in text
+
+
+def test_urls(package):
+    kinds = {u.type: u.url for u in package.urls}
+    assert set(kinds) == {'website', 'repository', 'bugtracker'}
+    assert all(u.startswith('https://') for u in kinds.values())
 
 
 def test_exec_depends(package):
@@ -97,4 +110,4 @@ def test_every_runtime_import_is_declared(package):
     for pip_name, key in ROSDEP_KEY.items():
         assert pip_name in requires and key in names, pip_name
     assert PIP_ONLY <= requires
-    assert 'rosbags' in (REPO / 'package.xml').read_text()      # the comment saying why
+    assert 'mcap' in (REPO / 'package.xml').read_text()      # the comment saying why

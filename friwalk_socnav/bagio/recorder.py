@@ -5,11 +5,13 @@ Write rosbag2 bags as `ros2 bag record` does: MCAP storage, metadata v9, offered
 messages.encode), so the simulator node can record without knowing rosbags, and replay and the
 sample generator use the same writer. The bag is written into a hidden sibling directory and
 moved to its final name on `close()`: a run that dies half-way leaves no bag that looks
-complete (the partial one stays in ``.<name>.partial/`` for inspection).
+complete (the partial one stays in ``.<name>.partial/`` for inspection). The metadata says
+`ros_distro: jazzy` (rosbags would write its own name): the types and QoS are Jazzy's.
 """
 import atexit
 import os
 from pathlib import Path
+import re
 import shutil
 import struct
 import threading
@@ -18,6 +20,7 @@ import zlib
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from . import messages
 
@@ -26,6 +29,13 @@ _MESSAGE = struct.Struct('<BQHIQQ')   # MCAP message record: opcode, length, cha
 _CLOCK = struct.Struct('<iI')         # rosgraph_msgs/Clock after the CDR header (little end.)
 _U32 = struct.Struct('<I')
 _CHUNK_CRC_AT = 9 + 3 * 8              # offset of a chunk record's CRC field from its start
+ROS_DISTRO = 'jazzy'
+"""The `ros_distro` of every bag written here (the Jazzy typestore, Jazzy's QoS keys)."""
+
+
+def as_jazzy(metadata):
+    """Return rosbag2 metadata YAML text with rosbags' `ros_distro: rosbags` made ROS_DISTRO."""
+    return re.sub(r'^(\s*ros_distro:) rosbags$', rf'\1 {ROS_DISTRO}', metadata, flags=re.M)
 
 
 class _FastMcapWriter(McapWriter):
@@ -37,6 +47,10 @@ class _FastMcapWriter(McapWriter):
     are rosbags' own (tested by reading the bags back with rosbags, mcapscan and mcap's
     reader with CRC validation), plus the chunk CRCs rosbags leaves at 0.
     """
+
+    def close(self, version, metadata):
+        """Finish the file; its rosbag2 metadata record says ROS_DISTRO."""
+        super().close(version, as_jazzy(metadata))
 
     def close_chunk(self):
         """
@@ -73,11 +87,21 @@ class _FastMcapWriter(McapWriter):
             self.close_chunk()
 
 
+class _Sqlite3Writer(Sqlite3Writer):
+    """rosbags' sqlite3 storage whose schema table and metadata say ROS_DISTRO."""
+
+    def close(self, version, metadata):
+        """Finish the database with ROS_DISTRO in its schema row and metadata."""
+        self.cursor.execute('UPDATE schema SET ros_distro = ?', (ROS_DISTRO,))
+        super().close(version, as_jazzy(metadata))
+
+
 class _Writer(Writer):
     """rosbags Writer with the fast MCAP storage and a dict lookup of connections."""
 
     STORAGE_PLUGINS = dict(Writer.STORAGE_PLUGINS)
     STORAGE_PLUGINS[StoragePlugin.MCAP] = _FastMcapWriter
+    STORAGE_PLUGINS[StoragePlugin.SQLITE3] = _Sqlite3Writer
 
     def write(self, connection, timestamp, data):
         if self.compression_mode.name == 'MESSAGE':
@@ -171,6 +195,8 @@ class BagRecorder:
             return
         self.closed = True
         self._writer.close()
+        meta = self._partial / self.path.name / 'metadata.yaml'
+        meta.write_text(as_jazzy(meta.read_text(encoding='utf-8')), encoding='utf-8')
         os.replace(self._partial / self.path.name, self.path)
         self._partial.rmdir()
 

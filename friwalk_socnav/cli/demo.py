@@ -33,7 +33,7 @@ MODULES = {'planner': 'friwalk_socnav.ros.planner_node',
 
 def node_command(name):
     """Return the command of node `name`: the console script beside this Python, else -m."""
-    exe = Path(sys.executable).parent / name
+    exe = Path(sys.executable).parent / f'friwalk-{name}'    # pip's name on PATH (setup.py)
     if exe.is_file() and os.access(exe, os.X_OK):
         return [str(exe)]
     return [sys.executable, '-m', MODULES[name]]
