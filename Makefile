@@ -73,8 +73,8 @@ venv: $(STAMP)
 # A plain `pip install -e .` has no pyproject.toml to go by, so pip 23/24 takes the legacy
 # `setup.py develop` path whenever setuptools and wheel are importable (always the case here,
 # and with a system ROS's python3-setuptools/python3-wheel): the five console scripts then land
-# in .venv/lib/friwalk_socnav and .venv/bin/friwalk-<exe> does not exist. Without wheel, the editable
-# build fails outright ('invalid command bdist_wheel', setuptools 65.5 < 70.1).
+# in .venv/lib/friwalk_socnav and .venv/bin/friwalk-<exe> does not exist. Without wheel, the
+# editable build fails outright ('invalid command bdist_wheel', setuptools 65.5 < 70.1).
 # --use-pep517 makes pip build a PEP 660 editable wheel instead; pip itself then writes the
 # console scripts into .venv/bin from the entry points, and setup.cfg does not apply; on PATH
 # they carry the package prefix (.venv/bin/friwalk-planner, ...; setup.py says why). Editable:
