@@ -23,8 +23,9 @@ PHYSICAL_CAPS = {
 }
 """Hard limits of the FriWalk [SI]; see doc/safety.md, 'Safety rules'."""
 
-PRE_DECLARED = ('use_sim_time',)
-"""Parameters every rclpy node declares itself; allowed in a parameter file."""
+PRE_DECLARED = ('use_sim_time', 'start_type_description_service')
+"""Parameters every rclpy node declares itself (so `ros2 param dump` writes them); allowed in a
+parameter file and left to rclpy."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,9 @@ class NodeParams(_Validated):
     agent_opinion_topic: str = _p('/{body}/opinion', "std_msgs/Float64 topic of an agent's "
                                   'opinion ({body}: its body name)')
     frame_id: str = _p('world', "frame of the poses and the goal ('' accepts any)")
+    goal_frames: tuple = _p(('world', 'map'), 'further frames a goal_pose may be in, taken as '
+                            "frame_id (RViz's 2D Goal Pose: 'map', where it coincides with "
+                            'the mocap world)')
     base_frame: str = _p('base_link', 'frame_id of the TwistStamped command')
     mocap_qos: str = _p('sensor_data', "QoS of the pose subscriptions: 'sensor_data' (best "
                         "effort, as vrpn_mocap) or 'reliable'",
@@ -56,6 +60,9 @@ class NodeParams(_Validated):
     goal_x: float = _p(math.nan, 'goal x in the mocap frame (NaN: wait for goal_pose)', 'm')
     goal_y: float = _p(math.nan, 'goal y in the mocap frame (NaN: wait for goal_pose)', 'm')
     stamped: bool = _p(True, 'publish cmd_vel as TwistStamped (else Twist)')
+    command_heartbeat: bool = _p(False, 'publish a command every tick, goal or not (for a '
+                                 'base that needs a heartbeat); false: commands while a goal '
+                                 'is active, one zero when it ends, then silence (nav2)')
     stale_timeout: float = _p(0.2, 'robot pose older than this is not used; a human seen '
                               'longer ago is remembered standing', 's', 0.001, 10.0)
     human_timeout: float = _p(1.0, 'a human not seen for this long is dropped once its '
@@ -141,6 +148,30 @@ def _coerce(f, value):
     if isinstance(f.default, tuple) and isinstance(value, list):
         return tuple(value)
     return value
+
+
+def field_bounds(f):
+    """
+    Range of a numeric field as its ROS descriptor states it: (low, high, '[' or '(', ']' or ')').
+
+    None for a field without a range (strings, lists, booleans, choices). The physical caps
+    (PHYSICAL_CAPS) bound v_max, omega_max and steering_max from above, inclusive; a missing
+    bound is infinite. `planner --help` and the descriptors both show this.
+    """
+    m, default = f.metadata, f.default
+    if m.get('choices') is not None or isinstance(default, bool) or \
+            not isinstance(default, (int, float)):
+        return None
+    capped = f.name in PHYSICAL_CAPS
+    if m.get('low') is None and m.get('high') is None and not capped:
+        return None
+    low = -math.inf if m.get('low') is None else m['low']
+    high = math.inf if m.get('high') is None else m['high']
+    if capped:
+        high = min(high, PHYSICAL_CAPS[f.name])
+    lo = '(' if m.get('low_open') else '['
+    hi = ')' if m.get('high_open') and not capped else ']'
+    return low, high, lo, hi
 
 
 def node_field_index():

@@ -5,9 +5,10 @@ Integrates the walker's kinematics (speed, acceleration, turn-rate and steering 
 kinematics) from `cmd_vel`, moves the humans of a scenario file (core human models) and
 publishes every body's PoseStamped on the vrpn_mocap topics with the mocap's QoS, at
 `mocap_rate_hz`, with optional noise (white, and the humans' gait sway of
-core.tracking_noise), dropouts, latency and lost-tracking windows. Publishes
-the scenario's goal once on `goal_pose` (transient local). On simulated time (default) it is
-the clock: it publishes /clock and advances it at `real_time_factor` times the wall clock.
+core.tracking_noise), dropouts, latency and lost-tracking windows. Publishes the scenario's
+goal on `goal_pose` (transient local), again to each new subscriber. On simulated time
+(default) it is the clock: it publishes /clock and advances it at `real_time_factor` times
+the wall clock.
 
 At the end (goal reached and stopped, or the scenario's duration) it computes the core's
 metrics, publishes them as JSON on `/simulator/metrics` (transient local), writes them to
@@ -29,7 +30,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray, Int8, String
 
 from . import topics
-from .common import help_requested, run, string_list, Throttle
+from .common import check_command_line, run, string_list, Throttle
 from .conversions import fill_pose, sec_to_stamp, twist_to_v_omega
 from .parameters import declare_strict, refuse_undeclared_overrides
 from .. import scenario_files
@@ -246,8 +247,10 @@ class SimulatorNode(Node):
         self._record()
         self.recorder = self._open_recorder(self._p('bag_path'))
         self._publish_clock()
-        goal = fill_pose(PoseStamped(), sc.goal[0], sc.goal[1], 0.0, self._now(), self.frame_id)
-        self.pub_goal.publish(goal)
+        self.goal_msg = fill_pose(PoseStamped(), sc.goal[0], sc.goal[1], 0.0, self._now(),
+                                  self.frame_id)
+        self.pub_goal.publish(self.goal_msg)
+        self.goal_readers = 0        # subscriptions on goal_pose when last looked
         self._publish_poses()
         self.wall_start = time.monotonic()
         self.waiting = self._p('wait_for_planner')
@@ -270,8 +273,15 @@ class SimulatorNode(Node):
     @staticmethod
     def help_lines():
         """Lines of `simulator --help`: each parameter with its default and description."""
-        return [f'  {name} = {default!r}: {text}'
-                for name, default, text, _options in simulator_parameters()]
+        lines = []
+        for name, default, text, options in simulator_parameters():
+            allowed = ''
+            if options.get('choices'):
+                allowed = ' {' + '|'.join(options['choices']) + '}'
+            for r in options.get('floating_point_range', ()):
+                allowed = f' in [{r.from_value:g}, {r.to_value:g}]'
+            lines.append(f'  {name} = {default!r}{allowed}: {text}')
+        return lines
 
     def _open_recorder(self, path):
         if not path:
@@ -331,6 +341,12 @@ class SimulatorNode(Node):
     def _on_timer(self):
         if self.done:
             return
+        # a volatile subscriber (the planner's) gets no latched message: each new one is sent
+        # the goal again once it is matched
+        readers = self.pub_goal.get_subscription_count()
+        if readers > self.goal_readers:
+            self.pub_goal.publish(self.goal_msg)
+        self.goal_readers = readers
         if self.waiting:
             waited = time.monotonic() - self.wall_start
             if self._planner_connected():
@@ -487,7 +503,7 @@ class SimulatorNode(Node):
             self.recorder = None
 
 
-USAGE = """usage: simulator [-h] [--ros-args -p NAME:=VALUE ... | --params-file FILE]
+USAGE = """usage: simulator [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] ...]
 
 The friwalk_socnav simulator node: a stand-in for the mocap (vrpn_mocap topics) and the
 FriWalk, driven by a scenario file (config/scenarios). A wrong type, a value out of range or
@@ -497,10 +513,8 @@ an unknown parameter name stops it at start with one line and exit status 2. Par
 
 def main(args=None):
     """Entry point of `ros2 run friwalk_socnav simulator`."""
-    argv = sys.argv if args is None else args
-    if help_requested(argv):
-        print(USAGE + '\n'.join(SimulatorNode.help_lines()))
-        sys.exit(0)
+    check_command_line(sys.argv if args is None else args, 'simulator',
+                       USAGE + '\n'.join(SimulatorNode.help_lines()))
     sys.exit(run(lambda: SimulatorNode(), args=args, flush=0.5))
 
 
