@@ -149,3 +149,17 @@ def test_one_goal_subscription_takes_volatile_and_transient_local_publishers():
             PoseStamped, topics.GOAL, best_effort)
         assert ros.spin_until(lambda: any('incompatible' in t and topics.GOAL in t
                                           for t in rec.texts()), 5.0), rec.texts()
+
+
+def test_the_watchdog_is_silent_while_no_goal_is_driven_and_zeroes_while_one_is():
+    # the watchdog fires when the timer stalls (a loaded machine, /clock stopped): without a
+    # goal the base's last command from us is a zero already, so it must not start a stream
+    with RosContext() as ros:
+        planner, probe, pub, cmds, _rec = _setup(ros)
+        planner._on_stale_command(0.3)
+        ros.spin_for(0.3)
+        silent = len(cmds)
+        planner.gate.goal_set()                 # a goal being driven: the zero must go out
+        planner._on_stale_command(0.3)
+        assert ros.spin_until(lambda: len(cmds) > silent, 2.0)
+    assert silent == 0 and is_zero(cmds[-1][1])

@@ -456,6 +456,10 @@ class PlannerNode(Node):
         """Steady watchdog (its own thread): no command decided for `age` [s]: zero."""
         if self._stopped or not self.context.ok():
             return
+        last = self.last_command
+        if not (self.gate.streaming or self.gate.heartbeat) and last.v == 0.0 \
+                and last.omega == 0.0:
+            return      # no goal is driven and the base's last command is a zero: stay silent
         self._publish_command(Command(0.0, 0.0, self.last_command.steering))
         why = ('is /clock running? (use_sim_time is true)' if self._sim_time else
                'the control timer or a callback is stuck?')
