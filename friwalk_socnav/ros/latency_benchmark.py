@@ -26,7 +26,7 @@ MODULE = 'friwalk_socnav.ros.planner_node'
 
 
 def _planner_command():
-    exe = Path(sys.executable).parent / 'planner'
+    exe = Path(sys.executable).parent / 'friwalk-planner'      # pip's name (setup.py)
     if exe.is_file() and os.access(exe, os.X_OK):
         return [str(exe)]
     return [sys.executable, '-m', MODULE]
