@@ -231,6 +231,20 @@ def oval_at(robot_xy, human_xy, oval_params, u=None, u_max=None):
     return boundary(human_xy[0], human_xy[1], yaw, shape)
 
 
+def oval_drawn(robot_xy, human_xy, held, params, u=None):
+    """
+    Points (xs, ys) [m] of the oval to draw around `human_xy`: the one the controller held.
+
+    held: (axis yaw [rad], b1 [m], x_t [m]) as recorded by the simulation and by replay
+    (core.controller_base.held_oval), NaN or None when none was held; then the oval facing
+    the robot (`oval_at`). Every figure of a run draws its oval this way.
+    """
+    if held is not None and np.isfinite(held[0]):
+        shape = replace(OvalShape.from_params(params.oval), b1=held[1], x_t=held[2])
+        return boundary(human_xy[0], human_xy[1], held[0], shape)
+    return oval_at(robot_xy, human_xy, params.oval, u, params.opinion.u_max)
+
+
 def human_goals(scenario):
     """Targets (x, y) [m] of a scenario's second walker and humans (None: no target)."""
     goals = []
@@ -266,13 +280,7 @@ def plot_run(run, path, params=None, title=None):
     oval = None
     if k is not None:
         held = run.ovals[k, i] if run.ovals is not None else None
-        if held is not None and np.isfinite(held[0]):
-            # the oval the controller held at that moment (its axis and its stretched size)
-            shape = replace(OvalShape.from_params(params.oval), b1=held[1], x_t=held[2])
-            oval = boundary(humans_xy[k, i, 0], humans_xy[k, i, 1], held[0], shape)
-        else:
-            oval = oval_at(robot_xy[k], humans_xy[k, i], params.oval, run.u[k],
-                           params.opinion.u_max)
+        oval = oval_drawn(robot_xy[k], humans_xy[k, i], held, params, u=run.u[k])
     name = run.scenario.name if run.scenario is not None else 'run'
     return plot_trajectories(run.t, robot_xy, humans_xy, run.inside, run.z, run.u,
                              run.scenario.goal if run.scenario is not None else None, path,

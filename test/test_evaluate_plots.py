@@ -124,3 +124,16 @@ def test_plot_run_and_comparison_from_core_runs(tmp_path):
     for name in ('run.png', 'cmp.png'):
         data = (tmp_path / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 5000
+
+
+def test_the_drawn_oval_is_the_held_one_else_the_one_facing_the_robot():
+    params, robot, human = Params(), (-2.0, 0.0), (1.0, 0.5)
+    xs, ys = plots.oval_drawn(robot, human, (0.7, 1.1, 0.4), params)
+    shape = OvalShape.from_params(params.oval)
+    from dataclasses import replace
+    from friwalk_socnav.core.oval import boundary
+    want = boundary(1.0, 0.5, 0.7, replace(shape, b1=1.1, x_t=0.4))
+    np.testing.assert_allclose((xs, ys), want)
+    facing = plots.oval_drawn(robot, human, (math.nan,) * 3, params)
+    np.testing.assert_allclose(facing, plots.oval_at(robot, human, params.oval))
+    np.testing.assert_allclose(plots.oval_drawn(robot, human, None, params), facing)

@@ -107,6 +107,9 @@ def test_closed_loop_reproduces_the_simulation_and_another_method_differs(sim):
     np.testing.assert_allclose(same.robot[:n, :2], run.robot[:n, :2], atol=1e-6)
     assert same.metrics['metrics']['min_distance'] == pytest.approx(
         run.metrics['min_distance'], abs=1e-6)
+    # the ovals the controller held, row for row: replay's figure draws the simulation's oval
+    assert np.isfinite(run.ovals[:n, 0, 0]).sum() > 10
+    np.testing.assert_allclose(same.ovals[:n], run.ovals[:n], atol=1e-6)
     other = replay(bag, ReplayOptions(mode='closed-loop',
                                       params=with_method(Params(), 'ovals')))
     k = min(len(other.t), n) - 1

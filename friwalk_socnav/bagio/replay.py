@@ -26,6 +26,7 @@ import numpy as np
 from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
 from .recorder import BagRecorder
+from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run
 from ..core.params import Params
@@ -112,6 +113,7 @@ class ReplayResult:
     warnings: list = field(default_factory=list)
     tick: np.ndarray = None    # (T,) control tick number of each stored row (t = tick * period)
     ticks_total: int = 0       # control ticks of the whole span, the unstored idle ones included
+    ovals: np.ndarray = None   # (T, N, 3) held oval per human: axis yaw [rad], b1, x_t [m]; NaN
 
 
 def body_name(topic):
@@ -361,7 +363,7 @@ class _Trace:
                'z': np.zeros(size), 'u': np.zeros(size), 'gamma': np.zeros(size, dtype=int),
                'k_rep': np.zeros(size), 'attended': np.full(size, -1, dtype=int),
                'rho': np.full((size, n), np.nan), 'inside': np.zeros(size, dtype=bool),
-               'stepped': np.zeros(size, dtype=bool)}
+               'stepped': np.zeros(size, dtype=bool), 'ovals': np.full((size, n, 3), np.nan)}
         for name, arr in new.items():
             old = getattr(self, name, None)
             if old is not None:
@@ -382,8 +384,13 @@ class _Trace:
         self.tick[r] = k
         return r
 
-    def record(self, k, robot, tick, index):
-        """Keep row k: the robot (or None), the loop's Tick; index: {human topic: column}."""
+    def record(self, k, robot, tick, index, controller=None):
+        """
+        Keep row k: the robot (or None), the loop's Tick; index: {human topic: column}.
+
+        With the `controller`, also the ovals it holds (core.controller_base.held_oval), as
+        the simulation records them, so a replay draws the oval the controller held.
+        """
         if robot is not None:
             self.robot[k] = robot.x, robot.y, robot.yaw, robot.speed
         command, internals = tick.command, tick.internals
@@ -400,6 +407,10 @@ class _Trace:
             level = self.rho[k, i]
             self.rho[k, i] = internals.rho[j] if not level >= internals.rho[j] else level
         self.inside[k] = any(level > 0.0 for level in internals.rho)
+        for name, i in zip(tick.names, used):
+            held = held_oval(controller, name) if controller is not None else None
+            if held is not None and not np.isfinite(self.ovals[k, i, 0]):
+                self.ovals[k, i] = held[0], held[1].b1, held[1].x_t
 
     def result(self, last, period_ns, t0, names, goal, frame_id):
         """Return the ReplayResult of the rows of the ticks before `last` (metrics empty)."""
@@ -410,7 +421,8 @@ class _Trace:
         return ReplayResult(t, t0, self.robot[sl], self.humans[sl], names, self.command[sl],
                             self.z[sl], self.u[sl], self.gamma[sl], self.k_rep[sl],
                             self.attended[sl], self.rho[sl], self.inside[sl],
-                            self.stepped[sl], goal, {}, frame_id, tick=tick, ticks_total=last)
+                            self.stepped[sl], goal, {}, frame_id, tick=tick, ticks_total=last,
+                            ovals=self.ovals[sl])
 
 
 class _Intake:
@@ -528,7 +540,8 @@ def _run(path, options, rules, topics, msgs, corrupt):
                 loop.set_robot_state(sim_robot)
         tick = loop.tick(now)
         counts.count(tick.reason)
-        trace.record(r, sim_robot if closed else loop.robot.state, tick, intake.index)
+        trace.record(r, sim_robot if closed else loop.robot.state, tick, intake.index,
+                     loop.controller)
         if tick.internals is not None and tick.internals.at_goal and not counts.reached:
             counts.reached, counts.t_goal = True, now
         if closed and sim_robot is not None:
@@ -763,8 +776,9 @@ def plot(result, path, params=None):
     if len(rob) and hum.size:
         moment, i = plots.representative_moment(rob, hum, inside)
         if moment is not None:
-            oval = plots.oval_at(rob[moment], hum[moment, i], params.oval,
-                                 u=result.u[have][moment], u_max=params.opinion.u_max)
+            held = result.ovals[have][moment, i] if result.ovals is not None else None
+            oval = plots.oval_drawn(rob[moment], hum[moment, i], held, params,
+                                    u=result.u[have][moment])
     goal = result.goal if _finite_goal(result.goal) else None
     title = f"replay ({result.metrics.get('mode')}, {result.metrics.get('method')}): " \
             f"{result.metrics.get('bag')}"

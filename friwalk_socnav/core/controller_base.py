@@ -121,3 +121,17 @@ class ControllerBase:
         if span <= 0.0:
             return 1.0 if d > c.human_stop_distance else 0.0
         return min(1.0, max(0.0, (d - c.human_stop_distance) / span))
+
+
+def held_oval(controller, key):
+    """
+    Return (axis yaw [rad], OvalShape) of the oval `controller` holds for human `key`, or None.
+
+    The proposed controller holds each encounter's frame and stretched size (core/controller.py,
+    Encounter); the baselines hold none. Figures, markers and recorded rows all draw this one.
+    """
+    held = getattr(controller, 'encounters', None)
+    held = held.get(key) if held else None
+    if held is None:
+        return None
+    return math.atan2(held.ey, held.ex), held.shape

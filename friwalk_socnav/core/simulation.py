@@ -13,6 +13,7 @@ from typing import Optional
 import numpy as np
 
 from .controller import make_controller
+from .controller_base import held_oval
 from .humans import make_human
 from .kinematics import FRIWALK_LIMITS, unicycle_step
 from .metrics import evaluate_run
@@ -75,14 +76,13 @@ def _opinion_of(controller):
 def _held_ovals(ctrl, ids, n):
     """Rows (axis yaw [rad], b1 [m], x_t [m]) of the held ovals by human row (NaN: none)."""
     rows = [(math.nan, math.nan, math.nan)] * n
-    encounters = getattr(ctrl, 'encounters', None)
-    if encounters:
+    if getattr(ctrl, 'encounters', None):
         offset = 1 if 'agent' in ids else 0        # the second walker is row 0
         for key in ids:
-            held = encounters.get(key)
+            held = held_oval(ctrl, key)
             if held is not None:
-                rows[0 if key == 'agent' else key + offset] = (
-                    math.atan2(held.ey, held.ex), held.shape.b1, held.shape.x_t)
+                rows[0 if key == 'agent' else key + offset] = (held[0], held[1].b1,
+                                                               held[1].x_t)
     return rows
 
 

@@ -43,6 +43,7 @@ from .common import check_command_line, parameter_help, publisher_nodes, run, Th
 from .conversions import fill_twist
 from .parameters import PlannerParameters, refuse_undeclared_overrides
 from .watchdog import SteadyWatchdog
+from ..core.controller_base import held_oval
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
 from ..loop.command_gate import CommandGate, FINAL, SEND
@@ -664,10 +665,10 @@ class PlannerNode(Node):
             m.color.a = 1.0
             m.text = name
             # the held oval where an encounter holds one, else the frame of this step
-            held = getattr(controller, 'encounters', {}).get(name)
+            held = held_oval(controller, name)
             own = shape
             if held is not None:
-                axis, own = math.atan2(held.ey, held.ex), held.shape
+                axis, own = held
             elif k < len(internals.axes) and math.isfinite(internals.axes[k]):
                 axis = internals.axes[k]
             else:
