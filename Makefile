@@ -83,8 +83,9 @@ venv: $(STAMP)
 # the venv rather than whatever setuptools the index serves that day, and works offline.
 # (Installing from a copy without setup.cfg would work too but is not editable; colcon is
 # unaffected: it runs `setup.py install`, which honours setup.cfg, see test_package_layout.py.)
-# Finally share/friwalk_socnav in .venv links package.xml, config/ and bags/ of the source
-# tree, like colcon's --symlink-install, so get_package_share_directory() works in .venv too.
+# Finally share/friwalk_socnav in .venv links package.xml, LICENSE, config/, bags/ and launch/
+# of the source tree, like colcon's --symlink-install, so get_package_share_directory() works
+# in .venv too.
 $(STAMP): requirements.txt requirements-ros-wheels.txt setup.py setup.cfg
 	@set -e; \
 	if [ -e $(VENV) ] && { [ "$$(cat $(VENV)/.mode 2>/dev/null)" != "$(MODE)" ] || \
@@ -104,7 +105,7 @@ $(STAMP): requirements.txt requirements-ros-wheels.txt setup.py setup.cfg
 	share=$(VENV)/share; \
 	mkdir -p $$share/ament_index/resource_index/packages $$share/friwalk_socnav; \
 	touch $$share/ament_index/resource_index/packages/friwalk_socnav; \
-	for f in package.xml config bags; do ln -sfn $(CURDIR)/$$f $$share/friwalk_socnav/$$f; done; \
+	for f in package.xml LICENSE config bags launch; do ln -sfn $(CURDIR)/$$f $$share/friwalk_socnav/$$f; done; \
 	for exe in planner simulator evaluate benchmark replay; do \
 	  [ -x $(VENV)/bin/friwalk-$$exe ] || { echo "$(VENV)/bin/friwalk-$$exe is missing" >&2; exit 1; }; done; \
 	rm -f $(VENV)/.installed-*; touch $@

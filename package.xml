@@ -30,6 +30,9 @@
        no rosdep key in ros/rosdistro's rosdep/python.yaml: it comes from pip, through
        setup.py's install_requires (pinned in requirements.txt for .venv). -->
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- the launch files (launch/*.launch.py) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -58,6 +58,7 @@ setup(
         (share, ['package.xml', 'LICENSE']),
         (os.path.join(share, 'config'), sorted(glob('config/*.yaml'))),
         (os.path.join(share, 'config', 'scenarios'), sorted(glob('config/scenarios/*.yaml'))),
+        (os.path.join(share, 'launch'), sorted(glob('launch/*.launch.py'))),
     ] + _tree_data_files('bags', os.path.join(share, 'bags')),
     # what `pip install .` needs at run time (rclpy and the messages come from ROS 2 itself;
     # package.xml names the same dependencies by their rosdep keys where they have one)

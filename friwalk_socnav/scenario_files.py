@@ -57,6 +57,20 @@ class ScenarioFile:
     lost_tracking: dict = field(default_factory=dict)
     path: str = ''
 
+    def planner_overrides(self):
+        """
+        Planner parameters this scenario needs beside planner.yaml: {name: value}.
+
+        Its people by name (tracked from the first pose, not after discovery's next look) and,
+        in the two-agent scenario, the second walker as an agent sharing its opinion, with
+        the oval sized by attention (the paper's Fig. 5). `make demo` and sim.launch.py use it.
+        """
+        bodies = self.human_bodies + ([self.agent_body] if self.agent_body else [])
+        out = {'human_bodies': list(bodies)} if bodies else {}
+        if self.agent_body:
+            out.update(agent_bodies=[self.agent_body], size_from_attention=True)
+        return out
+
 
 def scenario_dir():
     """Return the config/scenarios folder: the source tree's, else the installed one."""

@@ -35,6 +35,10 @@ def test_share_files(colcon_install):
     share = colcon_install.share_dir
     assert (share / 'package.xml').is_file()
     assert (share / 'config' / 'planner.yaml').is_file()
+    assert (share / 'config' / 'simulator.yaml').is_file()
+    assert (share / 'LICENSE').is_file()
+    for src in sorted((REPO / 'launch').glob('*.launch.py')):
+        assert (share / 'launch' / src.name).is_file(), src.name
     for src in sorted((REPO / 'config' / 'scenarios').glob('*.yaml')):
         assert (share / 'config' / 'scenarios' / src.name).is_file(), src.name
     for src in sorted(p for p in (REPO / 'bags').rglob('*') if p.is_file()):

@@ -197,3 +197,18 @@ def test_the_executables_refuse_stray_arguments_before_starting(name, args, expe
     assert errors and errors[0].startswith(expect), proc.stderr
     assert len(errors) == 1 and 'Traceback' not in proc.stderr
     assert proc.stdout == ''
+
+
+def test_a_global_node_remap_leaves_one_planner_node():
+    """ros2 launch renames the process's nodes (`-r __node:=planner`): not the hidden one."""
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(args=['planner', '--ros-args', '-r', '__node:=walker', '-r', '__ns:=/robot1'],
+               context=context, domain_id=new_domain())
+    try:
+        node = PlannerNode(context=context)
+        names = (node.get_fully_qualified_name(), node.intake_node.get_fully_qualified_name())
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert names == ('/robot1/walker', '/robot1/_walker_humans')

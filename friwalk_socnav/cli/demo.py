@@ -87,16 +87,13 @@ def run(args):
     domain = args.domain if args.domain is not None else 20 + os.getpid() % 20
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED='1')
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    bodies = sf.human_bodies + ([sf.agent_body] if sf.agent_body else [])
     params_file = Path(scenario_files.scenario_dir()).parent / 'planner.yaml'
     planner_args = ['--ros-args', '-p', 'use_sim_time:=true', '-p', f'method:={args.method}']
     if params_file.is_file():
         planner_args[1:1] = ['--params-file', str(params_file)]
-    if bodies:
-        planner_args += ['-p', f"human_bodies:=[{','.join(bodies)}]"]
-    if sf.agent_body:   # two agents (Fig. 5 of the paper): coupled opinions, oval by attention
-        planner_args += ['-p', f'agent_bodies:=[{sf.agent_body}]', '-p',
-                         'size_from_attention:=true']
+    for name, value in sf.planner_overrides().items():
+        text = f"[{','.join(value)}]" if isinstance(value, list) else str(value).lower()
+        planner_args += ['-p', f'{name}:={text}']
     sim_args = ['--ros-args', '-p', f'scenario:={sf.path}', '-p',
                 f'real_time_factor:={args.real_time_factor:g}', '-p', 'exit_on_done:=true',
                 '-p', f'metrics_file:={metrics_file.resolve()}']

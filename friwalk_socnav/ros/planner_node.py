@@ -136,7 +136,13 @@ class PlannerNode(Node):
         self.intake = {}              # human name -> its subscription, taken at each tick
         self.intake_node = None
         if node.human_intake == 'tick':
-            self.intake_node = Node(f'_{self.get_name()}_humans', context=self.context)
+            # its own name even under `-r __node:=planner` (ros2 launch passes one to the whole
+            # process): a local remap wins over the global one, so /planner stays one node and
+            # `ros2 param` reaches the planner; namespace and topic remaps still apply to it
+            hidden = f'_{self.get_name()}_humans'
+            self.intake_node = Node(hidden, context=self.context,
+                                    cli_args=['--ros-args', '-r', f'__node:={hidden}'],
+                                    start_parameter_services=False)
         self._subscribe(node)
         self._advertise(node)
         self.goal_source = ''
@@ -320,13 +326,17 @@ class PlannerNode(Node):
     def _take_humans(self):
         """human_intake 'tick': hand every waiting pose of each human to the loop, oldest first."""
         now, wall = self._now(), time.time_ns()
+        # never before the last tick: an earlier time would read as the clock going back
+        # (every pose forgotten), as on simulated time, whose clock moves in /clock steps
+        floor = -math.inf if self.loop.last_now is None else self.loop.last_now
         for name, sub in self.intake.items():
             for _ in range(HUMAN_QOS_DEPTH):        # bounded: poses keep arriving meanwhile
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, True)
                 if taken is None:
                     break
-                self._on_human_pose(name, taken[0], now - receipt_age(taken[1], wall))
+                self._on_human_pose(name, taken[0],
+                                    max(floor, now - receipt_age(taken[1], wall)))
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
