@@ -299,6 +299,21 @@ def track_of(hypothesis_id):
     return head if sep and tail.isdigit() else hypothesis_id
 
 
+def supersedes(rules, newer, t_newer, older, t_older, frame=None):
+    """
+    Whether pose `newer` (x, y [m] at t_newer [s]) explains the older one, which adds nothing.
+
+    The hypotheses' rule: the body could have walked from `older` to `newer`,
+    ``|p_new - p_old| <= human_max_speed (t_new - t_old) + JUMP_SLACK``, both positions finite.
+    Used by the planner's tick intake to offer only the poses of a tick that could be another
+    place (a ghost, a marker swap): the same body's earlier poses of that tick are superseded.
+    """
+    dx, dy = newer[0] - older[0], newer[1] - older[1]
+    d = math.hypot(dx, dy)
+    return math.isfinite(d) and d <= rules.human_max_speed * max(0.0, t_newer - t_older) \
+        + JUMP_SLACK
+
+
 def memory_radius(rules, age):
     """Radius [m] of the disc a human seen `age` [s] ago may be in: human_memory_speed * age."""
     return rules.human_memory_speed * max(0.0, age)

@@ -339,3 +339,14 @@ def test_no_command_toward_a_person_seen_or_remembered_in_the_stop_zone(case):
 @given(case=stream)
 def test_no_command_toward_a_person_seen_or_remembered_in_the_stop_zone_fast(case):
     _check_streams(case)
+
+
+def test_a_newer_pose_supersedes_only_what_the_body_could_have_walked_from():
+    from friwalk_socnav.pose_filter import JUMP_SLACK, supersedes
+    rules = PoseRules()                         # human_max_speed 3 m/s
+    reach = rules.human_max_speed * 0.01 + JUMP_SLACK
+    assert supersedes(rules, (1.0, 0.0), 10.01, (1.0 - 0.99 * reach, 0.0), 10.0)
+    assert not supersedes(rules, (1.0, 0.0), 10.01, (1.0 - 1.01 * reach, 0.0), 10.0)
+    assert not supersedes(rules, (4.0, 4.0), 10.01, (1.0, 0.0), 10.0)      # a ghost
+    assert not supersedes(rules, (1.0, 0.0), 10.01, (math.nan, 0.0), 10.0)
+    assert supersedes(rules, (1.0, 0.0), 10.0, (1.0, 0.04), 10.01)          # out of order

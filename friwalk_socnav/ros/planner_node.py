@@ -51,7 +51,7 @@ from ..loop.params import NodeParams
 from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..loop.robot_source import impossible_jump, publisher_conflict
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
-from ..pose_filter import hypothesis_owner
+from ..pose_filter import hypothesis_owner, supersedes
 
 NODE_NAME = 'planner'
 MARKER_SAMPLES = 24
@@ -325,19 +325,43 @@ class PlannerNode(Node):
                                  self.human_qos, raw=True, event_callbacks=self._qos_events(topic))
 
     def _take_humans(self):
-        """human_intake 'tick': hand every waiting pose of each human to the loop, oldest first."""
+        """
+        human_intake 'tick': take every waiting pose of each human, offer those that matter.
+
+        Oldest first, each at its DDS receipt time. The newest is always offered; an earlier
+        one only if the newest does not explain it (pose_filter.supersedes: another place,
+        a ghost or a marker swap), so a second publisher is always seen while one body's
+        2-3 poses a tick cost one offer.
+        """
         now, wall = self._now(), time.time_ns()
         # never before the last tick: an earlier time would read as the clock going back
         # (every pose forgotten), as on simulated time, whose clock moves in /clock steps
         floor = -math.inf if self.loop.last_now is None else self.loop.last_now
+        rules = self.loop.rules
         for name, sub in self.intake.items():
+            taken = []
             for _ in range(HUMAN_QOS_DEPTH):        # bounded: poses keep arriving meanwhile
                 with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-                if taken is None:
+                    msg = sub.handle.take_message(sub.msg_type, True)
+                if msg is None:
                     break
-                self._on_human_pose(name, taken[0],
-                                    max(floor, now - receipt_age(taken[1], wall)))
+                taken.append(msg)
+            if not taken:
+                continue
+            topic = self.topics[name]
+            poses = []
+            for data, info in taken:
+                values = self._decode(name, topic, data)
+                if values is not None:
+                    poses.append((values, max(floor, now - receipt_age(info, wall))))
+            if not poses:
+                continue
+            newest, t_newest = poses[-1]
+            for values, t in poses[:-1]:
+                if values[1] != newest[1] or not supersedes(rules, newest[2], t_newest,
+                                                            values[2], t):
+                    self._offer_human(name, topic, values, t)
+            self._offer_human(name, topic, newest, t_newest)
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
@@ -436,7 +460,10 @@ class PlannerNode(Node):
         values = self._decode(name, topic, data)
         if values is None:
             return
-        now = self._now() if now is None else now
+        self._offer_human(name, topic, values, self._now() if now is None else now)
+
+    def _offer_human(self, name, topic, values, now):
+        """Offer a decoded human pose (stamp, frame, position, quaternion) arrived at `now`."""
         reason = self.loop.human_pose(name, now, *values)
         if reason is not None:
             self._rejected(name, topic, reason, values, now, self.loop.humans[name])
@@ -591,8 +618,12 @@ class PlannerNode(Node):
             # one line per tick however many appear (a crowd entering the room is one line,
             # not a stall of one log call each); names of humans, not of their hypotheses
             names = tuple(dict.fromkeys(hypothesis_owner(i) for i in tick.names))
-            new = [n for n in names if n not in self.present_names]
-            gone = [n for n in self.present_names if n not in names]
+            if names != self.present_names:
+                before, now = set(self.present_names), set(names)
+                new = [n for n in names if n not in before]
+                gone = [n for n in self.present_names if n not in now]
+            else:
+                new = gone = ()
             if new:
                 self.get_logger().info(f"tracking human{'s' if len(new) > 1 else ''} "
                                        f"{', '.join(repr(n) for n in new)}")
