@@ -86,3 +86,16 @@ def test_bad_arguments_exit_2(capsys, argv, needle):
     assert run_cli(argv) == 2
     err = capsys.readouterr().err
     assert needle in err and 'Traceback' not in err
+
+
+def test_benchmark_crowds_walk_with_stamps_and_change_only_between_blocks():
+    from friwalk_socnav.cli.benchmark import moving_scenes
+    scenes = moving_scenes(np.random.default_rng(3), 5, 120, 0.02, block=50)
+    assert [k for k, (new, _r, _h) in enumerate(scenes) if new] == [0, 50, 100]
+    for (_n0, r0, h0), (new, r1, h1) in zip(scenes, scenes[1:]):
+        if new:
+            continue
+        assert r1.stamp == pytest.approx(r0.stamp + 0.02) and r1.x == pytest.approx(r0.x + 0.01)
+        for a, b in zip(h0, h1):      # the same person, 0.02 s later at its velocity
+            assert b.stamp == pytest.approx(a.stamp + 0.02)
+            assert (b.x, b.y) == pytest.approx((a.x + 0.02 * a.vx, a.y + 0.02 * a.vy))

@@ -44,7 +44,7 @@ from friwalk_socnav.core.controller import make_controller
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import random_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
-from friwalk_socnav.core.types import BodyState
+from friwalk_socnav.core.types import BodyState, walked
 import numpy as np
 
 HUMAN_COUNTS = (1, 10, 100, 1000)
@@ -53,7 +53,7 @@ SQUARE = 20.0          # m, side of the square the humans are placed in
 MIN_CLEARANCE = 0.5    # m, no human placed closer than this to the robot
 FULL_STEPS = {1: 4000, 10: 2000, 100: 600, 1000: 120}
 QUICK_STEPS = {1: 200, 10: 100, 100: 40, 1000: 8}
-CONFIGURATIONS = 8     # human placements cycled through per count
+SCENE_STEPS = 50       # steps each random crowd walks for (1 s at 50 Hz), then a new crowd
 
 
 class _Parser(argparse.ArgumentParser):
@@ -76,19 +76,37 @@ def random_humans(rng, count, square=SQUARE, clearance=MIN_CLEARANCE):
     return humans
 
 
+def moving_scenes(rng, count, steps, dt, block=SCENE_STEPS):
+    """
+    Return `steps` scenes (new, robot, humans) of walking crowds, a new one every `block`.
+
+    Within a block every body moves at its constant velocity and is stamped with the time, the
+    walker at 0.5 m/s along +x, so trackers and the prediction-error layer see real motion,
+    never a teleport under one id; each block starts with `True` (reset the controller).
+    """
+    scenes = []
+    for k in range(steps):
+        j = k % block
+        if j == 0:
+            start, robot = random_humans(rng, count), BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+        t = j * dt
+        scenes.append((j == 0, walked(robot, t), [walked(h, t) for h in start]))
+    return scenes
+
+
 def time_controller(params, method, count, steps, seed=0, dt=0.02):
     """Time per controller step [us] with `count` humans: dict median, p90, inside_mean."""
     rng = np.random.default_rng(seed + count)
-    configs = [random_humans(rng, count) for _ in range(CONFIGURATIONS)]
     ids = list(range(count))
-    robot, goal = BodyState(0.0, 0.0, 0.0, 0.5, 0.0), (10.0, 0.0)
+    goal = (10.0, 0.0)
     ctrl = make_controller(with_method(params, method))
-    for k in range(min(steps, 20)):   # warm-up (caches, lazy imports)
-        ctrl.step(robot, configs[k % CONFIGURATIONS], goal, dt, ids=ids)
+    for new, robot, humans in moving_scenes(rng, count, min(steps, 20), dt):   # warm-up
+        ctrl.step(robot, humans, goal, dt, ids=ids)
     samples, inside = [], []
     clock = time.perf_counter_ns
-    for k in range(steps):
-        humans = configs[k % CONFIGURATIONS]
+    for new, robot, humans in moving_scenes(rng, count, steps, dt):
+        if new:
+            ctrl.reset()
         t0 = clock()
         _, internals = ctrl.step(robot, humans, goal, dt, ids=ids)
         samples.append(clock() - t0)

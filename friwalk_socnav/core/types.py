@@ -72,3 +72,9 @@ class Internals(NamedTuple):
     axes: tuple = ()
     guarded: bool = False
     reason: str = 'field'
+
+
+def walked(state: BodyState, t: float) -> BodyState:
+    """Return the body t [s] after `state` at constant velocity, stamped stamp + t (p + v t)."""
+    return BodyState(state.x + state.vx * t, state.y + state.vy * t, state.yaw, state.vx,
+                     state.vy, state.stamp + t)

@@ -3,15 +3,18 @@ Per-step compute time of our controller beside navground's ORCA and HL, on the s
 
 `peer_step_times()` draws, for each neighbour count, `states` random situations (seeded: a
 robot heading for its goal 6 m ahead, the neighbours uniformly in a 4 m disc in front of it
-with walking velocities) and times, interleaved in the same run so that the machine's load
+with walking velocities) and lets each walk for `repeats` control steps (every body at its
+constant velocity, stamped with the time: the trackers and the prediction-error layer see
+real motion), timing every step, interleaved in the same run so that the machine's load
 hits every method alike:
 - ours: `Controller.step(robot, humans, goal, dt)` of the core (the proposed method by
   default), core BodyStates in, Command out;
 - navground: `Behavior.compute_cmd(dt)` of ORCA and HL with the same robot, target and
   neighbours already set as navground objects (that conversion is not timed; navground's own
   C++ does the rest), Ahead kinematics at the FriWalk's limits, as in `evaluate peers`.
-The result is the median over states of the mean time of `repeats` calls [microseconds], and
-the ratios ours / peer (> 1: ours is slower).
+The result is the median over states of the mean time of the `repeats` steps [microseconds],
+and the ratios ours / peer (> 1: ours is slower). Setting a navground agent's pose and
+neighbours for a step is not timed.
 """
 import math
 import time
@@ -24,7 +27,7 @@ from .. import installed_version
 from ..core.controller import make_controller
 from ..core.params import Params
 from ..core.simulation import with_method
-from ..core.types import BodyState
+from ..core.types import BodyState, walked
 
 PEERS_TIMED = {'orca': 'ORCA', 'hl': 'HL'}
 
@@ -54,19 +57,43 @@ def _navground_behavior(kind, params, robot, humans, goal):
     b.optimal_speed = c.v_max
     b.horizon = 5.0
     b.target = nav.Target.Point(goal, c.goal_tolerance)
+    _place(b, robot, humans)
+    return b
+
+
+def _place(b, robot, humans):
+    """Set a navground behaviour's pose, twist and neighbours to one scene (not timed)."""
     b.pose = nav.Pose2((robot.x, robot.y), robot.yaw)
     b.twist = nav.Twist2((robot.vx, robot.vy), 0.0, frame=nav.Frame.absolute)
     b.environment_state.neighbors = [
         nav.Neighbor((h.x, h.y), HUMAN_RADIUS, (h.vx, h.vy), k + 1)
         for k, h in enumerate(humans)]
-    return b
 
 
-def _mean_us(fn, repeats):
-    t0 = time.perf_counter_ns()
-    for _ in range(repeats):
-        fn()
-    return (time.perf_counter_ns() - t0) / repeats / 1000.0
+def walk(robot, humans, steps, dt):
+    """Return `steps` scenes (robot, humans) dt [s] apart, every body at constant velocity."""
+    return [(walked(robot, k * dt), [walked(h, k * dt) for h in humans]) for k in range(steps)]
+
+
+def _navground_us(b, scenes, dt):
+    """Mean time [us] of b.compute_cmd(dt) over the scenes, each placed first (untimed)."""
+    clock, total = time.perf_counter_ns, 0
+    for robot, humans in scenes:
+        _place(b, robot, humans)
+        t0 = clock()
+        b.compute_cmd(dt)
+        total += clock() - t0
+    return total / len(scenes) / 1000.0
+
+
+def _mean_us(scenes, step):
+    """Mean time [us] of step(robot, humans) over the scenes, each call timed alone."""
+    clock, total = time.perf_counter_ns, 0
+    for robot, humans in scenes:
+        t0 = clock()
+        step(robot, humans)
+        total += clock() - t0
+    return total / len(scenes) / 1000.0
 
 
 def peer_step_times(counts=(1, 10, 100), states=20, repeats=20, seed=0, params=None,
@@ -74,22 +101,24 @@ def peer_step_times(counts=(1, 10, 100), states=20, repeats=20, seed=0, params=N
     """
     {'neighbours': {n: {method: us, peer: us, ..., 'ratio_<method>_over_<peer>': x}}, ...}.
 
-    Times in microseconds per control step (median over the states of the mean of `repeats`
-    calls); methods interleaved state by state in the same run.
+    Times in microseconds per control step (median over the states of the mean over the
+    `repeats` steps the scene walks); methods interleaved state by state in the same run.
     """
     params = with_method(params if params is not None else Params(), method)
     result = {}
     for n in counts:
         samples = {m: [] for m in (method, *PEERS_TIMED)}
         for robot, humans, goal in random_states(n, states, seed + n):
+            scenes = walk(robot, humans, repeats + 1, dt)
             ctrl = make_controller(params)
-            ctrl.step(robot, humans, goal, dt)     # warm up (caches, first-call costs)
+            ids = list(range(n))
+            ctrl.step(*scenes[0], goal, dt, ids=ids)    # warm up (caches, first-call costs)
             samples[method].append(_mean_us(
-                lambda: ctrl.step(robot, humans, goal, dt), repeats))
+                scenes[1:], lambda r, h: ctrl.step(r, h, goal, dt, ids=ids)))
             for key, kind in PEERS_TIMED.items():
-                b = _navground_behavior(kind, params, robot, humans, goal)
+                b = _navground_behavior(kind, params, *scenes[0], goal)
                 b.compute_cmd(dt)
-                samples[key].append(_mean_us(lambda: b.compute_cmd(dt), repeats))
+                samples[key].append(_navground_us(b, scenes[1:], dt))
         row = {m: float(np.median(v)) for m, v in samples.items()}
         for key in PEERS_TIMED:
             row[f'ratio_{method}_over_{key}'] = row[method] / row[key] if row[key] > 0 else None
