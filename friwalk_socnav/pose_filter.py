@@ -314,6 +314,23 @@ def supersedes(rules, newer, t_newer, older, t_older, frame=None):
         + JUMP_SLACK
 
 
+def taken_at_tick(rules, poses):
+    """
+    Return the indices of one body's poses taken together at a tick that are offered.
+
+    poses: [(t [s], frame_id, position)] oldest first (human_intake 'tick': the poses that
+    waited since the last tick). The newest is always offered; an earlier one only when the
+    newest does not explain it (`supersedes`, or another frame): another place the body may
+    be. The planner node and replay both take human poses this way in 'tick' mode.
+    """
+    if not poses:
+        return []
+    t_new, frame_new, p_new = poses[-1]
+    keep = [k for k, (t, frame, p) in enumerate(poses[:-1])
+            if frame != frame_new or not supersedes(rules, p_new, t_new, p, t)]
+    return keep + [len(poses) - 1]
+
+
 def memory_radius(rules, age):
     """Radius [m] of the disc a human seen `age` [s] ago may be in: human_memory_speed * age."""
     return rules.human_memory_speed * max(0.0, age)

@@ -1,4 +1,5 @@
 """Closed-loop behaviour of the method on the paper's scenarios and the Table I protocol."""
+from dataclasses import replace
 import json
 import math
 
@@ -135,3 +136,17 @@ def test_metrics_of_a_known_path():
     assert m['mean_abs_curvature'] == pytest.approx(0.0)
     detour = np.array([[0.0, 0.0], [0.5, 0.5], [1.0, 0.0]])
     assert path_increase_pct(detour, (0, 0), (1, 0)) == pytest.approx(100 * (math.sqrt(2) - 1))
+
+
+def test_the_simulated_walker_runs_the_robots_planner_loop():
+    # one road (issue 29): the simulation runs the planner loop the robot runs, so a person
+    # the tracking loses close ahead (here a recorded pedestrian annotated for 1 s only) is
+    # remembered and stopped for, as on the robot; the controller alone forgot them
+    from friwalk_socnav.core.simulation import Scenario
+    lost = {'model': 'replay', 't': [0.0, 1.0], 'x': [0.45, 0.45], 'y': [0.0, 0.0]}
+    sc = Scenario('lost_close_ahead', (0.0, 0.0, 0.0), (4.0, 0.0), [lost], 4.0)
+    run = simulate(sc, Params())
+    assert np.all(run.command[:, :2] == 0.0)
+    assert np.hypot(*(run.robot[-1, :2] - run.robot[0, :2])) < 1e-9
+    beside = dict(lost, y=[1.5, 1.5])             # the same beside the path: it drives on
+    assert simulate(replace(sc, humans=[beside]), Params()).robot[-1, 0] > 0.5

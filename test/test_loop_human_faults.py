@@ -350,3 +350,15 @@ def test_a_newer_pose_supersedes_only_what_the_body_could_have_walked_from():
     assert not supersedes(rules, (4.0, 4.0), 10.01, (1.0, 0.0), 10.0)      # a ghost
     assert not supersedes(rules, (1.0, 0.0), 10.01, (math.nan, 0.0), 10.0)
     assert supersedes(rules, (1.0, 0.0), 10.0, (1.0, 0.04), 10.01)          # out of order
+
+
+def test_at_a_tick_the_newest_pose_and_every_other_place_are_taken():
+    from friwalk_socnav.pose_filter import taken_at_tick
+    rules = PoseRules()
+    walk = [(10.0 + 0.008 * k, 'world', (0.01 * k, 0.0)) for k in range(3)]
+    assert taken_at_tick(rules, walk) == [2]                    # one body: the newest
+    ghost = [walk[0], (10.004, 'world', (4.0, 4.0)), walk[1], walk[2]]
+    assert taken_at_tick(rules, ghost) == [1, 3]                # the ghost is another place
+    other = [(10.0, 'map', (0.0, 0.0)), walk[2]]
+    assert taken_at_tick(rules, other) == [0, 1]                # another frame: its own reason
+    assert taken_at_tick(rules, []) == []

@@ -34,7 +34,8 @@ from ..core.types import BodyState
 from ..core.world import step_world
 from ..loop.params import NodeParams
 from ..loop.planner_loop import PlannerLoop
-from ..pose_filter import PoseRules, PoseTrack, quaternion_of_yaw, REASONS, track_of
+from ..pose_filter import (PoseRules, PoseTrack, quaternion_of_yaw, REASONS, taken_at_tick,
+                           track_of)
 
 MODES = ('open-loop', 'closed-loop')
 MAX_SPAN = 6 * 3600.0   # longest replayed span of bag time [s]
@@ -52,7 +53,7 @@ def _loop_params(options, rules):
                       future_tolerance=rules.future_tolerance,
                       human_max_speed=rules.human_max_speed,
                       human_memory_speed=rules.human_memory_speed,
-                      stop_distance=options.stop_distance)
+                      stop_distance=options.stop_distance, human_intake=options.human_intake)
 
 
 @dataclass
@@ -65,7 +66,9 @@ class ReplayOptions:
     None for the bag's goal_pose; start: (x, y, yaw) [m, m, rad] of the simulated robot in
     closed loop, or None for its first recorded pose; rate_hz: control rate; max_dt: longest
     controller step [s]; rules: pose checks and up axis (frame_id '' = the bodies' own frame);
-    stop_distance: a human closer than this ahead stops the robot [m] (the planner's rule).
+    stop_distance: a human closer than this ahead stops the robot [m] (the planner's rule);
+    human_intake: 'tick' (the node's default: the human poses logged since the last tick are
+    taken together at the tick, pose_filter.taken_at_tick) or 'callback' (each at its log time).
     """
 
     mode: str = 'open-loop'
@@ -80,6 +83,7 @@ class ReplayOptions:
     limits: KinematicLimits = FRIWALK_LIMITS
     collision_radius: float = 0.4
     stop_distance: float = NodeParams().stop_distance
+    human_intake: str = NodeParams().human_intake
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -445,9 +449,18 @@ class _Intake:
             loop.set_goal(self.goal)
         self.raw_xyz = {}           # the first 2000 raw positions per body: the up-axis hint
         self.next = 0
+        self.at_tick = options.human_intake == 'tick'
+        self.waiting = {}           # human topic -> [(log [s], stamp [s], frame, pos, quat)]
 
     def until(self, now_ns):
-        """Hand over every message logged at or before now_ns [ns]."""
+        """Hand over every message logged at or before now_ns [ns] (the humans' as the node)."""
+        self._messages(now_ns)
+        for topic, poses in self.waiting.items():
+            for k in taken_at_tick(self.rules, [(p[0], p[2], p[3]) for p in poses]):
+                self.loop.human_pose(topic, *poses[k])
+        self.waiting = {}
+
+    def _messages(self, now_ns):
         while self.next < len(self.msgs) and self.msgs[self.next][0] <= now_ns:
             log_ns, topic, payload = self.msgs[self.next]
             self.next += 1
@@ -479,7 +492,10 @@ class _Intake:
         # the log time is the listener's clock when the pose arrived
         t_stamp, t_log = (stamp - self.t0) * 1e-9, (log_ns - self.t0) * 1e-9
         if topic in self.index:
-            self.loop.human_pose(topic, t_log, t_stamp, frm, pos, quat)
+            if self.at_tick:
+                self.waiting.setdefault(topic, []).append((t_log, t_stamp, frm, pos, quat))
+            else:
+                self.loop.human_pose(topic, t_log, t_stamp, frm, pos, quat)
         elif self.recorded_robot is not None:
             self.recorded_robot.offer(t_stamp, pos, quat, frm, t_log)
         else:

@@ -107,7 +107,7 @@ def options_from_args(args):
     return ReplayOptions(mode=args.mode, robot_topic=robot_topic, human_topics=humans,
                          goal=args.goal, start=args.start, params=params,
                          rate_hz=args.rate or node.rate_hz, max_dt=node.max_dt, rules=rules,
-                         stop_distance=node.stop_distance)
+                         stop_distance=node.stop_distance, human_intake=node.human_intake)
 
 
 def main(argv=None):

@@ -1,10 +1,14 @@
 """
-Deterministic fixed-step closed loop: controller + FriWalk kinematics + human models.
+Deterministic fixed-step closed loop: the robot's planner loop + FriWalk kinematics + humans.
 
 `simulate(scenario, params)` runs one scenario and returns a `Run` (numpy arrays of the whole
-run plus its core.metrics); `simulate_batch` runs many. Same inputs, same output: nothing
-here draws random numbers (scenarios are drawn beforehand in scenarios.py; an erratic human
-draws from the seed in its own spec, the tracking noise from its own seed).
+run plus its core.metrics); `simulate_batch` runs many. The controller runs inside the
+planner loop the robot runs (friwalk_socnav.loop.PlannerLoop: the pose tracks with their
+velocity estimate, hypotheses and memory, the stop zone, the caps), fed the simulated poses
+at each step as the node feeds it the mocap's, so every result is the robot's code path.
+Same inputs, same output: nothing here draws random numbers (scenarios are drawn beforehand
+in scenarios.py; an erratic human draws from the seed in its own spec, the tracking noise
+from its own seed).
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -22,6 +26,9 @@ from .tracking_noise import NoisyTracker, TrackingNoise
 from .types import BodyState
 from .velocity import Perception
 from .world import step_world
+from ..loop.params import NodeParams
+from ..loop.planner_loop import PlannerLoop
+from ..pose_filter import hypothesis_owner, quaternion_of_yaw
 
 
 @dataclass
@@ -73,17 +80,21 @@ def _opinion_of(controller):
     return None if state is None else state.z
 
 
-def _held_ovals(ctrl, ids, n):
+def _held_ovals(ctrl, names, column, n):
     """Rows (axis yaw [rad], b1 [m], x_t [m]) of the held ovals by human row (NaN: none)."""
     rows = [(math.nan, math.nan, math.nan)] * n
     if getattr(ctrl, 'encounters', None):
-        offset = 1 if 'agent' in ids else 0        # the second walker is row 0
-        for key in ids:
+        for key in names:
             held = held_oval(ctrl, key)
             if held is not None:
-                rows[0 if key == 'agent' else key + offset] = (held[0], held[1].b1,
-                                                               held[1].x_t)
+                rows[column[hypothesis_owner(key)]] = (held[0], held[1].b1, held[1].x_t)
     return rows
+
+
+FRAME = 'world'
+"""Frame of the simulated poses (the planner loop's default frame_id)."""
+AGENT = 'agent'
+"""Track name of the second walker (two-agent scenarios); humans are 'human1', ..."""
 
 
 def _two_agent_params(params):
@@ -103,9 +114,10 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     robot instead of make_controller(params), e.g. a peer planner; it is reset first. The humans
     and the metrics are exactly those of the built-in methods.
 
-    Every controller sees the bodies as the planner node does: the poses (exact, or with the
-    scenario's tracking noise on the humans), velocities estimated from the positions
-    (core.velocity.Perception, the tracks' rule).
+    Every controller sees the bodies as the planner node does, through the same PlannerLoop:
+    the humans' poses (exact, or with the scenario's tracking noise) offered to their tracks
+    at each step, the robot's state with its velocity estimated from the positions, and the
+    loop's rules on the command (a human in the stop zone: zero; the caps).
     """
     params = params if params is not None else Params()
     two = scenario.second_agent is not None
@@ -131,11 +143,20 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     absent = (math.nan, math.nan, math.nan)
     rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
-    perception, perception_other = Perception(), Perception()
+    perception_other = Perception()
     noise = scenario.tracking_noise
-    # no noise: the poses go to the estimator as they are, with no per-body call per step
+    # no noise: the poses go to the tracks as they are, with no per-body call per step
     tracker = NoisyTracker(noise, scenario.name) if noise is not None and noise.active else None
     ids_all = list(range(len(models)))
+    names = [f'human{i + 1}' for i in ids_all]
+    column = {n: i + offset for i, n in enumerate(names)}
+    if two:
+        column[AGENT] = 0
+    loop = PlannerLoop(params, NodeParams(max_dt=max(NodeParams().max_dt, dt)),
+                       humans=([AGENT] if two else []) + names, has_human_source=True,
+                       controller=ctrl)
+    loop.set_goal(scenario.goal)
+    internals = None
     for k in range(steps):
         t = k * dt
         rob.append((robot.x, robot.y, robot.yaw, v_robot))
@@ -149,31 +170,44 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                 ids = [i for i in ids_all if i not in gone]
                 visible = [hstates[i] for i in ids]
         opinions = None
+        keys = [names[i] for i in ids]
         if two:
             row.insert(0, (other.x, other.y, other.yaw))
             visible = [other] + visible
-            ids = ['agent'] + ids
-            opinions = [_opinion_of(other_ctrl)] + [None] * (len(visible) - 1)
+            keys = [AGENT] + keys
+            opinions = {AGENT: _opinion_of(other_ctrl)}
         hum.append(row)
-        # the controller sees poses and velocities estimated from them, as on the robot
-        if tracker is not None:
-            visible = [tracker.seen(key, h, t) for key, h in zip(ids, visible)]
-        seen = [perception.see(key, h, t) for key, h in zip(ids, visible)]
-        command, internals = ctrl.step(perception.see('robot', robot, t), seen, scenario.goal,
-                                       dt, ids=ids, opinions=opinions)
+        # the loop sees poses, as on the robot: the tracks estimate the velocities
+        for key, h in zip(keys, visible):
+            if tracker is not None:
+                h = tracker.seen(key, h, t)
+            loop.human_pose(key, t, t, FRAME, (h.x, h.y, 0.0), quaternion_of_yaw(h.yaw))
+        loop.set_robot_state(robot._replace(stamp=t))
+        tick = loop.tick(t, opinions)
+        command = tick.command
+        internals = tick.internals if tick.internals is not None else internals
         cmd.append((command.v, command.omega, command.steering))
-        opi.append((internals.z, internals.u, internals.gamma))
-        a = internals.attended
-        att.append(ids[a] if a >= 0 and not two else a)
-        inside.append(any(level > 0.0 for level in internals.rho))
-        ovals.append(_held_ovals(ctrl, ids, len(row)))
-        if internals.at_goal:
+        if internals is None:
+            opi.append((0.0, 0.0, 0))
+            att.append(-1)
+            inside.append(False)
+            ovals.append([absent] * len(row))
+        else:
+            opi.append((internals.z, internals.u, internals.gamma))
+            a = internals.attended
+            owner = hypothesis_owner(tick.names[a]) if 0 <= a < len(tick.names) else None
+            att.append(-1 if owner is None else column[owner] - offset if not two else
+                       column[owner])
+            inside.append(any(level > 0.0 for level in internals.rho))
+            ovals.append(_held_ovals(loop.controller, tick.names, column, len(row)))
+        if tick.reason == 'at_goal':
             reached, t_goal = True, t
             break
         if two:
-            c2, _ = other_ctrl.step(seen[0], [perception_other.see('robot', robot, t)],
+            seen_other = loop.humans[AGENT].state
+            c2, _ = other_ctrl.step(seen_other, [perception_other.see('robot', robot, t)],
                                     other_goal, dt, ids=['robot'],
-                                    opinions=[_opinion_of(ctrl)])
+                                    opinions=[_opinion_of(loop.controller)])
             other = unicycle_step(other, c2.v, c2.omega, dt, limits, v_other)
             v_other = other.speed
         robot, hstates = step_world(robot, command, models, hstates, t, dt, limits, v_robot)

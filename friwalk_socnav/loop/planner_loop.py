@@ -142,18 +142,20 @@ class PlannerLoop:
     """The planner's state and rules: tracks, goal, controller; see the module docstring."""
 
     def __init__(self, params, node=NodeParams(), rules=None, humans=(),
-                 has_human_source=None):
+                 has_human_source=None, controller=None):
         """
         Build the loop.
 
         params: core Params (the controller); node: NodeParams (timeouts, stop distance,
         max_dt, rate); rules: PoseRules (default from `node`); humans: names tracked from the
         start; has_human_source: whether humans can be tracked at all (default:
-        node.has_human_source, or True when `humans` are given).
+        node.has_human_source, or True when `humans` are given); controller: an object with
+        the controller interface to run instead of make_controller(params) (a peer planner in
+        the simulation).
         """
         self.node = node
         self.rules = rules if rules is not None else rules_of(node)
-        self.controller = make_controller(params)
+        self.controller = make_controller(params) if controller is None else controller
         self.params = params
         self.robot = PoseTrack('robot', self.rules)
         self.humans = {}

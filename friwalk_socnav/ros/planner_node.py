@@ -51,7 +51,7 @@ from ..loop.params import NodeParams
 from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..loop.robot_source import impossible_jump, publisher_conflict
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
-from ..pose_filter import hypothesis_owner, supersedes
+from ..pose_filter import hypothesis_owner, taken_at_tick
 
 NODE_NAME = 'planner'
 MARKER_SAMPLES = 24
@@ -329,9 +329,9 @@ class PlannerNode(Node):
         human_intake 'tick': take every waiting pose of each human, offer those that matter.
 
         Oldest first, each at its DDS receipt time. The newest is always offered; an earlier
-        one only if the newest does not explain it (pose_filter.supersedes: another place,
+        one only if the newest does not explain it (pose_filter.taken_at_tick: another place,
         a ghost or a marker swap), so a second publisher is always seen while one body's
-        2-3 poses a tick cost one offer.
+        2-3 poses a tick cost one offer. Replay takes them the same way.
         """
         now, wall = self._now(), time.time_ns()
         # never before the last tick: an earlier time would read as the clock going back
@@ -356,12 +356,8 @@ class PlannerNode(Node):
                     poses.append((values, max(floor, now - receipt_age(info, wall))))
             if not poses:
                 continue
-            newest, t_newest = poses[-1]
-            for values, t in poses[:-1]:
-                if values[1] != newest[1] or not supersedes(rules, newest[2], t_newest,
-                                                            values[2], t):
-                    self._offer_human(name, topic, values, t)
-            self._offer_human(name, topic, newest, t_newest)
+            for k in taken_at_tick(rules, [(t, v[1], v[2]) for v, t in poses]):
+                self._offer_human(name, topic, *poses[k])
 
     def _discover_humans(self):
         """Track bodies that appeared on the mocap topics (discover_humans)."""
