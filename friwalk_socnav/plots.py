@@ -31,6 +31,10 @@ HUMAN = 'tab:blue'
 HUMAN_COLORS = ('tab:blue', 'tab:green', 'tab:purple', 'tab:brown', 'tab:cyan', 'tab:olive',
                 'tab:pink', 'tab:gray')
 """One colour per human, by column (the walker keeps red; the colours repeat after eight)."""
+REASON_COLORS = ('tab:orange', 'tab:purple', 'black', 'tab:olive', 'tab:cyan', 'tab:pink')
+"""Marker colours of the stages that decided a command, other than the field (by name)."""
+UNMARKED = ('field', 'loop:at_goal')
+"""Reasons not marked along the path (the field drives most of every run)."""
 TIME_MARK = 2.0
 """Period of the time marks along the paths [s]."""
 METHOD_TITLES = {'opinion': 'opinion dynamics', 'ovals': 'oval limit cycles',
@@ -109,6 +113,19 @@ def _time_marks(ax, t, robot_xy, humans_xy):
             ax.plot(xy[ok, 0], xy[ok, 1], '.', color=human_color(i), ms=4)
 
 
+def _draw_reasons(ax, robot_xy, reasons):
+    """Mark the walker's positions where a stage other than the field decided the command."""
+    if reasons is None:
+        return
+    rob = np.asarray(robot_xy, dtype=float)
+    n = min(len(rob), len(reasons))
+    names = sorted({r for r in reasons[:n] if r not in UNMARKED})
+    for j, name in enumerate(names):
+        at = [k for k in range(n) if reasons[k] == name]
+        ax.plot(rob[at, 0], rob[at, 1], 'x', color=REASON_COLORS[j % len(REASON_COLORS)],
+                ms=3, mew=0.8, label=f'decided by {name} ({100.0 * len(at) / n:.0f} %)')
+
+
 def closest_approach(robot_xy, humans_xy):
     """(step k, human column i, distance [m]) of the closest approach, or None."""
     hum = np.asarray(humans_xy, dtype=float)
@@ -123,10 +140,11 @@ def closest_approach(robot_xy, humans_xy):
 
 
 def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None, moment=None,
-             adjustable='datalim', t=None, names=None):
+             adjustable='datalim', t=None, names=None, reasons=None):
     """Draw the trajectory panel shared by both figures."""
     _draw_humans(ax, humans_xy, human_goals, names)
     _draw_robot_path(ax, robot_xy, inside)
+    _draw_reasons(ax, robot_xy, reasons)
     ax.plot([], [], 'o', color='0.4', ms=4, label='start')
     if goal is not None:
         ax.plot(goal[0], goal[1], '*', color=ROBOT, ms=14, label='target (humans: theirs)')
@@ -157,7 +175,7 @@ def _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals=None, oval=None,
 
 
 def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title='', oval=None,
-                      moment=None, human_goals=None, human_names=None):
+                      moment=None, human_goals=None, human_names=None, reasons=None):
     """
     Write a Fig. 3 style figure to `path` (png, pdf, svg: by extension).
 
@@ -167,13 +185,15 @@ def plot_trajectories(t, robot_xy, humans_xy, inside, z, u, goal, path, title=''
     (x, y) [m] or None; oval: (xs, ys) [m] of one limit cycle to draw (e.g. core
     oval.boundary(...)) or None; moment: index into the arrays where the oval was taken (robot
     and humans get a square marker there); human_goals: targets (x, y) of the humans, or None;
-    human_names: the legend's name of each human column (default 'human 1', ...).
+    human_names: the legend's name of each human column (default 'human 1', ...); reasons:
+    (T,) the stage that decided each command (Tick.decided_by), marked along the path where
+    it is not the field.
     """
     fig = plt.figure(figsize=(10.5, 4.8))
     grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0), hspace=0.35, wspace=0.25)
     ax = fig.add_subplot(grid[:, 0])
     _draw_xy(ax, robot_xy, humans_xy, inside, goal, human_goals, oval, moment, t=t,
-             names=human_names)
+             names=human_names, reasons=reasons)
     ax.legend(loc='upper left', bbox_to_anchor=(0.0, -0.13), fontsize=7, ncol=3, frameon=False)
     ax.set_title(title or 'trajectories')
     t = np.asarray(t, dtype=float)
@@ -286,7 +306,7 @@ def plot_run(run, path, params=None, title=None):
                              run.scenario.goal if run.scenario is not None else None, path,
                              title or f'{name} ({METHOD_TITLES.get(run.method, run.method)})',
                              oval=oval, moment=k, human_goals=human_goals(run.scenario),
-                             human_names=_names(run))
+                             human_names=_names(run), reasons=run.reasons)
 
 
 def plot_comparison(runs_by_method, path, title=None):

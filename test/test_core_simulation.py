@@ -150,3 +150,15 @@ def test_the_simulated_walker_runs_the_robots_planner_loop():
     assert np.hypot(*(run.robot[-1, :2] - run.robot[0, :2])) < 1e-9
     beside = dict(lost, y=[1.5, 1.5])             # the same beside the path: it drives on
     assert simulate(replace(sc, humans=[beside]), Params()).robot[-1, 0] > 0.5
+
+
+def test_every_step_says_which_stage_decided_it_and_the_metrics_give_the_shares():
+    run = simulate(paper_scenarios()['head_on_straight'], Params())
+    assert len(run.reasons) == len(run.t) and run.reasons[-1] == 'loop:at_goal'
+    shares = run.metrics['reason_shares']
+    assert sum(shares.values()) == pytest.approx(1.0)
+    assert shares['loop:at_goal'] == pytest.approx(1 / len(run.t))
+    lost = {'model': 'replay', 't': [0.0, 1.0], 'x': [0.45, 0.45], 'y': [0.0, 0.0]}
+    from friwalk_socnav.core.simulation import Scenario
+    held = simulate(Scenario('held', (0.0, 0.0, 0.0), (4.0, 0.0), [lost], 2.0), Params())
+    assert set(held.reasons) == {'loop:human_too_close'}

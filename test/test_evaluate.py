@@ -175,6 +175,9 @@ def test_scenario_writes_metrics_and_plot(tmp_path, name, method):
     for key, value in core.items():
         if isinstance(value, bool):
             assert doc['metrics'][key] is value, key
+        elif isinstance(value, dict):          # reason_shares: {stage: share of the steps}
+            assert set(doc['metrics'][key]) == set(value), key
+            assert all(close(doc['metrics'][key][k], v) for k, v in value.items()), key
         else:
             assert close(doc['metrics'][key], value if math.isfinite(value) else None), key
 

@@ -137,3 +137,15 @@ def test_the_drawn_oval_is_the_held_one_else_the_one_facing_the_robot():
     facing = plots.oval_drawn(robot, human, (math.nan,) * 3, params)
     np.testing.assert_allclose(facing, plots.oval_at(robot, human, params.oval))
     np.testing.assert_allclose(plots.oval_drawn(robot, human, None, params), facing)
+
+
+def test_the_stages_that_decided_are_marked_along_the_path_with_their_share():
+    t, robot, hum, inside, _, _ = straight_run()
+    reasons = ['field'] * 30 + ['filter:slow'] * 15 + ['loop:human_too_close'] * 5
+    fig, ax = plt.subplots()
+    plots._draw_xy(ax, robot, hum, inside, None, t=t, reasons=reasons)
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert 'decided by filter:slow (30 %)' in labels
+    assert 'decided by loop:human_too_close (10 %)' in labels
+    assert not any('decided by field' in label for label in labels)
+    plt.close(fig)

@@ -28,7 +28,7 @@ from .reader import Bag, BagError, read_pose_fast
 from .recorder import BagRecorder
 from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
-from ..core.metrics import evaluate_run
+from ..core.metrics import evaluate_run, reason_shares
 from ..core.params import Params
 from ..core.types import BodyState
 from ..core.world import step_world
@@ -118,6 +118,7 @@ class ReplayResult:
     tick: np.ndarray = None    # (T,) control tick number of each stored row (t = tick * period)
     ticks_total: int = 0       # control ticks of the whole span, the unstored idle ones included
     ovals: np.ndarray = None   # (T, N, 3) held oval per human: axis yaw [rad], b1, x_t [m]; NaN
+    reasons: list = None       # (T,) the stage that decided each command (Tick.decided_by)
 
 
 def body_name(topic):
@@ -358,6 +359,7 @@ class _Trace:
 
     def __init__(self, ticks, n):
         self.n, self.rows = n, 0
+        self.reasons = []
         self._alloc(max(1, min(ticks, TRACE_CHUNK)))
 
     def _alloc(self, size):
@@ -399,6 +401,7 @@ class _Trace:
             self.robot[k] = robot.x, robot.y, robot.yaw, robot.speed
         command, internals = tick.command, tick.internals
         self.command[k] = command.v, command.omega, command.steering
+        self.reasons.append(tick.decided_by)
         if internals is None:
             return
         self.stepped[k] = True
@@ -426,7 +429,7 @@ class _Trace:
                             self.z[sl], self.u[sl], self.gamma[sl], self.k_rep[sl],
                             self.attended[sl], self.rho[sl], self.inside[sl],
                             self.stepped[sl], goal, {}, frame_id, tick=tick, ticks_total=last,
-                            ovals=self.ovals[sl])
+                            ovals=self.ovals[sl], reasons=self.reasons[:rows])
 
 
 class _Intake:
@@ -708,6 +711,7 @@ def _metrics(result, options, path, topics, skipped, counts, period_ns):
         'skipped_total': total,
         'goal_messages_skipped': counts.goal_skipped,
         'held_ticks': dict(counts.holds),
+        'reason_shares': reason_shares(result.reasons or []),
         'robot_stream_gaps': int(counts.gaps),
         'command_difference': _compare(counts.recorded, result, t0, period_ns)
         if options.mode == 'open-loop' else None,
@@ -800,7 +804,9 @@ def plot(result, path, params=None):
             f"{result.metrics.get('bag')}"
     plots.plot_trajectories(result.t[have], rob, hum, inside, result.z[have], result.u[have],
                             goal, path, title=title, oval=oval, moment=moment,
-                            human_names=list(result.human_names))
+                            human_names=list(result.human_names),
+                            reasons=[r for r, h in zip(result.reasons, have) if h]
+                            if result.reasons is not None else None)
 
 
 def output_names(bag=True, png=True):

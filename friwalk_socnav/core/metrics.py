@@ -123,6 +123,15 @@ def evaluate_run(t: np.ndarray, robot_xy: np.ndarray, robot_yaw: np.ndarray,
     }
 
 
+def reason_shares(reasons) -> dict:
+    """{reason: share of the steps} of a run's per-step command reasons (sorted by name)."""
+    counts: dict = {}
+    for r in reasons:
+        counts[r] = counts.get(r, 0) + 1
+    n = max(1, len(reasons))
+    return {r: counts[r] / n for r in sorted(counts)}
+
+
 def summarize(runs: list[dict]) -> dict:
     """Aggregate per-run metric dicts: counts and means (NaN-aware) as in results.json."""
     def mean(key):
@@ -143,4 +152,12 @@ def summarize(runs: list[dict]) -> dict:
         'backing_time_mean': mean('backing_time'),
         'backing_longest_max': max((r['backing_longest'] for r in runs
                                     if 'backing_longest' in r), default=None),
+        'reason_shares_mean': _mean_shares(runs),
     }
+
+
+def _mean_shares(runs):
+    """Mean over the runs of each reason's share of the steps (0 in a run without it)."""
+    names = sorted({k for r in runs for k in r.get('reason_shares', {})})
+    n = max(1, len(runs))
+    return {k: sum(r.get('reason_shares', {}).get(k, 0.0) for r in runs) / n for k in names}

@@ -20,7 +20,7 @@ from .controller import make_controller
 from .controller_base import held_oval
 from .humans import make_human
 from .kinematics import FRIWALK_LIMITS, unicycle_step
-from .metrics import evaluate_run
+from .metrics import evaluate_run, reason_shares
 from .params import Params
 from .tracking_noise import NoisyTracker, TrackingNoise
 from .types import BodyState
@@ -72,6 +72,8 @@ class Run:
     metrics: dict
     # (T, N, 3): held oval per human, axis yaw [rad], b1, x_t [m]; NaN
     ovals: Optional[np.ndarray] = None
+    # (T,) the stage that decided each command (loop.planner_loop.Tick.decided_by)
+    reasons: Optional[list] = None
 
 
 def _opinion_of(controller):
@@ -157,6 +159,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                        controller=ctrl)
     loop.set_goal(scenario.goal)
     internals = None
+    reasons = []
     for k in range(steps):
         t = k * dt
         rob.append((robot.x, robot.y, robot.yaw, v_robot))
@@ -185,6 +188,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
         loop.set_robot_state(robot._replace(stamp=t))
         tick = loop.tick(t, opinions)
         command = tick.command
+        reasons.append(tick.decided_by)
         internals = tick.internals if tick.internals is not None else internals
         cmd.append((command.v, command.omega, command.steering))
         if internals is None:
@@ -221,10 +225,11 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     metrics = evaluate_run(t_arr, rob[:, :2], rob[:, 2], hum[:, :, :2],
                            scenario.robot_start[:2], scenario.goal, reached, t_goal,
                            collision_radius)
+    metrics['reason_shares'] = reason_shares(reasons)
     method = params.controller.method if controller is None else controller.method
     return Run(scenario, method, t_arr, rob, hum, cmd, opi[:, 0], opi[:, 1],
                opi[:, 2].astype(int), np.array(att, dtype=int), np.array(inside, dtype=bool),
-               metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3))
+               metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3), reasons)
 
 
 def with_method(params: Params, method: str) -> Params:

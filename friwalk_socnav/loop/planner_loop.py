@@ -73,6 +73,19 @@ class Tick(NamedTuple):
         """Say whether the controller ran this tick."""
         return self.internals is not None
 
+    @property
+    def decided_by(self) -> str:
+        """
+        Return the stage that decided the command, as published and recorded.
+
+        'loop:<reason>' when the loop held it (a stale pose, a person in the stop zone, the
+        goal reached, ...), else the controller's stage (Internals.reason: 'field',
+        'side:...', 'filter:...').
+        """
+        if self.reason != 'ok' or self.internals is None:
+            return f'loop:{self.reason}'
+        return self.internals.reason
+
 
 def rules_of(node: NodeParams, **changes) -> PoseRules:
     """Return the PoseRules of NodeParams `node` (frame, timeouts, future tolerance), changed."""
