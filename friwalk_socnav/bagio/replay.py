@@ -17,7 +17,6 @@ held_ticks but neither stored nor stepped one by one, so a sparse bag whose topi
 keeps only the ticks near its messages (`ReplayResult.tick` numbers the stored ones).
 """
 from dataclasses import dataclass, field, replace
-import json
 import math
 import warnings
 
@@ -26,6 +25,7 @@ import numpy as np
 from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
 from .recorder import BagRecorder
+from .. import jsonio
 from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run
@@ -706,25 +706,9 @@ METRICS = outputs.METRICS
 PLOT = outputs.PLOT
 
 
-def _jsonable(value):
-    """NaN/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def metrics_text(result):
     """metrics.json content: sorted keys, strict JSON (NaN as null), trailing newline."""
-    return json.dumps(_jsonable(result.metrics), indent=2, sort_keys=True,
-                      allow_nan=False) + '\n'
+    return jsonio.dumps(result.metrics, indent=2, sort_keys=True) + '\n'
 
 
 def write_bag(result, path, robot_topic=None):

@@ -28,7 +28,6 @@ proposed method, `controller_step_us_by_method`, `sim_robot_steps_per_s` (propos
 is random (fixed seeds).
 """
 import argparse
-import json
 import math
 import multiprocessing
 import os
@@ -37,6 +36,7 @@ import statistics
 import sys
 import time
 
+from friwalk_socnav import jsonio
 from friwalk_socnav.bagio.benchmark import benchmark_replay
 from friwalk_socnav.cli.arguments import positive_int
 from friwalk_socnav.cli.evaluate import run_batch
@@ -280,8 +280,7 @@ def main(argv=None):
     if args.json:
         try:
             with open(args.json, 'w', encoding='utf-8') as fh:
-                json.dump(result, fh, sort_keys=True, indent=2)
-                fh.write('\n')
+                fh.write(jsonio.dumps(result, sort_keys=True, indent=2) + '\n')
         except OSError as exc:
             sys.stderr.write(f'benchmark: error: cannot write {args.json}: {exc.strerror}\n')
             return 2

@@ -150,13 +150,12 @@ def _plot(result, sf, method, path):
     robot = np.asarray(tr['robot'], dtype=float)
     humans = np.asarray(tr['humans'], dtype=float).reshape(len(t), -1, 2)
     zui = np.asarray(tr['planner_z_u_inside'], dtype=float).reshape(len(t), 3)
-    title = f'{sf.scenario.name}: {method} over ROS 2 (min distance ' \
-            f"{result['metrics']['min_distance']:.2f} m)"
+    md = result['metrics']['min_distance']     # null (None) when no human was ever seen
+    title = f'{sf.scenario.name}: {method} over ROS 2' + (
+        f' (min distance {md:.2f} m)' if md is not None and math.isfinite(md) else '')
     z = np.where(np.isfinite(zui[:, 0]), zui[:, 0], 0.0)
     u = np.where(np.isfinite(zui[:, 1]), zui[:, 1], 0.0)
     goal = sf.scenario.goal
-    if not math.isfinite(result['metrics']['min_distance']):
-        title = f'{sf.scenario.name}: {method} over ROS 2'
     names = ([sf.agent_body] if sf.agent_body else []) + list(sf.human_bodies)
     return plots.plot_trajectories(t, robot[:, :2], humans, zui[:, 2] > 0.5, z, u, goal,
                                    str(path), title=title, human_names=names,

@@ -11,11 +11,10 @@ goal on `goal_pose` (transient local), again to each new subscriber. On simulate
 the wall clock.
 
 At the end (goal reached and stopped, or the scenario's duration) it computes the core's
-metrics, publishes them as JSON on `/simulator/metrics` (transient local), writes them to
-`metrics_file` if set, and exits when `exit_on_done` is true.
+metrics, publishes them as strict JSON (null, never NaN) on `/simulator/metrics` (transient
+local), writes them to `metrics_file` if set, and exits when `exit_on_done` is true.
 """
 import inspect
-import json
 import math
 import os
 import sys
@@ -33,7 +32,7 @@ from . import topics
 from .common import check_command_line, run, string_list, Throttle
 from .conversions import fill_pose, sec_to_stamp, twist_to_v_omega
 from .parameters import declare_strict, refuse_undeclared_overrides
-from .. import scenario_files
+from .. import jsonio, scenario_files
 from ..core.controller import make_controller
 from ..core.humans import make_human
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits, unicycle_step
@@ -464,8 +463,7 @@ class SimulatorNode(Node):
                            'humans': self.log_humans[::step],
                            'planner_z_u_inside': self.log_internals[::step]},
         }
-        text = json.dumps({k: v for k, v in self.result.items() if k != 'trajectory'},
-                          allow_nan=True)
+        text = jsonio.dumps({k: v for k, v in self.result.items() if k != 'trajectory'})
         self.pub_metrics.publish(String(data=text))
         md = m['min_distance']
         self.get_logger().info(
@@ -477,7 +475,7 @@ class SimulatorNode(Node):
             try:
                 os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
                 with open(path, 'w', encoding='utf-8') as fh:
-                    json.dump(self.result, fh, allow_nan=True)
+                    fh.write(jsonio.dumps(self.result))
             except OSError as exc:
                 self.get_logger().error(f'cannot write metrics_file {path}: {exc.strerror}')
                 self.exit_code = 1
