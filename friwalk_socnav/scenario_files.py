@@ -26,7 +26,7 @@ from .core.simulation import Scenario
 from .param_files import read_yaml
 
 FILE_OF_SCENARIO = {
-    'head_on': 'head_on_straight',
+    'head_on': 'head_on',
     'head_on_drift_right': 'head_on_drift_right',
     'head_on_drift_left': 'head_on_drift_left',
     'head_on_cooperative': 'head_on_cooperative',

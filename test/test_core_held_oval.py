@@ -17,7 +17,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-LAB = ('head_on_straight', 'head_on_drift_right', 'head_on_drift_left', 'head_on_cooperative',
+LAB = ('head_on', 'head_on_drift_right', 'head_on_drift_left', 'head_on_cooperative',
        'crossing', 'indecisive')
 PAPER = Params().with_values({'preset': 'paper'})
 
@@ -69,7 +69,7 @@ def encounter_log(scenario, params=None):
     return log
 
 
-@pytest.mark.parametrize('name', ('indecisive', 'head_on_straight', 'crossing'))
+@pytest.mark.parametrize('name', ('indecisive', 'head_on', 'crossing'))
 def test_held_frame_and_sense_do_not_flip_mid_encounter(name):
     log = encounter_log(paper_scenarios()[name])
     held = [entry[0] for entry in log if 0 in entry]

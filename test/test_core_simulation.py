@@ -35,7 +35,7 @@ def test_the_batch_on_two_processes_is_the_plain_loop():
 
 
 def test_exactly_symmetric_head_on_reaches_goal_without_deadlock():
-    r = run('head_on_straight')
+    r = run('head_on')
     assert r.metrics['reached_goal'] and not r.metrics['collision']
     # no cue at all: z >= 0 picks gamma = -1, the robot moves to its left
     assert r.robot[:, 1].max() > 0.5 and r.robot[:, 1].min() > -0.05

@@ -174,7 +174,7 @@ def test_the_walker_waits_on_its_line_where_it_swerved_before():
 
 
 def test_one_human_is_left_to_the_straight_line_test():
-    scenario = paper_scenarios()['head_on_straight']
+    scenario = paper_scenarios()['head_on']
     default = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
     without = simulate(scenario, Params().with_values({'plan_clearance': 0.0}),
                        limits=FRIWALK_LIMITS)

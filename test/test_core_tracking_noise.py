@@ -77,7 +77,7 @@ def test_no_noise_leaves_a_run_exactly_as_it_was():
 
 
 def test_the_planner_sees_the_noise_and_the_metrics_the_truth():
-    scenario = paper_scenarios()['head_on_straight']     # a scripted human: its path is fixed
+    scenario = paper_scenarios()['head_on']     # a scripted human: its path is fixed
     exact = simulate(scenario, Params())
     noisy = simulate(replace(scenario, tracking_noise=TrackingNoise(sway=0.03, sigma=0.005)),
                      Params())

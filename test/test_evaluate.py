@@ -151,7 +151,7 @@ def test_params_file_is_used(tmp_path):
     slow = round(max(defaults.v_min * 1.5, defaults.v_max * 0.6), 3)
     yaml_path = _write_params(tmp_path / 'planner.yaml', {'v_max': slow, 'rate': 50.0})
     fast_dir, slow_dir = tmp_path / 'fast', tmp_path / 'slow'
-    args = ['scenario', 'head_on_straight', '--jobs', 1]
+    args = ['scenario', 'head_on', '--jobs', 1]
     assert run_cli(args + ['--out', fast_dir]) == 0
     assert run_cli(args + ['--out', slow_dir, '--params', yaml_path]) == 0
     fast = json.loads((fast_dir / 'metrics.json').read_text())
@@ -162,7 +162,7 @@ def test_params_file_is_used(tmp_path):
 
 
 @pytest.mark.parametrize('name,method', [
-    ('head_on_straight', 'proposed'), ('crossing', 'ovals'), ('two_agents', 'proposed'),
+    ('head_on', 'proposed'), ('crossing', 'ovals'), ('two_agents', 'proposed'),
     ('several_humans', 'opinion')])
 def test_scenario_writes_metrics_and_plot(tmp_path, name, method):
     assert run_cli(['scenario', name, '--method', method, '--out', tmp_path]) == 0
@@ -187,7 +187,7 @@ def test_scenario_list_prints_every_name(capsys):
 
 
 def test_scenario_default_method_is_proposed(tmp_path):
-    assert run_cli(['scenario', 'head_on_straight', '--out', tmp_path]) == 0
+    assert run_cli(['scenario', 'head_on', '--out', tmp_path]) == 0
     assert json.loads((tmp_path / 'metrics.json').read_text())['method'] == 'proposed'
 
 
@@ -201,8 +201,8 @@ def test_scenario_default_method_is_proposed(tmp_path):
     (['compare', '--params', 'BADPARAM'], 'b1'),
     (['compare', '--params', 'NOTYAML'], 'NOTYAML'),
     (['scenario', 'no_such_scenario'], 'no_such_scenario'),
-    (['scenario', 'head_on_straight', '--method', 'teleport'], '--method'),
-    (['scenario'], 'head_on_straight'),
+    (['scenario', 'head_on', '--method', 'teleport'], '--method'),
+    (['scenario'], 'head_on'),
     (['crowd', 'MISSING'], 'MISSING'),
     (['crowd', 'FOLDER'], 'is a directory'),
     (['fly'], 'fly'),
@@ -260,7 +260,7 @@ def test_installed_evaluate_runs(colcon_install, tmp_path):
     """The executable colcon installs (what `ros2 run friwalk_socnav evaluate` starts)."""
     proc = colcon_install.run('evaluate', 'scenario', '--list')
     assert proc.returncode == 0, proc.stderr
-    assert 'head_on_straight' in proc.stdout
+    assert 'head_on' in proc.stdout
     proc = colcon_install.run('evaluate', 'compare', '--scenarios', 1, '--jobs', 1,
                               '--out', tmp_path, timeout=120)
     assert proc.returncode == 0, proc.stderr

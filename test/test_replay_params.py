@@ -5,7 +5,7 @@ from friwalk_socnav.cli.replay import main
 import pytest
 import yaml
 
-BAG = Path(__file__).resolve().parent.parent / 'bags' / 'sim_head_on_straight'
+BAG = Path(__file__).resolve().parent.parent / 'bags' / 'sim_head_on'
 
 
 @pytest.mark.parametrize('values, named', [

@@ -1,4 +1,4 @@
-# Mirrors core.scenarios.paper_scenarios()['head_on_straight']; regenerate with
+# Mirrors core.scenarios.paper_scenarios()['head_on']; regenerate with
 # python -m friwalk_socnav.scenario_files
 name: head_on
 description: 'Unaware human walking straight at the robot: no cue, the opinion must still commit.'

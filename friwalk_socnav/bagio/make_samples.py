@@ -32,7 +32,7 @@ from ..core.velocity import Perception
 from ..pose_filter import quaternion_of_yaw, z_up_to_y_up
 
 EPOCH_NS = 1_767_225_600 * 1_000_000_000   # 2026-01-01T00:00:00Z: bag time of t = 0
-PAPER_SAMPLES = ('head_on_straight', 'head_on_drift_right', 'crossing', 'several_humans')
+PAPER_SAMPLES = ('head_on', 'head_on_drift_right', 'crossing', 'several_humans')
 
 
 def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,

@@ -22,7 +22,7 @@ def _lab(name, humans, description, duration=30.0, **kw):
 def paper_scenarios():
     """{name: Scenario} of the paper's scenarios (its Sec. IV)."""
     s = {}
-    s['head_on_straight'] = _lab('head_on_straight', [
+    s['head_on'] = _lab('head_on', [
         {'model': 'unaware', 'start': (3.0, 0.0), 'goal': (-4.0, 0.0), 'speed': 0.6}],
         'Unaware human walking straight at the robot: no cue, the opinion must still commit.')
     s['head_on_drift_right'] = _lab('head_on_drift_right', [

@@ -4,7 +4,7 @@ rosbag2_bagfile_information:
   custom_data:
     method: proposed
     recorder: friwalk_socnav
-    scenario: head_on_straight
+    scenario: head_on
     source: friwalk_socnav core simulation
   duration:
     nanoseconds: 12240002000
@@ -12,13 +12,13 @@ rosbag2_bagfile_information:
   - duration:
       nanoseconds: 12240002000
     message_count: 6131
-    path: sim_head_on_straight.mcap
+    path: sim_head_on.mcap
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
   message_count: 6131
   relative_file_paths:
-  - sim_head_on_straight.mcap
-  ros_distro: rosbags
+  - sim_head_on.mcap
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 1767225600000000000
   storage_identifier: mcap
