@@ -56,7 +56,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         (share, ['package.xml', 'LICENSE']),
-        (os.path.join(share, 'config'), sorted(glob('config/*.yaml'))),
+        # parameter files, the RViz config and the Foxglove layout
+        (os.path.join(share, 'config'), sorted(
+            glob('config/*.yaml') + glob('config/*.rviz') + glob('config/*.json'))),
         (os.path.join(share, 'config', 'scenarios'), sorted(glob('config/scenarios/*.yaml'))),
         (os.path.join(share, 'launch'), sorted(glob('launch/*.launch.py'))),
     ] + _tree_data_files('bags', os.path.join(share, 'bags')),

@@ -248,7 +248,7 @@ def test_simulator_records_bag_through_hook(tmp_path):
     for topic in (topics.mocap_topic('friwalk'), topics.mocap_topic('human1'), '/cmd_vel',
                   '/planner/opinion', '/planner/attention', '/planner/rho', '/clock',
                   '/steering_angle', '/planner/rotation_sense', '/planner/attended',
-                  '/planner/k_rep', '/goal_pose'):
+                  '/planner/k_rep', '/goal_pose', '/planner/ovals'):
         assert counts.get(topic, 0) > 0, (topic, counts)
 
 
@@ -385,8 +385,14 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     assert got['attended'][-1].data == 'h1' and got['gamma'][-1].data in (-1, 1)
     last = got['markers'][-1].markers
     assert last[0].action == Marker.DELETEALL
-    ovals = last[1:]
+    ovals = [m for m in last[1:] if m.ns == 'ovals']
     assert [m.text for m in ovals] == ['h1', 'h2']
+    # the attended person marked by a sphere on it, the command's reason above the walker
+    (attended,) = [m for m in last if m.ns == 'attended']
+    assert attended.type == Marker.SPHERE and attended.text == 'h1'
+    assert (attended.pose.position.x, attended.pose.position.y) == pytest.approx((0.5, 0.2))
+    (reason,) = [m for m in last if m.ns == 'reason']
+    assert reason.type == Marker.TEXT_VIEW_FACING and reason.text.startswith(('ok: ', 'human'))
     assert all(m.header.frame_id == 'world' and m.type == Marker.LINE_STRIP and
                len(m.points) > 10 for m in ovals)
     # the limit cycle surrounds its human: h1 lies inside the span of its own oval's points

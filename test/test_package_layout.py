@@ -36,6 +36,8 @@ def test_share_files(colcon_install):
     assert (share / 'package.xml').is_file()
     assert (share / 'config' / 'planner.yaml').is_file()
     assert (share / 'config' / 'simulator.yaml').is_file()
+    assert (share / 'config' / 'friwalk_socnav.rviz').is_file()
+    assert (share / 'config' / 'foxglove_layout.json').is_file()
     assert (share / 'LICENSE').is_file()
     for src in sorted((REPO / 'launch').glob('*.launch.py')):
         assert (share / 'launch' / src.name).is_file(), src.name

@@ -92,6 +92,20 @@ def receipt_age(info, wall_ns):
     return min(max(0.0, (wall_ns - received) * 1e-9), 1.0)
 
 
+def _marker(frame, stamp, ns, kind, x, y, rgb, size, text, z=0.0):
+    """Return a single-point marker (sphere, text) at (x, y, z) [m] of `size` [m]."""
+    m = Marker()
+    m.header.frame_id, m.header.stamp = frame, stamp
+    m.ns, m.id, m.type, m.action = ns, 0, kind, Marker.ADD
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), float(z)
+    m.pose.orientation.w = 1.0
+    m.scale.x = m.scale.y = m.scale.z = float(size)
+    m.color.r, m.color.g, m.color.b = rgb
+    m.color.a = 1.0
+    m.text = text
+    return m
+
+
 def command_rate(times):
     """(rate [Hz], longest gap [s]) of commands published at steady `times` [s]; NaN: < 2."""
     if len(times) < 2:
@@ -607,7 +621,7 @@ class PlannerNode(Node):
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
                     and self.pub_markers.get_subscription_count():
                 self._last_marker = start
-                self._publish_markers(tick.humans, tick.names, tick.internals)
+                self._publish_markers(tick.humans, tick.names, tick.internals, tick.reason)
 
     _last_tick = None
     _clock_resets = 0
@@ -680,7 +694,14 @@ class PlannerNode(Node):
         if self.pub_krep.get_subscription_count():
             self.pub_krep.publish(Float64(data=float(internals.k_rep)))
 
-    def _publish_markers(self, humans, names, internals):
+    def _publish_markers(self, humans, names, internals, reason='ok'):
+        """
+        Publish the scene as markers, in the mocap frame.
+
+        Each person's oval (held or this step's), red when attended, orange when the walker
+        is inside; a sphere on the attended person; the reason of the command as text above
+        the walker ('ok: field', 'human_too_close', ...).
+        """
         controller = self.loop.controller
         shape_of = getattr(controller, 'shape', None)
         shape = shape_of() if callable(shape_of) else OvalShape.from_params(
@@ -717,6 +738,12 @@ class PlannerNode(Node):
             xs, ys = boundary(h.x, h.y, axis, own, samples=MARKER_SAMPLES)
             m.points = [_point(x, y) for x, y in zip(xs, ys)]
             arr.markers.append(m)
+            if attended:
+                arr.markers.append(_marker(frame, stamp, 'attended', Marker.SPHERE, h.x, h.y,
+                                           (1.0, 0.2, 0.2), 0.35, name))
+        why = reason if reason != 'ok' else f'ok: {getattr(internals, "reason", "field")}'
+        arr.markers.append(_marker(frame, stamp, 'reason', Marker.TEXT_VIEW_FACING, r.x, r.y,
+                                   (1.0, 1.0, 1.0), 0.25, why, z=1.2))
         self.pub_markers.publish(arr)
 
     def stats(self):

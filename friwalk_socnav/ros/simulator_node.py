@@ -27,6 +27,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray, Int8, String
+from visualization_msgs.msg import MarkerArray
 
 from . import topics
 from .common import check_command_line, run, string_list, Throttle
@@ -291,10 +292,12 @@ class SimulatorNode(Node):
             self.get_logger().error(f"bag_path '{path}' set, but no bag recorder ({exc})")
             return None
         rel = topics.reliable_qos()
+        # the planner's outputs the simulator does not take itself; the markers too (held
+        # ovals, attended person, reason), so a bag opened in Foxglove or RViz shows them
         planner = [(topics.resolved(t, 'planner'), cls, rel) for t, cls in (
             (topics.STEERING, Float64), (topics.ROTATION_SENSE, Int8),
             (topics.ATTENDED, String), (topics.K_REP, Float64),
-            (topics.DIAGNOSTICS, DiagnosticArray))]
+            (topics.DIAGNOSTICS, DiagnosticArray), (topics.OVALS, MarkerArray))]
         try:
             return recorder.open_recorder(self, path, extra=planner)
         except (RuntimeError, ValueError, OSError) as exc:
