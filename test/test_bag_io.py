@@ -1,5 +1,6 @@
 """Bag writing and reading (friwalk_socnav.bagio) and the shared pose rules (pose_filter)."""
 import math
+from pathlib import Path
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -267,3 +268,19 @@ def test_recorded_chunks_carry_crcs_that_catch_a_damaged_pose(tmp_path):
         list(make_reader(fh, validate_crcs=True).iter_messages())
     with pytest.raises(BagError, match='small.*fails its CRC check'):
         Bag(bag)
+
+
+def test_run_bags_and_the_live_sample_hold_the_ovals_markers():
+    """Foxglove shows the limit cycle: every sample bag of a run has /planner/ovals."""
+    bags = Path(__file__).resolve().parent.parent / 'bags'
+    for name in ('sim_head_on', 'sim_crossing', 'real_crowds_zara01', 'live_head_on'):
+        with Reader(bags / name) as reader:
+            assert reader.ros_distro == 'jazzy', name
+            conns = [c for c in reader.connections if c.topic == m.OVALS_TOPIC]
+            assert conns and conns[0].msgtype == m.MARKER_ARRAY, name
+            scenes = [m.decode(raw, m.MARKER_ARRAY) for _c, _t, raw in
+                      reader.messages(connections=conns)]
+        ovals = [k for s in scenes for k in s.markers if k.ns == 'ovals']
+        assert ovals and all(len(k.points) > 10 and k.header.frame_id == m.MOCAP_FRAME
+                             for k in ovals), name
+        assert any(k.ns == 'attended' for s in scenes for k in s.markers), name

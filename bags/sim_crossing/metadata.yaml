@@ -11,14 +11,14 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 13960002000
-    message_count: 6991
+    message_count: 7061
     path: sim_crossing.mcap
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
-  message_count: 6991
+  message_count: 7061
   relative_file_paths:
   - sim_crossing.mcap
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 1767225600000000000
   storage_identifier: mcap
@@ -230,6 +230,29 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 70
+    topic_metadata:
+      name: /planner/ovals
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: visualization_msgs/msg/MarkerArray
+      type_description_hash: 
+        RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
   - message_count: 699
     topic_metadata:
       name: /planner/rho

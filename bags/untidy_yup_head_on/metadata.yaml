@@ -17,7 +17,7 @@ rosbag2_bagfile_information:
   message_count: 1334
   relative_file_paths:
   - untidy_yup_head_on.mcap
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 1767225600000000000
   storage_identifier: mcap

@@ -7,6 +7,7 @@ Stamps are integers in nanoseconds; poses are in the mocap frame, metres and rad
 """
 import struct
 
+import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 from rosbags.typesys import get_typestore, Stores
@@ -22,6 +23,7 @@ FLOAT64 = 'std_msgs/msg/Float64'
 INT8 = 'std_msgs/msg/Int8'
 STRING = 'std_msgs/msg/String'
 FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
+MARKER_ARRAY = 'visualization_msgs/msg/MarkerArray'
 
 PLANNER = 'planner'
 ROBOT_TOPIC = ros_topics.mocap_topic(ros_topics.ROBOT_BODY)
@@ -29,6 +31,7 @@ MOCAP_PREFIX = ros_topics.MOCAP_PREFIX
 MOCAP_FRAME = ros_topics.MOCAP_FRAME
 GOAL_TOPIC = ros_topics.resolved(ros_topics.GOAL, PLANNER)
 CMD_TOPIC = ros_topics.resolved(ros_topics.CMD_VEL, PLANNER)
+OVALS_TOPIC = ros_topics.resolved(ros_topics.OVALS, PLANNER)
 STEERING_TOPIC = ros_topics.resolved(ros_topics.STEERING, PLANNER)
 INTERNAL_TOPICS = {
     'z': (ros_topics.resolved(ros_topics.OPINION, PLANNER), FLOAT64),
@@ -148,6 +151,50 @@ def pose_stamped(stamp_ns, frame_id, position, quaternion):
         _T['geometry_msgs/msg/Point'](*(float(v) for v in position)),
         _T['geometry_msgs/msg/Quaternion'](*(float(v) for v in quaternion)))
     return encode(_T[POSE_STAMPED](_header(stamp_ns, frame_id), pose), POSE_STAMPED)
+
+
+def _marker(stamp_ns, frame_id, ns, kind, points=(), position=(0.0, 0.0, 0.0), scale=0.03,
+            rgb=(1.0, 1.0, 1.0), text='', action=0):
+    """Return a typestore visualization_msgs/Marker (Jazzy's fields, unused ones empty)."""
+    t = _T
+    point = t['geometry_msgs/msg/Point']
+    marker = t['visualization_msgs/msg/Marker']
+    return marker(
+        header=_header(stamp_ns, frame_id), ns=ns, id=0, type=kind, action=action,
+        pose=t['geometry_msgs/msg/Pose'](point(*(float(v) for v in position)),
+                                         t['geometry_msgs/msg/Quaternion'](0.0, 0.0, 0.0, 1.0)),
+        scale=t['geometry_msgs/msg/Vector3'](float(scale), float(scale), float(scale)),
+        color=t['std_msgs/msg/ColorRGBA'](*(float(c) for c in rgb), 1.0),
+        lifetime=t['builtin_interfaces/msg/Duration'](0, 0), frame_locked=False,
+        points=[point(float(x), float(y), 0.0) for x, y in points], colors=[],
+        texture_resource='', texture=t['sensor_msgs/msg/CompressedImage'](
+            _header(0, ''), '', np.zeros(0, dtype=np.uint8)),
+        uv_coordinates=[], text=text, mesh_resource='',
+        mesh_file=t['visualization_msgs/msg/MeshFile']('', np.zeros(0, dtype=np.uint8)),
+        mesh_use_embedded_materials=False)
+
+
+def oval_markers(stamp_ns, frame_id, ovals, attended=None):
+    """
+    CDR of the planner's MarkerArray (/planner/ovals) for a bag written without the node.
+
+    ovals: [(name, [(x, y), ...] boundary points [m], is_attended)]; attended: (name, x, y)
+    of the attended person or None. The same scene the node draws (ros/planner_node.py):
+    a clear-all, each oval (red when attended, grey otherwise), a sphere on the attended one.
+    """
+    kinds = _T['visualization_msgs/msg/Marker']
+    markers = [_marker(stamp_ns, frame_id, '', 0, action=kinds.DELETEALL)]
+    for k, (name, points, is_attended) in enumerate(ovals):
+        m = _marker(stamp_ns, frame_id, 'ovals', kinds.LINE_STRIP, points, text=name,
+                    rgb=(1.0, 0.2, 0.2) if is_attended else (0.6, 0.6, 0.6))
+        m.id = k
+        markers.append(m)
+    if attended is not None:
+        name, x, y = attended
+        markers.append(_marker(stamp_ns, frame_id, 'attended', kinds.SPHERE,
+                               position=(x, y, 0.0), scale=0.35, rgb=(1.0, 0.2, 0.2),
+                               text=name))
+    return encode(_T[MARKER_ARRAY](markers), MARKER_ARRAY)
 
 
 def read_pose(data):
