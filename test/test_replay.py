@@ -53,6 +53,9 @@ def test_every_sample_bag_replays(bag, tmp_path, capsys):
     assert (tmp_path / 'out' / 'replay.png').stat().st_size > 10_000
     with Bag(tmp_path / 'out' / 'replay_bag') as out:
         assert out.topics[m.CMD_TOPIC][1] == doc['ticks']
+        # the recomputed held ovals, as the planner's markers (5 Hz of 50 Hz ticks)
+        assert out.topics[m.OVALS_TOPIC][0] == m.MARKER_ARRAY
+        assert out.topics[m.OVALS_TOPIC][1] >= doc['controller_steps'] // 10 - 1
     if not bag.name.startswith('untidy'):
         assert doc['command_difference']['compared'] > 100
 

@@ -12,7 +12,6 @@ simulation (50 Hz, not the 120 Hz of the lab's Motive, to keep each bag well und
 MCAP chunks are zstd-compressed. Stamps start at a fixed epoch, so the files are reproducible.
 """
 import argparse
-from dataclasses import replace
 import math
 from pathlib import Path
 import shutil
@@ -25,7 +24,7 @@ from . import messages as m
 from .recorder import BagRecorder
 from .. import datasets
 from ..core.controller import make_controller
-from ..core.oval import boundary, OvalShape
+from ..core.oval import OvalShape
 from ..core.params import Params
 from ..core.scenarios import paper_scenarios
 from ..core.simulation import simulate, with_method
@@ -35,27 +34,6 @@ from ..pose_filter import quaternion_of_yaw, z_up_to_y_up
 
 EPOCH_NS = 1_767_225_600 * 1_000_000_000   # 2026-01-01T00:00:00Z: bag time of t = 0
 PAPER_SAMPLES = ('head_on', 'head_on_drift_right', 'crossing', 'several_humans')
-MARKER_PERIOD = 0.2
-"""Period [s] of the /planner/ovals markers in a run bag (the node's marker_rate_hz, 5 Hz)."""
-MARKER_SAMPLES = 24
-"""Points per half of an oval marker, as the node draws it."""
-
-
-def _oval_scene(run, k, names, shape, ns):
-    """Return the /planner/ovals MarkerArray of step k: held ovals, the attended person."""
-    ovals, attended = [], None
-    a = int(run.attended[k])
-    for i, name in enumerate(names):
-        hx, hy, _yaw = run.humans[k, i]
-        axis, b1, x_t = run.ovals[k, i]
-        if not (np.isfinite(hx) and np.isfinite(axis)):
-            continue                       # not seen, or no oval held for this person
-        own = replace(shape, b1=float(b1), x_t=float(x_t))     # the held, stretched size
-        xs, ys = boundary(hx, hy, axis, own, samples=MARKER_SAMPLES)
-        ovals.append((name, list(zip(xs, ys)), i == a))
-        if i == a:
-            attended = (name, float(hx), float(hy))
-    return m.oval_markers(ns, m.MOCAP_FRAME, ovals, attended)
 
 
 def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
@@ -78,8 +56,7 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
         perception = Perception()      # the velocities simulate() handed its controller
     goal = run.scenario.goal
     shape = OvalShape.from_params((params if params is not None else Params()).oval)
-    every = max(1, int(round(MARKER_PERIOD / float(run.t[1] - run.t[0])))) \
-        if len(run.t) > 1 else 1
+    every = m.marker_every(run.t)
     with BagRecorder(path, custom_data={'scenario': run.scenario.name,
                                         'method': run.method,
                                         'source': 'friwalk_socnav core simulation'},
@@ -113,8 +90,8 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
             rec.write(it['attended'][0], m.STRING,
                       m.scalar(names[a] if 0 <= a < len(names) else '', m.STRING), c)
             if run.ovals is not None and k % every == 0:
-                rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, _oval_scene(run, k, names, shape, c),
-                          c)
+                rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, m.oval_scene(
+                    c, m.MOCAP_FRAME, run.humans[k], run.ovals[k], a, names, shape), c)
             if shadow is not None:
                 present = [i for i in range(len(names)) if np.isfinite(run.humans[k, i, 0])]
                 x, y, yaw, _v = run.robot[k]

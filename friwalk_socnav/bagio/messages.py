@@ -5,6 +5,8 @@ The topic names and types are the planner's (friwalk_socnav.ros.topics, which im
 rclpy at module level); this module turns them into CDR bytes and back without rclpy.
 Stamps are integers in nanoseconds; poses are in the mocap frame, metres and radians.
 """
+from dataclasses import replace
+import math
 import struct
 
 import numpy as np
@@ -12,6 +14,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.interfaces import QosTime
 from rosbags.typesys import get_typestore, Stores
 
+from ..core.oval import boundary
 from ..ros import topics as ros_topics
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -195,6 +198,39 @@ def oval_markers(stamp_ns, frame_id, ovals, attended=None):
                                position=(x, y, 0.0), scale=0.35, rgb=(1.0, 0.2, 0.2),
                                text=name))
     return encode(_T[MARKER_ARRAY](markers), MARKER_ARRAY)
+
+
+MARKER_PERIOD = 0.2
+"""Period [s] of the /planner/ovals markers in a bag written offline (the node's 5 Hz)."""
+MARKER_SAMPLES = 24
+"""Points per half of an oval marker, as the node draws it."""
+
+
+def marker_every(t):
+    """Return every how many steps of times `t` [s] a marker scene is written (MARKER_PERIOD)."""
+    return max(1, int(round(MARKER_PERIOD / float(t[1] - t[0])))) if len(t) > 1 else 1
+
+
+def oval_scene(stamp_ns, frame_id, humans, ovals, attended, names, shape):
+    """
+    CDR of the /planner/ovals scene of one step: the held ovals, the attended person.
+
+    humans: (N, >= 2) positions [m] (NaN: not seen); ovals: (N, 3) held oval rows, axis yaw
+    [rad], b1, x_t [m] (NaN: none held; core.controller_base.held_oval); attended: its row
+    or -1; shape: the OvalShape whose b1 and x_t the rows replace.
+    """
+    drawn, person = [], None
+    for i, name in enumerate(names):
+        hx, hy = float(humans[i][0]), float(humans[i][1])
+        axis, b1, x_t = (float(v) for v in ovals[i])
+        if not (math.isfinite(hx) and math.isfinite(axis)):
+            continue                       # not seen, or no oval held for this person
+        own = replace(shape, b1=b1, x_t=x_t)       # the held, stretched size
+        xs, ys = boundary(hx, hy, axis, own, samples=MARKER_SAMPLES)
+        drawn.append((name, list(zip(xs, ys)), i == attended))
+        if i == attended:
+            person = (name, hx, hy)
+    return oval_markers(stamp_ns, frame_id, drawn, person)
 
 
 def read_pose(data):

@@ -29,6 +29,7 @@ from .. import jsonio
 from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run
+from ..core.oval import OvalShape
 from ..core.params import Params
 from ..core.types import BodyState
 from ..core.world import step_world
@@ -711,16 +712,19 @@ def metrics_text(result):
     return jsonio.dumps(result.metrics, indent=2, sort_keys=True) + '\n'
 
 
-def write_bag(result, path, robot_topic=None):
+def write_bag(result, path, robot_topic=None, params=None):
     """
     Write the recomputed commands and internals as an MCAP bag at `path` (must be new).
 
-    Topics as the planner publishes them; in closed loop also the simulated robot pose on
-    `robot_topic`. Stamps: the tick times on bag time.
+    Topics as the planner publishes them, the held ovals as its markers (/planner/ovals,
+    5 Hz); in closed loop also the simulated robot pose on `robot_topic`. Stamps: the tick
+    times on bag time.
     """
     m = messages
     names = ','.join(result.human_names)
     topics = m.INTERNAL_TOPICS
+    shape = OvalShape.from_params((params if params is not None else Params()).oval)
+    every = m.marker_every(result.t)
     with BagRecorder(path, custom_data={'content': 'friwalk_socnav replay'}) as rec:
         for k in range(len(result.t)):
             ns = result.t0_ns + int(round(result.t[k] * 1e9))
@@ -746,6 +750,10 @@ def write_bag(result, path, robot_topic=None):
             rec.write(topics['rho'][0], m.FLOAT64_ARRAY,
                       m.float_array(result.rho[k][present], label), ns)
             rec.write(topics['k_rep'][0], m.FLOAT64, m.scalar(result.k_rep[k]), ns)
+            if result.ovals is not None and k % every == 0:
+                rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, m.oval_scene(
+                    ns, result.frame_id or m.MOCAP_FRAME, result.humans[k], result.ovals[k],
+                    a, result.human_names, shape), ns)
 
 
 def plot(result, path, params=None):
@@ -787,7 +795,7 @@ def write_outputs(result, out_dir, params=None, robot_topic=None, bag=True, png=
     """
     closed_loop_robot = robot_topic if result.metrics.get('mode') == 'closed-loop' else None
     writers = {
-        OUTPUT_BAG: lambda path: write_bag(result, path, closed_loop_robot),
+        OUTPUT_BAG: lambda path: write_bag(result, path, closed_loop_robot, params),
         PLOT: lambda path: plot(result, path, params),
         METRICS: lambda path: path.write_text(metrics_text(result), encoding='utf-8'),
     }
