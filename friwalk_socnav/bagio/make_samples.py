@@ -24,6 +24,7 @@ from . import messages as m
 from .recorder import BagRecorder
 from .. import datasets
 from ..core.controller import make_controller
+from ..core.oval import OvalShape
 from ..core.params import Params
 from ..core.scenarios import paper_scenarios
 from ..core.simulation import simulate, with_method
@@ -32,7 +33,7 @@ from ..core.velocity import Perception
 from ..pose_filter import quaternion_of_yaw, z_up_to_y_up
 
 EPOCH_NS = 1_767_225_600 * 1_000_000_000   # 2026-01-01T00:00:00Z: bag time of t = 0
-PAPER_SAMPLES = ('head_on_straight', 'head_on_drift_right', 'crossing', 'several_humans')
+PAPER_SAMPLES = ('head_on', 'head_on_drift_right', 'crossing', 'several_humans')
 
 
 def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
@@ -54,6 +55,8 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
         shadow = make_controller(with_method(params, run.method))
         perception = Perception()      # the velocities simulate() handed its controller
     goal = run.scenario.goal
+    shape = OvalShape.from_params((params if params is not None else Params()).oval)
+    every = m.marker_every(run.t)
     with BagRecorder(path, custom_data={'scenario': run.scenario.name,
                                         'method': run.method,
                                         'source': 'friwalk_socnav core simulation'},
@@ -86,6 +89,9 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
             a = int(run.attended[k])
             rec.write(it['attended'][0], m.STRING,
                       m.scalar(names[a] if 0 <= a < len(names) else '', m.STRING), c)
+            if run.ovals is not None and k % every == 0:
+                rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, m.oval_scene(
+                    c, m.MOCAP_FRAME, run.humans[k], run.ovals[k], a, names, shape), c)
             if shadow is not None:
                 present = [i for i in range(len(names)) if np.isfinite(run.humans[k, i, 0])]
                 x, y, yaw, _v = run.robot[k]

@@ -5,12 +5,16 @@ The topic names and types are the planner's (friwalk_socnav.ros.topics, which im
 rclpy at module level); this module turns them into CDR bytes and back without rclpy.
 Stamps are integers in nanoseconds; poses are in the mocap frame, metres and radians.
 """
+from dataclasses import replace
+import math
 import struct
 
+import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 from rosbags.typesys import get_typestore, Stores
 
+from ..core.oval import boundary
 from ..ros import topics as ros_topics
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -22,6 +26,7 @@ FLOAT64 = 'std_msgs/msg/Float64'
 INT8 = 'std_msgs/msg/Int8'
 STRING = 'std_msgs/msg/String'
 FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
+MARKER_ARRAY = 'visualization_msgs/msg/MarkerArray'
 
 PLANNER = 'planner'
 ROBOT_TOPIC = ros_topics.mocap_topic(ros_topics.ROBOT_BODY)
@@ -29,6 +34,7 @@ MOCAP_PREFIX = ros_topics.MOCAP_PREFIX
 MOCAP_FRAME = ros_topics.MOCAP_FRAME
 GOAL_TOPIC = ros_topics.resolved(ros_topics.GOAL, PLANNER)
 CMD_TOPIC = ros_topics.resolved(ros_topics.CMD_VEL, PLANNER)
+OVALS_TOPIC = ros_topics.resolved(ros_topics.OVALS, PLANNER)
 STEERING_TOPIC = ros_topics.resolved(ros_topics.STEERING, PLANNER)
 INTERNAL_TOPICS = {
     'z': (ros_topics.resolved(ros_topics.OPINION, PLANNER), FLOAT64),
@@ -148,6 +154,83 @@ def pose_stamped(stamp_ns, frame_id, position, quaternion):
         _T['geometry_msgs/msg/Point'](*(float(v) for v in position)),
         _T['geometry_msgs/msg/Quaternion'](*(float(v) for v in quaternion)))
     return encode(_T[POSE_STAMPED](_header(stamp_ns, frame_id), pose), POSE_STAMPED)
+
+
+def _marker(stamp_ns, frame_id, ns, kind, points=(), position=(0.0, 0.0, 0.0), scale=0.03,
+            rgb=(1.0, 1.0, 1.0), text='', action=0):
+    """Return a typestore visualization_msgs/Marker (Jazzy's fields, unused ones empty)."""
+    t = _T
+    point = t['geometry_msgs/msg/Point']
+    marker = t['visualization_msgs/msg/Marker']
+    return marker(
+        header=_header(stamp_ns, frame_id), ns=ns, id=0, type=kind, action=action,
+        pose=t['geometry_msgs/msg/Pose'](point(*(float(v) for v in position)),
+                                         t['geometry_msgs/msg/Quaternion'](0.0, 0.0, 0.0, 1.0)),
+        scale=t['geometry_msgs/msg/Vector3'](float(scale), float(scale), float(scale)),
+        color=t['std_msgs/msg/ColorRGBA'](*(float(c) for c in rgb), 1.0),
+        lifetime=t['builtin_interfaces/msg/Duration'](0, 0), frame_locked=False,
+        points=[point(float(x), float(y), 0.0) for x, y in points], colors=[],
+        texture_resource='', texture=t['sensor_msgs/msg/CompressedImage'](
+            _header(0, ''), '', np.zeros(0, dtype=np.uint8)),
+        uv_coordinates=[], text=text, mesh_resource='',
+        mesh_file=t['visualization_msgs/msg/MeshFile']('', np.zeros(0, dtype=np.uint8)),
+        mesh_use_embedded_materials=False)
+
+
+def oval_markers(stamp_ns, frame_id, ovals, attended=None):
+    """
+    CDR of the planner's MarkerArray (/planner/ovals) for a bag written without the node.
+
+    ovals: [(name, [(x, y), ...] boundary points [m], is_attended)]; attended: (name, x, y)
+    of the attended person or None. The same scene the node draws (ros/planner_node.py):
+    a clear-all, each oval (red when attended, grey otherwise), a sphere on the attended one.
+    """
+    kinds = _T['visualization_msgs/msg/Marker']
+    markers = [_marker(stamp_ns, frame_id, '', 0, action=kinds.DELETEALL)]
+    for k, (name, points, is_attended) in enumerate(ovals):
+        m = _marker(stamp_ns, frame_id, 'ovals', kinds.LINE_STRIP, points, text=name,
+                    rgb=(1.0, 0.2, 0.2) if is_attended else (0.6, 0.6, 0.6))
+        m.id = k
+        markers.append(m)
+    if attended is not None:
+        name, x, y = attended
+        markers.append(_marker(stamp_ns, frame_id, 'attended', kinds.SPHERE,
+                               position=(x, y, 0.0), scale=0.35, rgb=(1.0, 0.2, 0.2),
+                               text=name))
+    return encode(_T[MARKER_ARRAY](markers), MARKER_ARRAY)
+
+
+MARKER_PERIOD = 0.2
+"""Period [s] of the /planner/ovals markers in a bag written offline (the node's 5 Hz)."""
+MARKER_SAMPLES = 24
+"""Points per half of an oval marker, as the node draws it."""
+
+
+def marker_every(t):
+    """Return every how many steps of times `t` [s] a marker scene is written (MARKER_PERIOD)."""
+    return max(1, int(round(MARKER_PERIOD / float(t[1] - t[0])))) if len(t) > 1 else 1
+
+
+def oval_scene(stamp_ns, frame_id, humans, ovals, attended, names, shape):
+    """
+    CDR of the /planner/ovals scene of one step: the held ovals, the attended person.
+
+    humans: (N, >= 2) positions [m] (NaN: not seen); ovals: (N, 3) held oval rows, axis yaw
+    [rad], b1, x_t [m] (NaN: none held; core.controller_base.held_oval); attended: its row
+    or -1; shape: the OvalShape whose b1 and x_t the rows replace.
+    """
+    drawn, person = [], None
+    for i, name in enumerate(names):
+        hx, hy = float(humans[i][0]), float(humans[i][1])
+        axis, b1, x_t = (float(v) for v in ovals[i])
+        if not (math.isfinite(hx) and math.isfinite(axis)):
+            continue                       # not seen, or no oval held for this person
+        own = replace(shape, b1=b1, x_t=x_t)       # the held, stretched size
+        xs, ys = boundary(hx, hy, axis, own, samples=MARKER_SAMPLES)
+        drawn.append((name, list(zip(xs, ys)), i == attended))
+        if i == attended:
+            person = (name, hx, hy)
+    return oval_markers(stamp_ns, frame_id, drawn, person)
 
 
 def read_pose(data):

@@ -17,7 +17,6 @@ held_ticks but neither stored nor stepped one by one, so a sparse bag whose topi
 keeps only the ticks near its messages (`ReplayResult.tick` numbers the stored ones).
 """
 from dataclasses import dataclass, field, replace
-import json
 import math
 import warnings
 
@@ -26,9 +25,11 @@ import numpy as np
 from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
 from .recorder import BagRecorder
+from .. import jsonio
 from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run, reason_shares
+from ..core.oval import OvalShape
 from ..core.params import Params
 from ..core.types import BodyState
 from ..core.world import step_world
@@ -726,37 +727,24 @@ METRICS = outputs.METRICS
 PLOT = outputs.PLOT
 
 
-def _jsonable(value):
-    """NaN/inf -> None, numpy scalars -> Python, recursively (strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def metrics_text(result):
     """metrics.json content: sorted keys, strict JSON (NaN as null), trailing newline."""
-    return json.dumps(_jsonable(result.metrics), indent=2, sort_keys=True,
-                      allow_nan=False) + '\n'
+    return jsonio.dumps(result.metrics, indent=2, sort_keys=True) + '\n'
 
 
-def write_bag(result, path, robot_topic=None):
+def write_bag(result, path, robot_topic=None, params=None):
     """
     Write the recomputed commands and internals as an MCAP bag at `path` (must be new).
 
-    Topics as the planner publishes them; in closed loop also the simulated robot pose on
-    `robot_topic`. Stamps: the tick times on bag time.
+    Topics as the planner publishes them, the held ovals as its markers (/planner/ovals,
+    5 Hz); in closed loop also the simulated robot pose on `robot_topic`. Stamps: the tick
+    times on bag time.
     """
     m = messages
     names = ','.join(result.human_names)
     topics = m.INTERNAL_TOPICS
+    shape = OvalShape.from_params((params if params is not None else Params()).oval)
+    every = m.marker_every(result.t)
     with BagRecorder(path, custom_data={'content': 'friwalk_socnav replay'}) as rec:
         for k in range(len(result.t)):
             ns = result.t0_ns + int(round(result.t[k] * 1e9))
@@ -782,6 +770,10 @@ def write_bag(result, path, robot_topic=None):
             rec.write(topics['rho'][0], m.FLOAT64_ARRAY,
                       m.float_array(result.rho[k][present], label), ns)
             rec.write(topics['k_rep'][0], m.FLOAT64, m.scalar(result.k_rep[k]), ns)
+            if result.ovals is not None and k % every == 0:
+                rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, m.oval_scene(
+                    ns, result.frame_id or m.MOCAP_FRAME, result.humans[k], result.ovals[k],
+                    a, result.human_names, shape), ns)
 
 
 def plot(result, path, params=None):
@@ -825,7 +817,7 @@ def write_outputs(result, out_dir, params=None, robot_topic=None, bag=True, png=
     """
     closed_loop_robot = robot_topic if result.metrics.get('mode') == 'closed-loop' else None
     writers = {
-        OUTPUT_BAG: lambda path: write_bag(result, path, closed_loop_robot),
+        OUTPUT_BAG: lambda path: write_bag(result, path, closed_loop_robot, params),
         PLOT: lambda path: plot(result, path, params),
         METRICS: lambda path: path.write_text(metrics_text(result), encoding='utf-8'),
     }
