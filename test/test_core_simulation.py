@@ -153,7 +153,7 @@ def test_the_simulated_walker_runs_the_robots_planner_loop():
 
 
 def test_every_step_says_which_stage_decided_it_and_the_metrics_give_the_shares():
-    run = simulate(paper_scenarios()['head_on_straight'], Params())
+    run = simulate(paper_scenarios()['head_on'], Params())
     assert len(run.reasons) == len(run.t) and run.reasons[-1] == 'loop:at_goal'
     shares = run.metrics['reason_shares']
     assert sum(shares.values()) == pytest.approx(1.0)
