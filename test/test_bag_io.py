@@ -284,3 +284,9 @@ def test_run_bags_and_the_live_sample_hold_the_ovals_markers():
         assert ovals and all(len(k.points) > 10 and k.header.frame_id == m.MOCAP_FRAME
                              for k in ovals), name
         assert any(k.ns == 'attended' for s in scenes for k in s.markers), name
+        with Reader(bags / name) as reader:       # and the stage that decided every command
+            conns = [c for c in reader.connections if c.topic == m.INTERNAL_TOPICS['reason'][0]]
+            assert conns and conns[0].msgtype == m.STRING, name
+            said = {m.decode(raw, m.STRING).data for _c, _t, raw in
+                    reader.messages(connections=conns)}
+        assert 'field' in said, (name, said)

@@ -248,7 +248,7 @@ def test_simulator_records_bag_through_hook(tmp_path):
     for topic in (topics.mocap_topic('friwalk'), topics.mocap_topic('human1'), '/cmd_vel',
                   '/planner/opinion', '/planner/attention', '/planner/rho', '/clock',
                   '/steering_angle', '/planner/rotation_sense', '/planner/attended',
-                  '/planner/k_rep', '/goal_pose', '/planner/ovals'):
+                  '/planner/k_rep', '/goal_pose', '/planner/ovals', '/planner/reason'):
         assert counts.get(topic, 0) > 0, (topic, counts)
 
 
@@ -351,7 +351,8 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
         qos = topics.sensor_qos()
         pubs = {b: probe.create_publisher(PoseStamped, topics.mocap_topic(b), qos)
                 for b in ('friwalk', 'h1', 'h2')}
-        got = {k: [] for k in ('twist', 'steer', 'markers', 'diag', 'gamma', 'attended')}
+        got = {k: [] for k in ('twist', 'steer', 'markers', 'diag', 'gamma', 'attended',
+                               'reason')}
         rel = topics.reliable_qos()
         probe.create_subscription(Twist, topics.CMD_VEL, got['twist'].append, rel)
         probe.create_subscription(Float64, topics.STEERING, got['steer'].append, rel)
@@ -359,6 +360,7 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
         probe.create_subscription(DiagnosticArray, '/diagnostics', got['diag'].append, rel)
         probe.create_subscription(Int8, '/planner/rotation_sense', got['gamma'].append, rel)
         probe.create_subscription(String, '/planner/attended', got['attended'].append, rel)
+        probe.create_subscription(String, '/planner/reason', got['reason'].append, rel)
         assert ros.spin_until(lambda: got['diag'], 3.0)
         idle = got['diag'][-1].status[0]
         assert idle.level == DiagnosticStatus.WARN and 'no valid robot pose' in idle.message
@@ -392,7 +394,15 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     assert attended.type == Marker.SPHERE and attended.text == 'h1'
     assert (attended.pose.position.x, attended.pose.position.y) == pytest.approx((0.5, 0.2))
     (reason,) = [m for m in last if m.ns == 'reason']
-    assert reason.type == Marker.TEXT_VIEW_FACING and reason.text.startswith(('ok: ', 'human'))
+    # every tick says which stage decided it: on /planner/reason, above the walker and, per
+    # stage, in the diagnostics' ticks of the last window
+    decided = {m.data for m in got['reason']}
+    assert decided and all(d == 'field' or d.startswith(('side:', 'filter:', 'loop:'))
+                           for d in decided)
+    assert reason.type == Marker.TEXT_VIEW_FACING and reason.text in decided
+    shares = dict(kv.rsplit(':', 1) for kv in values['decided_by'].split(','))
+    assert set(shares) <= decided | {'loop:no_robot_pose', 'loop:no_goal'}
+    assert all(int(n) > 0 for n in shares.values())
     assert all(m.header.frame_id == 'world' and m.type == Marker.LINE_STRIP and
                len(m.points) > 10 for m in ovals)
     # the limit cycle surrounds its human: h1 lies inside the span of its own oval's points

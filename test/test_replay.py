@@ -56,6 +56,8 @@ def test_every_sample_bag_replays(bag, tmp_path, capsys):
         # the recomputed held ovals, as the planner's markers (5 Hz of 50 Hz ticks)
         assert out.topics[m.OVALS_TOPIC][0] == m.MARKER_ARRAY
         assert out.topics[m.OVALS_TOPIC][1] >= doc['controller_steps'] // 10 - 1
+        assert out.topics[m.INTERNAL_TOPICS['reason'][0]][1] == doc['ticks']
+    assert sum(doc['reason_shares'].values()) == pytest.approx(1.0)
     if not bag.name.startswith('untidy'):
         assert doc['command_difference']['compared'] > 100
 

@@ -5,15 +5,15 @@ rosbag2_bagfile_information:
     node: simulator
     recorder: friwalk_socnav
   duration:
-    nanoseconds: 12440000000
+    nanoseconds: 12340000000
   files:
   - duration:
-      nanoseconds: 12440000000
-    message_count: 6107
+      nanoseconds: 12340000000
+    message_count: 6824
     path: live_head_on.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 6107
+  message_count: 6824
   relative_file_paths:
   - live_head_on.mcap
   ros_distro: jazzy
@@ -21,7 +21,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 623
+  - message_count: 618
     topic_metadata:
       name: /vrpn_mocap/friwalk/pose
       offered_qos_profiles:
@@ -44,7 +44,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 623
+  - message_count: 618
     topic_metadata:
       name: /vrpn_mocap/human1/pose
       offered_qos_profiles:
@@ -67,7 +67,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 623
+  - message_count: 618
     topic_metadata:
       name: /clock
       offered_qos_profiles:
@@ -113,7 +113,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/opinion
       offered_qos_profiles:
@@ -136,7 +136,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/attention
       offered_qos_profiles:
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/rho
       offered_qos_profiles:
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64MultiArray
       type_description_hash: 
         RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-  - message_count: 521
+  - message_count: 544
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles:
@@ -205,7 +205,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 521
+  - message_count: 544
     topic_metadata:
       name: /steering_angle
       offered_qos_profiles:
@@ -228,7 +228,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/rotation_sense
       offered_qos_profiles:
@@ -251,7 +251,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Int8
       type_description_hash: 
         RIHS01_26525065a403d972cb672f0777e333f0c799ad444ae5fcd79e43d1e73bd0f440
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/attended
       offered_qos_profiles:
@@ -274,7 +274,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 526
+  - message_count: 549
     topic_metadata:
       name: /planner/k_rep
       offered_qos_profiles:
@@ -297,7 +297,30 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 31
+  - message_count: 549
+    topic_metadata:
+      name: /planner/reason
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 0
+        durability: volatile
+        history: unknown
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 30
     topic_metadata:
       name: /planner/ovals
       offered_qos_profiles:

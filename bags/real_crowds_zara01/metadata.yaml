@@ -7,15 +7,15 @@ rosbag2_bagfile_information:
     scenario: crowd_crowds_zara01
     source: friwalk_socnav core simulation
   duration:
-    nanoseconds: 17240002000
+    nanoseconds: 20000002000
   files:
   - duration:
-      nanoseconds: 17240002000
-    message_count: 9361
+      nanoseconds: 20000002000
+    message_count: 11894
     path: real_crowds_zara01.mcap
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
-  message_count: 9361
+  message_count: 11894
   relative_file_paths:
   - real_crowds_zara01.mcap
   ros_distro: jazzy
@@ -46,7 +46,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /vrpn_mocap/friwalk/pose
       offered_qos_profiles:
@@ -138,7 +138,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /cmd_vel
       offered_qos_profiles:
@@ -161,7 +161,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/TwistStamped
       type_description_hash: 
         RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /steering_angle
       offered_qos_profiles:
@@ -184,7 +184,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/opinion
       offered_qos_profiles:
@@ -207,7 +207,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/attention
       offered_qos_profiles:
@@ -230,7 +230,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/rotation_sense
       offered_qos_profiles:
@@ -253,7 +253,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Int8
       type_description_hash: 
         RIHS01_26525065a403d972cb672f0777e333f0c799ad444ae5fcd79e43d1e73bd0f440
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/attended
       offered_qos_profiles:
@@ -276,7 +276,30 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 87
+  - message_count: 1001
+    topic_metadata:
+      name: /planner/reason
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 101
     topic_metadata:
       name: /planner/ovals
       offered_qos_profiles:
@@ -299,7 +322,7 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/rho
       offered_qos_profiles:
@@ -322,7 +345,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64MultiArray
       type_description_hash: 
         RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-  - message_count: 863
+  - message_count: 1001
     topic_metadata:
       name: /planner/k_rep
       offered_qos_profiles:
@@ -345,7 +368,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 423
+  - message_count: 561
     topic_metadata:
       name: /vrpn_mocap/ped_38/pose
       offered_qos_profiles:
@@ -368,7 +391,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 402
+  - message_count: 540
     topic_metadata:
       name: /vrpn_mocap/ped_39/pose
       offered_qos_profiles:

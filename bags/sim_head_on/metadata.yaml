@@ -11,11 +11,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 12240002000
-    message_count: 6193
+    message_count: 6806
     path: sim_head_on.mcap
     starting_time:
       nanoseconds_since_epoch: 1767225600000000000
-  message_count: 6193
+  message_count: 6806
   relative_file_paths:
   - sim_head_on.mcap
   ros_distro: jazzy
@@ -210,6 +210,29 @@ rosbag2_bagfile_information:
   - message_count: 613
     topic_metadata:
       name: /planner/attended
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 854775807
+          sec: 9223372036
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 854775807
+          sec: 9223372036
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 854775807
+          sec: 9223372036
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 613
+    topic_metadata:
+      name: /planner/reason
       offered_qos_profiles:
       - avoid_ros_namespace_conventions: false
         deadline:

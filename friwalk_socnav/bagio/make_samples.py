@@ -89,6 +89,8 @@ def write_run_bag(run, path, mocap_every=1, epoch_ns=EPOCH_NS, compress=True,
             a = int(run.attended[k])
             rec.write(it['attended'][0], m.STRING,
                       m.scalar(names[a] if 0 <= a < len(names) else '', m.STRING), c)
+            if run.reasons is not None:
+                rec.write(it['reason'][0], m.STRING, m.scalar(run.reasons[k], m.STRING), c)
             if run.ovals is not None and k % every == 0:
                 rec.write(m.OVALS_TOPIC, m.MARKER_ARRAY, m.oval_scene(
                     c, m.MOCAP_FRAME, run.humans[k], run.ovals[k], a, names, shape), c)

@@ -43,6 +43,7 @@ INTERNAL_TOPICS = {
     'attended': (ros_topics.resolved(ros_topics.ATTENDED, PLANNER), STRING),
     'rho': (ros_topics.resolved(ros_topics.RHO, PLANNER), FLOAT64_ARRAY),
     'k_rep': (ros_topics.resolved(ros_topics.K_REP, PLANNER), FLOAT64),
+    'reason': (ros_topics.resolved(ros_topics.REASON, PLANNER), STRING),
 }
 
 _T = TYPESTORE.types

@@ -756,6 +756,9 @@ def write_bag(result, path, robot_topic=None, params=None):
             v, w, steer = result.command[k]
             rec.write(m.CMD_TOPIC, m.TWIST_STAMPED, m.twist_stamped(ns, 'base_link', v, w), ns)
             rec.write(m.STEERING_TOPIC, m.FLOAT64, m.scalar(steer), ns)
+            if result.reasons is not None:
+                rec.write(topics['reason'][0], m.STRING, m.scalar(result.reasons[k], m.STRING),
+                          ns)
             if not result.stepped[k]:
                 continue
             present = np.isfinite(result.rho[k])

@@ -170,6 +170,7 @@ class PlannerNode(Node):
         self.last_command = Command()
         self.steps = 0
         self.guarded_steps = 0        # steps whose command the clearance guard replaced
+        self._reasons = {}            # decided_by -> ticks since the last diagnostics
         self.robot_arrival = None
         self._last_marker = -math.inf
         self.latency = deque(maxlen=2000)     # newest robot pose arrival -> command out [s]
@@ -236,6 +237,7 @@ class PlannerNode(Node):
         self.pub_u = self.create_publisher(Float64, topics.ATTENTION, rel)
         self.pub_gamma = self.create_publisher(Int8, topics.ROTATION_SENSE, rel)
         self.pub_att = self.create_publisher(String, topics.ATTENDED, rel)
+        self.pub_reason = self.create_publisher(String, topics.REASON, rel)
         self.pub_rho = self.create_publisher(Float64MultiArray, topics.RHO, rel)
         self.pub_krep = self.create_publisher(Float64, topics.K_REP, rel)
         self.pub_markers = self.create_publisher(MarkerArray, topics.OVALS, rel)
@@ -589,6 +591,10 @@ class PlannerNode(Node):
             return        # simulated time has not advanced: nothing new to compute
         self._last_tick = tick
         self._report(tick)
+        decided = tick.decided_by
+        self._reasons[decided] = self._reasons.get(decided, 0) + 1
+        if self.pub_reason.get_subscription_count():
+            self.pub_reason.publish(String(data=decided))
         command, conflict = tick.command, self.robot_conflict
         if conflict is not None:
             command = Command(0.0, 0.0, command.steering)
@@ -617,7 +623,7 @@ class PlannerNode(Node):
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
                     and self.pub_markers.get_subscription_count():
                 self._last_marker = start
-                self._publish_markers(tick.humans, tick.names, tick.internals, tick.reason)
+                self._publish_markers(tick.humans, tick.names, tick.internals, decided)
 
     _last_tick = None
     _clock_resets = 0
@@ -690,13 +696,13 @@ class PlannerNode(Node):
         if self.pub_krep.get_subscription_count():
             self.pub_krep.publish(Float64(data=float(internals.k_rep)))
 
-    def _publish_markers(self, humans, names, internals, reason='ok'):
+    def _publish_markers(self, humans, names, internals, reason='field'):
         """
         Publish the scene as markers, in the mocap frame.
 
         Each person's oval (held or this step's), red when attended, orange when the walker
-        is inside; a sphere on the attended person; the reason of the command as text above
-        the walker ('ok: field', 'human_too_close', ...).
+        is inside; a sphere on the attended person; the stage that decided the command as text
+        above the walker (Tick.decided_by: 'field', 'loop:human_too_close', ...).
         """
         controller = self.loop.controller
         shape_of = getattr(controller, 'shape', None)
@@ -737,7 +743,7 @@ class PlannerNode(Node):
             if attended:
                 arr.markers.append(_marker(frame, stamp, 'attended', Marker.SPHERE, h.x, h.y,
                                            (1.0, 0.2, 0.2), 0.35, name))
-        why = reason if reason != 'ok' else f'ok: {getattr(internals, "reason", "field")}'
+        why = reason
         arr.markers.append(_marker(frame, stamp, 'reason', Marker.TEXT_VIEW_FACING, r.x, r.y,
                                    (1.0, 1.0, 1.0), 0.25, why, z=1.2))
         self.pub_markers.publish(arr)
@@ -777,6 +783,7 @@ class PlannerNode(Node):
                 t for t, n in self.human_publishers.items() if n > 1),
             'steps': str(self.steps),
             'guarded_steps': str(self.guarded_steps),
+            'decided_by': ','.join(f'{k}:{v}' for k, v in sorted(self._reasons.items())),
             'watchdog_zeros': str(self.watchdog.fired),
             'robot_publishers': str(len(self.get_publishers_info_by_topic(self.robot_topic))),
         }
@@ -787,6 +794,7 @@ class PlannerNode(Node):
         self._command_times = self._command_times[-1:]
         values['command_rate_hz'] = f'{rate:.2f}'
         values['command_gap_max_ms'] = f'{1e3 * gap:.1f}'
+        self._reasons = {}
         st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[st])
         msg.header.stamp = now.to_msg()

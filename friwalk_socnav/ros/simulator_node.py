@@ -296,7 +296,7 @@ class SimulatorNode(Node):
         # ovals, attended person, reason), so a bag opened in Foxglove or RViz shows them
         planner = [(topics.resolved(t, 'planner'), cls, rel) for t, cls in (
             (topics.STEERING, Float64), (topics.ROTATION_SENSE, Int8),
-            (topics.ATTENDED, String), (topics.K_REP, Float64),
+            (topics.ATTENDED, String), (topics.K_REP, Float64), (topics.REASON, String),
             (topics.DIAGNOSTICS, DiagnosticArray), (topics.OVALS, MarkerArray))]
         try:
             return recorder.open_recorder(self, path, extra=planner)

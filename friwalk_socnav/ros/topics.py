@@ -46,6 +46,10 @@ the single dimension's label lists the body names, comma-separated, in the same 
 K_REP = '~/k_rep'
 """std_msgs/Float64: repulsion gain used this step [-]."""
 
+REASON = '~/reason'
+"""std_msgs/String: the stage that decided this step's command (PlannerLoop's Tick.decided_by:
+'field', 'side:...', 'filter:...', or 'loop:<hold reason>' such as 'loop:human_too_close')."""
+
 OVALS = '~/ovals'
 """visualization_msgs/MarkerArray: limit cycle of each tracked human, in the mocap frame."""
 
