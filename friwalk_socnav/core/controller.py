@@ -24,12 +24,13 @@ import numpy as np
 from .baselines import OpinionOnlyController, OvalsOnlyController
 from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
 from .guard import guarded
-from .kinematics import steering_angle
+from .kinematics import KinematicLimits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
 from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot_level,
                    to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
+from .safety_filter import in_reach, safety_filter
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
@@ -198,6 +199,10 @@ class ProposedController(ControllerBase):
         self.encounters = {}
         self._velocity = {}
         c = self.params.controller
+        self.limits = KinematicLimits(v_max=c.v_max, v_min=0.0, accel_max=1.0,
+                                      omega_max=c.omega_max, steering_max=c.steering_max,
+                                      wheelbase=c.wheelbase,
+                                      steering_limited=c.steering_turn_limit)
         self.prediction_error = PredictionError(c.prediction_error_lag,
                                                 c.prediction_error_window)
 
@@ -319,11 +324,13 @@ class ProposedController(ControllerBase):
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         c = self.params.controller
+        self._goal = goal
         shape = self.shape()
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
         growth, rates = None, None
-        guard_grows = c.guard_radius > 0.0 and c.guard_growth_gain > 0.0
+        filtering = c.safety == 'filter'
+        guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
         if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
@@ -347,7 +354,7 @@ class ProposedController(ControllerBase):
         k_rep = c.k_0 + c.k_u * u
         sense = rotation_sense(z)
         speed_cap = math.inf
-        if c.conflict_clearance > 0.0 and inside:
+        if c.conflict_clearance > 0.0 and inside and not filtering:
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates))
         rx, ry = 0.0, 0.0
@@ -408,7 +415,10 @@ class ProposedController(ControllerBase):
         err = wrap(heading - robot.yaw)
         previous_steering = self.steering
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
-        if c.guard_radius > 0.0 and measured:
+        if filtering and measured:
+            command, reason = self._filter(robot, command, measured, growth, previous_steering)
+            internals = internals._replace(guarded=reason != 'field', reason=reason)
+        elif c.guard_radius > 0.0 and measured:
             command, active = self._guard(robot, command, measured, growth, previous_steering)
             internals = internals._replace(guarded=active)
         return command, internals
@@ -502,6 +512,23 @@ class ProposedController(ControllerBase):
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
+
+    def _filter(self, robot, command, humans, growth, previous_steering):
+        """Apply the safety filter (core/safety_filter.py): (command, reason)."""
+        c = self.params.controller
+        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        dist = np.hypot(rows[:, 0] - robot.x, rows[:, 1] - robot.y)
+        speed = np.hypot(rows[:, 2], rows[:, 3])
+        cap = c.guard_growth_cap if growth is not None else 0.0
+        near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance + cap)
+        rate = None if growth is None else np.asarray(growth, dtype=float)[near]
+        out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, rows[near],
+                            rate, self.limits, c.filter_clearance, c.filter_horizon, cap)
+        if out.reason == 'field':
+            return command, 'field'
+        self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
+                                       previous_steering)
+        return Command(out.v, out.omega, self.steering), out.reason
 
     def _guard(self, robot, command, humans, growth, previous_steering):
         """

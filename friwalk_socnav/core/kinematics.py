@@ -96,3 +96,31 @@ def steering_angle(v: float, omega: float, wheelbase: float, steering_max: float
     if abs(v) < 1e-6:
         return previous
     return max(-steering_max, min(steering_max, math.atan(wheelbase * omega / v)))
+
+
+def unicycle_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, omega_cmd, dt: float,
+                     steps: int, limits: KinematicLimits = KinematicLimits()):
+    """
+    unicycle_step repeated `steps` times from one pose for K constant commands, in arrays.
+
+    v_cmd, omega_cmd: arrays (K,) [m/s, rad/s]; v0: the current speed [m/s], inside
+    [v_min, v_max]. Returns px, py (K, steps) [m], the positions after each step of dt [s],
+    the same (to rounding) as iterating unicycle_step: the speed moves toward v_cmd by at most
+    accel_max dt a step within [v_min, v_max], the turn rate is clipped to omega_max and, with
+    steering_limited, to v tan(steering_max) / L at that step's speed, each step an exact arc.
+    """
+    v_cmd = np.asarray(v_cmd, dtype=float)[:, None]
+    omega_cmd = np.asarray(omega_cmd, dtype=float)[:, None]
+    k = np.arange(1, steps + 1, dtype=float)[None, :]
+    gap = v_cmd - v0
+    v = np.clip(v0 + np.sign(gap) * np.minimum(limits.accel_max * dt * k, np.abs(gap)),
+                limits.v_min, limits.v_max)
+    w_max = limits.omega_max
+    if limits.steering_limited:
+        w_max = np.minimum(w_max, v * (math.tan(limits.steering_max) / limits.wheelbase))
+    w = np.clip(omega_cmd, -w_max, w_max)
+    turn = w * dt
+    heading = yaw + np.cumsum(turn, axis=1) - 0.5 * turn      # yaw before the step + half
+    chord = v * dt * sinc_array(0.5 * turn)
+    return x + np.cumsum(chord * np.cos(heading), axis=1), y + np.cumsum(chord * np.sin(heading),
+                                                                         axis=1)
