@@ -354,7 +354,7 @@ class ProposedController(ControllerBase):
         k_rep = c.k_0 + c.k_u * u
         sense = rotation_sense(z)
         speed_cap = math.inf
-        if c.conflict_clearance > 0.0 and inside and not filtering:
+        if c.conflict_clearance > 0.0 and inside:
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates))
         rx, ry = 0.0, 0.0
@@ -416,7 +416,8 @@ class ProposedController(ControllerBase):
         previous_steering = self.steering
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
         if filtering and measured:
-            command, reason = self._filter(robot, command, measured, growth, previous_steering)
+            command, reason = self._filter(robot, command, heading, measured, growth,
+                                           previous_steering)
             internals = internals._replace(guarded=reason != 'field', reason=reason)
         elif c.guard_radius > 0.0 and measured:
             command, active = self._guard(robot, command, measured, growth, previous_steering)
@@ -513,7 +514,7 @@ class ProposedController(ControllerBase):
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
-    def _filter(self, robot, command, humans, growth, previous_steering):
+    def _filter(self, robot, command, heading, humans, growth, previous_steering):
         """Apply the safety filter (core/safety_filter.py): (command, reason)."""
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
@@ -522,8 +523,9 @@ class ProposedController(ControllerBase):
         cap = c.guard_growth_cap if growth is not None else 0.0
         near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance + cap)
         rate = None if growth is None else np.asarray(growth, dtype=float)[near]
-        out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, rows[near],
-                            rate, self.limits, c.filter_clearance, c.filter_horizon, cap)
+        out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
+                            rows[near], rate, self.limits, c.k_theta, c.filter_clearance,
+                            c.filter_horizon, cap)
         if out.reason == 'field':
             return command, 'field'
         self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,

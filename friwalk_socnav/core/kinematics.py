@@ -98,29 +98,49 @@ def steering_angle(v: float, omega: float, wheelbase: float, steering_max: float
     return max(-steering_max, min(steering_max, math.atan(wheelbase * omega / v)))
 
 
-def unicycle_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, omega_cmd, dt: float,
-                     steps: int, limits: KinematicLimits = KinematicLimits()):
+def unicycle_step_arrays(x, y, yaw, v0, v_cmd, omega_cmd, dt: float,
+                         limits: KinematicLimits = KinematicLimits()):
     """
-    unicycle_step repeated `steps` times from one pose for K constant commands, in arrays.
+    unicycle_step for K states at once: arrays (K,) in, (x, y, yaw, v) arrays (K,) out.
 
-    v_cmd, omega_cmd: arrays (K,) [m/s, rad/s]; v0: the current speed [m/s], inside
-    [v_min, v_max]. Returns px, py (K, steps) [m], the positions after each step of dt [s],
-    the same (to rounding) as iterating unicycle_step: the speed moves toward v_cmd by at most
-    accel_max dt a step within [v_min, v_max], the turn rate is clipped to omega_max and, with
-    steering_limited, to v tan(steering_max) / L at that step's speed, each step an exact arc.
+    The same step: v moves from v0 toward v_cmd by at most accel_max dt within [v_min, v_max],
+    omega is clipped to omega_max and, with steering_limited, to v tan(steering_max) / L at
+    the new speed, and the pose moves on the exact arc (yaw is not wrapped).
     """
-    v_cmd = np.asarray(v_cmd, dtype=float)[:, None]
-    omega_cmd = np.asarray(omega_cmd, dtype=float)[:, None]
-    k = np.arange(1, steps + 1, dtype=float)[None, :]
-    gap = v_cmd - v0
-    v = np.clip(v0 + np.sign(gap) * np.minimum(limits.accel_max * dt * k, np.abs(gap)),
-                limits.v_min, limits.v_max)
+    dv = np.clip(v_cmd - v0, -limits.accel_max * dt, limits.accel_max * dt)
+    v = np.clip(v0 + dv, limits.v_min, limits.v_max)
     w_max = limits.omega_max
     if limits.steering_limited:
         w_max = np.minimum(w_max, v * (math.tan(limits.steering_max) / limits.wheelbase))
     w = np.clip(omega_cmd, -w_max, w_max)
-    turn = w * dt
-    heading = yaw + np.cumsum(turn, axis=1) - 0.5 * turn      # yaw before the step + half
-    chord = v * dt * sinc_array(0.5 * turn)
-    return x + np.cumsum(chord * np.cos(heading), axis=1), y + np.cumsum(chord * np.sin(heading),
-                                                                         axis=1)
+    half = 0.5 * w * dt
+    chord = v * dt * sinc_array(half)
+    return x + chord * np.cos(yaw + half), y + chord * np.sin(yaw + half), yaw + w * dt, v
+
+
+def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k_theta: float,
+                    dt: float, steps: int, limits: KinematicLimits = KinematicLimits(),
+                    omega=None):
+    """
+    Positions [m] of the walker holding K (speed, heading) plans: px, py arrays (K, steps).
+
+    Each plan commands the speed v_cmd [m/s] and the turn rate of the controller's heading
+    law, omega = k_theta wrap(heading - yaw) [rad/s], every dt [s] for `steps` steps of
+    unicycle_step_arrays (the simulation's step, its limits included) from the pose (x, y,
+    yaw) [m, rad] at speed v0 [m/s]. v_cmd, heading: arrays (K,); omega: None or (K,)
+    constant turn rates [rad/s] commanded instead where heading is NaN (an arc).
+    """
+    v_cmd = np.asarray(v_cmd, dtype=float)
+    heading = np.asarray(heading, dtype=float)
+    k = len(v_cmd)
+    px, py = np.empty((k, steps)), np.empty((k, steps))
+    cx, cy, cyaw, cv = np.full(k, float(x)), np.full(k, float(y)), np.full(k, float(yaw)), \
+        np.full(k, float(v0))
+    arc = np.isnan(heading)
+    fixed = np.zeros(k) if omega is None else np.asarray(omega, dtype=float)
+    for n in range(steps):
+        err = np.mod(heading - cyaw + math.pi, 2.0 * math.pi) - math.pi
+        w = np.where(arc, fixed, k_theta * err)
+        cx, cy, cyaw, cv = unicycle_step_arrays(cx, cy, cyaw, cv, v_cmd, w, dt, limits)
+        px[:, n], py[:, n] = cx, cy
+    return px, py

@@ -215,12 +215,12 @@ class ControllerParams(_Validated):
                                   'view (a human coming from behind or beside is avoided, not '
                                   'followed; 19 against 16 of 50 zara01 windows, but 10.8 % '
                                   'head-on in the lab)')
-    safety: str = _p('legacy', "safety stage: 'filter' (one sampling-based predictive filter, "
-                     "core/safety_filter.py) or 'legacy' (conflict test, speed plan and guard)", '',
-                     choices=('legacy', 'filter'))
-    filter_clearance: float = _p(0.8, 'clearance the safety filter keeps from every human', 'm',
+    safety: str = _p('legacy', "last safety stage: 'filter' (the sampling-based predictive "
+                     "filter, core/safety_filter.py) or 'legacy' (the clearance guard, "
+                     'core/guard.py)', '', choices=('legacy', 'filter'))
+    filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
                                  0.0)
-    filter_horizon: float = _p(4.0, 'prediction horizon of the safety filter', 's', 0.0,
+    filter_horizon: float = _p(2.5, 'prediction horizon of the safety filter', 's', 0.0,
                                low_open=True)
     guard_radius: float = _p(0.7, 'clearance guard: when the command, driven for '
                              'guard_horizon with each human at its current velocity, would come '

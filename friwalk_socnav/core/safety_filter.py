@@ -1,34 +1,36 @@
 """
 Safety filter: one sampling-based predictive filter on the field's command (numpy only).
 
-Candidates, each a constant command (v [m/s], omega [rad/s]) driven for the horizon T [s]:
-the field's command (v_f, omega_f) with its speed capped at CAP_SHARES of it, down to
-standstill, and turning arcs: SWERVE_SPEEDS shares of v_max times TURN_SHARES of the turn
-rate the front steering allows at that speed. Each is rolled out with the simulation's own
-kinematics step (core/kinematics.unicycle_rollout: the acceleration, turn-rate and steering
-limits), and every human is predicted at constant velocity, its distance widened by
-min(g r t, cap) at prediction time t, r [m/s] being how wrong its constant-velocity
-prediction has been (core/prediction.py). A candidate's clearance is
+Every candidate is a plan (v [m/s], psi [rad]): command the speed v and follow the heading psi
+with the controller's heading law omega = sat(k_theta wrap(psi - theta)), for the horizon T
+[s], through the simulation's own kinematics step (core/kinematics.heading_rollout: the
+acceleration, turn-rate and front-steering limits). The candidates are the field's plan
+(v_f, theta_d) with its speed capped at CAP_SHARES of v_f, down to standstill, and swerves:
+SWERVE_SPEEDS shares of v_max toward the headings theta + SWERVE_HEADINGS (turn, then walk
+straight). Every human is predicted at constant velocity, its distance less min(g r t, cap)
+at prediction time t, r [m/s] being how wrong its constant-velocity prediction has been
+(core/prediction.py). A candidate's clearance is
 
     d_k = min_h min_t ( |p_k(t) - p_h - v_h t| - min(g r_h t, cap) )                     [m]
 
 and the one cost, lexicographic: (1) min(d_k, R) the most (within TIE), R the clearance;
-(2) the closest to the field's command, ((v - v_f)/v_max)^2 + ((omega - omega_f)/omega_max)^2;
-(3) the most progress toward the goal at the horizon. The field's own command keeps every
-human R away: it is driven as it is ('field'); else the winner's reason is 'filter:slow' (a
-slower field command), 'filter:stop' (standstill) or 'filter:swerve' (an arc).
+(2) the closest to the field's plan, ((v - v_f)/v_max)^2 + (wrap(psi - theta_d)/pi)^2;
+(3) the most progress: the least distance to the goal at the horizon. When the field's own
+plan keeps every human R away its command is driven as it is ('field'); else the winner's
+reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
+'filter:swerve' (another heading).
 """
-import functools
 import math
 from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import KinematicLimits, unicycle_rollout
+from .kinematics import heading_rollout, KinematicLimits
 
-CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])      # of the field's speed
-SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])        # of v_max
-TURN_SHARES = np.linspace(-1.0, 1.0, 9)                 # of the turn-rate limit at that speed
+CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
+SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
+SWERVE_HEADINGS = np.radians([0.0, -20.0, 20.0, -45.0, 45.0, -70.0, 70.0, -90.0, 90.0])
+ARC_TURNS = np.linspace(-1.0, 1.0, 9)     # arcs: of the turn-rate limit at their speed
 TIE = 0.01          # clearances within this of the best count as equal [m]
 STEP = 0.2          # rollout step [s]
 
@@ -39,70 +41,103 @@ class Filtered(NamedTuple):
     v: float                # [m/s]
     omega: float            # [rad/s]
     reason: str             # 'field', 'filter:slow', 'filter:stop', 'filter:swerve'
-    clearance: float        # predicted d of the command chosen [m] (inf: nobody in reach)
-
-
-@functools.lru_cache(maxsize=8)
-def _swerves(v_max, omega_max, turn_per_speed):
-    """Speeds and turn rates (M,) of the turning arcs (cached, read-only)."""
-    speeds = np.repeat(SWERVE_SPEEDS * v_max, len(TURN_SHARES))
-    limits = np.minimum(omega_max, speeds * turn_per_speed)
-    turns = np.tile(TURN_SHARES, len(SWERVE_SPEEDS)) * limits
-    speeds.flags.writeable = False
-    turns.flags.writeable = False
-    return speeds, turns
+    clearance: float        # predicted d of the plan chosen [m] (inf: nobody in reach)
+    heading: float          # heading psi of the plan chosen [rad]
 
 
 def in_reach(dist, speed, horizon, v_max, radius):
-    """Which humans may come within radius [m] in horizon [s]: bool (N,) (both walking straight)."""
+    """Which humans may come within radius [m] in horizon [s], both walking straight: (N,)."""
     return dist - horizon * (v_max + speed) <= radius
 
 
-def safety_filter(robot, v0, goal, v_f, omega_f, humans, margin_rate, limits: KinematicLimits,
-                  clearance, horizon, margin_cap):
-    """
-    Filter the field's command (v_f [m/s], omega_f [rad/s]): return a Filtered.
+def wrap_array(a):
+    """Angles [rad] wrapped to [-pi, pi)."""
+    return np.mod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
 
-    robot: BodyState (pose); v0: its current speed [m/s]; goal (x, y) [m]; humans: array
-    (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: (N,)
-    widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py); clearance R
-    [m]; horizon T [s]; margin_cap [m] the largest widening.
+
+def candidates(v_f, heading_f, yaw, limits):
     """
-    if len(humans) == 0:
-        return Filtered(v_f, omega_f, 'field', math.inf)
-    steps = max(1, int(round(horizon / STEP)))
-    dt = horizon / steps
-    turn_per_speed = (math.tan(limits.steering_max) / limits.wheelbase
-                      if limits.steering_limited else math.inf)
-    sv, sw = _swerves(limits.v_max, limits.omega_max, turn_per_speed)
-    n_caps = len(CAP_SHARES)
-    v = np.concatenate((CAP_SHARES * v_f, sv))
-    w = np.concatenate((np.full(n_caps, omega_f), sw))
-    px, py = unicycle_rollout(robot.x, robot.y, robot.yaw, min(max(v0, limits.v_min),
-                                                               limits.v_max),
-                              v, w, dt, steps, limits)
-    t = dt * np.arange(1, steps + 1)
-    hx = humans[:, 0, None] + humans[:, 2, None] * t            # (N, S)
-    hy = humans[:, 1, None] + humans[:, 3, None] * t
+    Return the plans (v [m/s], psi [rad], omega [rad/s]), arrays (K,).
+
+    The field's at CAP_SHARES, the heading swerves, then the arcs (psi NaN: constant omega,
+    ARC_TURNS of the turn-rate limit at that speed).
+    """
+    n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
+    speeds = SWERVE_SPEEDS * limits.v_max
+    arc_v = np.repeat(speeds, m)
+    limit = np.full_like(arc_v, limits.omega_max)
+    if limits.steering_limited:
+        limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
+    v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
+    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
+                          yaw + np.tile(SWERVE_HEADINGS, len(speeds)),
+                          np.full(len(arc_v), np.nan)))
+    omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
+                            np.tile(ARC_TURNS, len(speeds)) * limit))
+    return v, psi, omega
+
+
+def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
+    """
+    d_k [m] of each rollout (K, S) against humans (N, 4) at constant velocity: array (K,).
+
+    margin_rate: None or (N,) widening rates g r [m/s], each distance less min(g r t, cap).
+    """
+    hx = humans[:, 0, None] + humans[:, 2, None] * times             # (N, S)
+    hy = humans[:, 1, None] + humans[:, 3, None] * times
     dx = px[:, None, :] - hx[None]
     dy = py[:, None, :] - hy[None]
-    d = np.sqrt(dx * dx + dy * dy)                              # (K, N, S)
+    d = np.sqrt(dx * dx + dy * dy)                                    # (K, N, S)
     if margin_rate is not None and np.any(margin_rate > 0.0):
-        d = d - np.minimum(margin_rate[:, None] * t[None, :], margin_cap)[None]
-    clear = d.min(axis=(1, 2))
+        d = d - np.minimum(margin_rate[:, None] * times[None, :], margin_cap)[None]
+    return d.min(axis=(1, 2))
+
+
+def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap):
+    """
+    Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
+
+    robot: BodyState (pose); v0: its current speed [m/s]; goal (x, y) [m]; humans: array
+    (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: None
+    or (N,) widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py);
+    k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
+    largest widening.
+    """
+    if len(humans) == 0:
+        return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
+    steps = max(1, int(round(horizon / STEP)))
+    dt = horizon / steps
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, min(max(v0, limits.v_min),
+                                                              limits.v_max),
+                             v, psi, k_theta, dt, steps, limits, arc_omega)
+    times = dt * np.arange(1, steps + 1)
+    clear = clearances(px, py, humans, times, margin_rate, margin_cap)
     if clear[0] >= clearance:
-        return Filtered(v_f, omega_f, 'field', float(clear[0]))
+        return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
     capped = np.minimum(clear, clearance)
     best = capped >= capped.max() - TIE
-    closeness = ((v - v_f) / limits.v_max) ** 2 + ((w - omega_f) / limits.omega_max) ** 2
+    # an arc's heading: where it points halfway through the horizon
+    planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
+    closeness = ((v - v_f) / limits.v_max) ** 2 + (wrap_array(planned - heading_f) / math.pi) ** 2
     closeness = np.round(closeness, 6)
     left = np.hypot(goal[0] - px[:, -1], goal[1] - py[:, -1])
-    order = np.lexsort((left, closeness, ~best))
-    k = int(order[0])
+    k = int(np.lexsort((left, closeness, ~best))[0])
+    n_caps = len(CAP_SHARES)
     if k == 0:
-        reason = 'field'
-    elif k < n_caps:
+        return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
+    if k < n_caps:
         reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
+        omega = omega_f
+    elif np.isnan(psi[k]):
+        reason = 'filter:swerve'
+        omega = float(arc_omega[k])
     else:
         reason = 'filter:swerve'
-    return Filtered(float(v[k]), float(w[k]), reason, float(clear[k]))
+        omega = k_theta * float(wrap_array(psi[k] - robot.yaw))
+    omega = max(-limits.omega_max, min(limits.omega_max, omega))
+    if limits.steering_limited:
+        turn = float(v[k]) * math.tan(limits.steering_max) / limits.wheelbase
+        omega = max(-turn, min(turn, omega))
+    return Filtered(float(v[k]), omega, reason, float(clear[k]), float(planned[k]))

@@ -1,0 +1,218 @@
+"""The safety filter: one sampling-based predictive filter on the field's command."""
+import math
+
+from friwalk_socnav.core.controller import ProposedController
+from friwalk_socnav.core.kinematics import (
+    heading_rollout, KinematicLimits, unicycle_step, unicycle_step_arrays)
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.safety_filter import (
+    candidates, CAP_SHARES, clearances, in_reach, safety_filter, STEP, TIE)
+from friwalk_socnav.core.types import BodyState
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+C = Params().with_values({'safety': 'filter'}).controller
+LIMITS = KinematicLimits(v_max=C.v_max, v_min=0.0, accel_max=1.0, omega_max=C.omega_max,
+                         steering_max=C.steering_max, wheelbase=C.wheelbase,
+                         steering_limited=True)
+TURN_PER_SPEED = math.tan(C.steering_max) / C.wheelbase
+R, T = C.filter_clearance, C.filter_horizon
+STEPS = int(round(T / STEP))
+TIMES = (T / STEPS) * np.arange(1, STEPS + 1)
+GOAL = (6.0, 0.0)
+
+
+def walker(yaw=0.0, v=0.0, x=0.0, y=0.0):
+    """Return the walker's BodyState at (x, y) heading yaw [rad] at speed v [m/s]."""
+    return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw))
+
+
+def run(robot, v_f, omega_f, heading_f, humans, rate=None, cap=0.5):
+    """Run the filter with the shipped clearance, horizon and limits."""
+    return safety_filter(robot, robot.speed, GOAL, v_f, omega_f, heading_f,
+                         np.asarray(humans, dtype=float).reshape(-1, 4),
+                         None if rate is None else np.asarray(rate, dtype=float), LIMITS,
+                         C.k_theta, R, T, cap)
+
+
+def every_clearance(robot, v_f, heading_f, humans, rate=None, cap=0.5):
+    """(v, psi, omega, d) of every candidate plan: the filter's own sets, rolled out."""
+    v, psi, omega = candidates(v_f, heading_f, robot.yaw, LIMITS)
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, robot.speed, v, psi, C.k_theta,
+                             T / STEPS, STEPS, LIMITS, omega)
+    rows = np.asarray(humans, dtype=float).reshape(-1, 4)
+    return v, psi, omega, clearances(px, py, rows, TIMES,
+                                     None if rate is None else np.asarray(rate), cap)
+
+
+@settings(max_examples=200)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(0.0, 0.5), st.floats(-1.5, 1.5),
+       st.floats(-3.2, 3.2), st.booleans())
+def test_the_rollout_is_the_simulations_kinematics_step(yaw, v0, v_cmd, omega, heading, arc):
+    """heading_rollout = unicycle_step repeated, for an arc and for a held heading alike."""
+    dt, steps = 0.2, 12
+    px, py = heading_rollout(0.4, -0.3, yaw, v0, [v_cmd], [math.nan if arc else heading],
+                             C.k_theta, dt, steps, LIMITS, [omega])
+    state, v = BodyState(0.4, -0.3, yaw), v0
+    for n in range(steps):
+        err = math.remainder(heading - state.yaw, 2.0 * math.pi)
+        state = unicycle_step(state, v_cmd, omega if arc else C.k_theta * err, dt, LIMITS, v)
+        v = state.speed
+        assert px[0, n] == pytest.approx(state.x, abs=1e-9)
+        assert py[0, n] == pytest.approx(state.y, abs=1e-9)
+
+
+def test_the_array_step_keeps_the_front_steering_limit():
+    """Asked to turn on the spot, the front-steered walker turns only as fast as it moves."""
+    x, y, yaw, v = unicycle_step_arrays(np.zeros(2), np.zeros(2), np.zeros(2),
+                                        np.array([0.0, 0.2]), np.array([0.0, 0.2]),
+                                        np.array([1.0, 1.0]), 0.1, LIMITS)
+    assert yaw[0] == 0.0 and x[0] == 0.0
+    assert yaw[1] == pytest.approx(0.1 * min(C.omega_max, 0.2 * TURN_PER_SPEED))
+
+
+far_humans = st.lists(st.tuples(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0),
+                                st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)),
+                      min_size=0, max_size=5)
+
+
+@settings(max_examples=200)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), far_humans)
+def test_with_nobody_in_reach_the_fields_command_passes_unchanged(yaw, v, omega, humans):
+    """Humans out of reach cannot come within R in T: the filter never sees them."""
+    robot = walker(yaw, v)
+    rows = np.array(humans, dtype=float).reshape(-1, 4)
+    near = in_reach(np.hypot(rows[:, 0], rows[:, 1]), np.hypot(rows[:, 2], rows[:, 3]), T,
+                    C.v_max, R)
+    out = run(robot, v, omega, yaw, rows[near])
+    if not near.any():
+        assert (out.v, out.omega, out.reason) == (v, omega, 'field')
+    # and the humans left out really stay R away from every plan the walker can drive
+    for h in rows[~near]:
+        assert every_clearance(robot, v, yaw, [h])[3].min() >= R
+
+
+def test_a_command_that_keeps_its_distance_passes_unchanged():
+    robot = walker(0.0, 0.5)
+    beside = [(3.0, 2.0, -1.0, 0.0)]           # walks past 2 m to the left
+    assert run(robot, 0.5, 0.0, 0.0, beside)[:3] == (0.5, 0.0, 'field')
+    assert run(robot, 0.5, 0.0, 0.0, [])[:3] == (0.5, 0.0, 'field')
+
+
+@settings(max_examples=200)
+@given(st.floats(0.45, R - 0.02), st.floats(-0.1, 0.1), st.floats(0.0, 0.5),
+       st.floats(-1.0, 1.0))
+def test_a_human_standing_dead_ahead_inside_the_clearance_is_never_closed_in_on(
+        distance, offset, v_f, omega_f):
+    """From standstill, whatever the field asks, the plan driven keeps the distance it has."""
+    robot = walker(0.0, 0.0)
+    human = [(distance, offset, 0.0, 0.0)]
+    out = run(robot, v_f, omega_f, 0.0, human)
+    now = math.hypot(distance, offset)
+    assert out.clearance >= now - TIE - 1e-9
+    # the command itself, driven through the walker's step, does not close in either
+    state = robot
+    for _ in range(STEPS):
+        state = unicycle_step(state, out.v, out.omega, T / STEPS, LIMITS)
+    if out.reason == 'filter:stop':
+        assert out.v == 0.0
+    assert math.hypot(state.x - distance, state.y - offset) >= now - TIE - 1e-9 \
+        or out.reason == 'filter:swerve'
+
+
+humans_st = st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(-1.5, 1.5),
+                               st.floats(-1.5, 1.5)), min_size=1, max_size=6)
+
+
+@settings(max_examples=300)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), st.floats(-0.8, 0.8),
+       humans_st)
+def test_the_plan_chosen_keeps_the_most_clearance_and_the_walkers_limits(
+        yaw, v, omega, turn, humans):
+    robot = walker(yaw, v)
+    omega = max(-v * TURN_PER_SPEED, min(v * TURN_PER_SPEED, omega))
+    heading = yaw + turn
+    out = run(robot, v, omega, heading, humans)
+    cv, psi, arc, d = every_clearance(robot, v, heading, humans)
+    assert min(out.clearance, R) >= min(d.max(), R) - TIE - 1e-9
+    if out.reason != 'field' or d[0] < R:
+        # second in the cost: of the plans tied on clearance, the closest to the field's
+        planned = np.where(np.isnan(psi), yaw + 0.5 * arc * T, psi)
+        turned = np.remainder(planned - heading + math.pi, 2 * math.pi) - math.pi
+        close = ((cv - v) / C.v_max) ** 2 + (turned / math.pi) ** 2
+        tied = np.minimum(d, R) >= min(d.max(), R) - TIE
+        chosen = ((out.v - v) / C.v_max) ** 2 + (math.remainder(out.heading - heading,
+                                                                2 * math.pi) / math.pi) ** 2
+        assert chosen <= close[tied].min() + 1e-6
+    assert out.clearance == pytest.approx(d[0] if out.reason == 'field' else out.clearance)
+    assert 0.0 <= out.v <= C.v_max
+    assert abs(out.omega) <= min(C.omega_max, out.v * TURN_PER_SPEED) + 1e-9 \
+        or (out.reason == 'field' and out.omega == omega)
+    if out.reason == 'field':
+        assert (out.v, out.omega) == (v, omega)
+    if out.reason in ('filter:slow', 'filter:stop'):
+        assert out.heading == heading and out.v < v
+    if out.reason == 'filter:stop':
+        assert out.v == 0.0
+
+
+def test_a_human_crossing_just_ahead_makes_the_walker_give_way():
+    robot = walker(0.0, 0.5)
+    crossing = [(1.0, -1.0, 0.0, 1.0)]         # crosses the path 1 m ahead in 1 s
+    out = run(robot, 0.5, 0.0, 0.0, crossing)
+    assert every_clearance(robot, 0.5, 0.0, crossing)[3][0] < 0.5
+    assert out.reason != 'field' and out.clearance >= R - TIE
+
+
+def test_a_human_walking_into_a_standing_walker_makes_it_move_aside():
+    robot = walker(0.0, 0.0)
+    oncoming = [(2.0, 0.1, -1.0, 0.0)]         # walks into the walker in 2 s
+    out = run(robot, 0.0, 0.0, 0.0, oncoming)
+    assert out.reason == 'filter:swerve' and out.v > 0.0 and out.omega != 0.0
+    assert out.clearance > 0.3
+
+
+def test_between_two_closing_humans_a_held_heading_keeps_more_than_any_arc():
+    """Turning to a new heading, then walking straight, beats every constant arc here."""
+    robot = walker(0.0, 0.5)
+    pincer = [(1.06, -1.94, -0.39, 1.08), (1.64, 1.74, -0.44, -1.14)]
+    v, psi, omega, d = every_clearance(robot, 0.5, 0.0, pincer)
+    arcs = np.isnan(psi)
+    out = run(robot, 0.5, 0.0, 0.0, pincer)
+    assert out.reason == 'filter:swerve'
+    assert out.clearance > d[arcs].max() + 0.05
+
+
+@settings(max_examples=100)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
+def test_zero_widening_is_the_constant_velocity_filter(yaw, v, omega, humans):
+    robot = walker(yaw, v)
+    assert run(robot, v, omega, yaw, humans) == run(robot, v, omega, yaw, humans,
+                                                    rate=[0.0] * len(humans))
+
+
+def test_a_human_whose_prediction_was_wrong_gets_a_wider_berth():
+    robot = walker(0.0, 0.5)
+    passing = [(3.0, 0.9, -1.0, 0.0)]           # walks past 0.9 m to the left, head-on
+    assert run(robot, 0.5, 0.0, 0.0, passing).reason == 'field'
+    out = run(robot, 0.5, 0.0, 0.0, passing, rate=[0.3])
+    assert out.reason == 'filter:swerve' and out.omega < 0.0     # steps away to the right
+    assert out.clearance > every_clearance(robot, 0.5, 0.0, passing, [0.3])[3][0]
+
+
+def test_the_controller_reports_the_filters_reason():
+    robot = walker(0.0, 0.5)
+    human = BodyState(1.5, 0.0, math.pi, -1.0, 0.0)
+    ctrl = ProposedController(Params().with_values({'safety': 'filter'}))
+    command, internals = ctrl.step(robot, [human], (5.0, 0.0), 0.02)
+    assert internals.reason.startswith('filter:') and internals.guarded
+    far = BodyState(30.0, 0.0, math.pi, -1.0, 0.0)
+    _, internals = ProposedController(Params().with_values({'safety': 'filter'})).step(
+        robot, [far], (5.0, 0.0), 0.02)
+    assert internals.reason == 'field' and not internals.guarded
+
+
+def test_cap_shares_end_at_standstill():
+    assert CAP_SHARES[0] == 1.0 and CAP_SHARES[-1] == 0.0
+    assert np.all(np.diff(CAP_SHARES) < 0.0)
