@@ -70,18 +70,20 @@ class Encounter:
     The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
 
     gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
+    `by` says what set it: the opinion or the side rule (behind_sense);
     the frame translates with the human and keeps its orientation and shape until the
     encounter ends (the shape's feedback may be weakened when the sense is fixed,
     ProposedController._hold_sense).
     """
 
-    __slots__ = ('ex', 'ey', 'shape', 'gamma')
+    __slots__ = ('ex', 'ey', 'shape', 'gamma', 'by')
 
-    def __init__(self, ex, ey, shape, gamma=None):
+    def __init__(self, ex, ey, shape, gamma=None, by='opinion'):
         self.ex, self.ey, self.shape, self.gamma = ex, ey, shape, gamma
+        self.by = by        # what set gamma: 'opinion' or 'rule' (behind_sense)
 
     def __deepcopy__(self, memo):
-        return Encounter(self.ex, self.ey, self.shape, self.gamma)
+        return Encounter(self.ex, self.ey, self.shape, self.gamma, self.by)
 
 
 def stretched(shape, relative_speed, lookahead_time):
@@ -357,16 +359,19 @@ class ProposedController(ControllerBase):
         if c.conflict_clearance > 0.0 and inside:
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates))
+        yield_cap = speed_cap
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
+        side, strongest = 'field', 0.0      # the reason: who set the strongest vortex's side
         for i in inside:
             gamma = sense
+            by = 'opinion'
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
                 if enc.gamma is None:
                     self._hold_sense(robot, humans[i], goal, enc, i == attended, z, sense)
                 if enc.gamma is not None:
-                    gamma = enc.gamma
+                    gamma, by = enc.gamma, enc.by
                 else:
                     # not committed yet: the circulation grows with the opinion, so a
                     # hesitating robot does not swerve on the sign of a tiny z
@@ -380,6 +385,8 @@ class ProposedController(ControllerBase):
             fx, fy = lane_limited(fx, fy, robot, h, c.lane_push_share)
             rx += fx
             ry += fy
+            if fx * fx + fy * fy > strongest:
+                side, strongest = 'side:' + by, fx * fx + fy * fy
             if c.compensate_in_view and abs(bearing(robot, h)) >= c.fov_half_angle:
                 continue
             cx_i, cy_i = toward_robot_part(h, robot)
@@ -409,18 +416,28 @@ class ProposedController(ControllerBase):
         internals = Internals(z=z, u=u, gamma=gamma_out, attended=attended, rho=tuple(levels),
                               k_rep=k_rep, heading_desired=heading,
                               axes=tuple(math.nan if a is None else math.atan2(a[1], a[0])
-                                         for a in axes))
+                                         for a in axes), reason=side)
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
         previous_steering = self.steering
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
+        if yield_cap < c.v_max and command.v <= yield_cap:
+            # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
+            internals = internals._replace(reason='filter:stop' if command.v <= 0.0
+                                           else 'filter:slow')
         if filtering and measured:
             command, reason = self._filter(robot, command, heading, measured, growth,
                                            previous_steering)
-            internals = internals._replace(guarded=reason != 'field', reason=reason)
+            if reason != 'field':
+                internals = internals._replace(guarded=True, reason=reason)
         elif c.guard_radius > 0.0 and measured:
+            field = command
             command, active = self._guard(robot, command, measured, growth, previous_steering)
+            if active and command != field:
+                reason = ('filter:stop' if command.v <= 0.0 else
+                          'filter:slow' if command.omega == field.omega else 'filter:swerve')
+                internals = internals._replace(reason=reason)
             internals = internals._replace(guarded=active)
         return command, internals
 
@@ -445,11 +462,11 @@ class ProposedController(ControllerBase):
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
         if not is_attended and c.unattended_sense == 'behind':
-            enc.gamma = behind_sense(robot, human, goal, x2)
+            enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
         elif abs(z) < c.z_commit:
             return
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
-            enc.gamma = behind_sense(robot, human, goal, x2)
+            enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
             if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:
                 # only a crossing human's sense can be against the side: behind it
                 enc.shape = replace(enc.shape,
