@@ -2,8 +2,7 @@
 import math
 
 from friwalk_socnav.core.controller import ProposedController
-from friwalk_socnav.core.kinematics import (
-    heading_rollout, KinematicLimits, unicycle_step, unicycle_step_arrays)
+from friwalk_socnav.core.kinematics import heading_rollout, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import (
     candidates, CAP_SHARES, clearances, in_reach, safety_filter, STEP, TIE)
@@ -63,13 +62,14 @@ def test_the_rollout_is_the_simulations_kinematics_step(yaw, v0, v_cmd, omega, h
         assert py[0, n] == pytest.approx(state.y, abs=1e-9)
 
 
-def test_the_array_step_keeps_the_front_steering_limit():
+def test_the_rollout_keeps_the_front_steering_limit():
     """Asked to turn on the spot, the front-steered walker turns only as fast as it moves."""
-    x, y, yaw, v = unicycle_step_arrays(np.zeros(2), np.zeros(2), np.zeros(2),
-                                        np.array([0.0, 0.2]), np.array([0.0, 0.2]),
-                                        np.array([1.0, 1.0]), 0.1, LIMITS)
-    assert yaw[0] == 0.0 and x[0] == 0.0
-    assert yaw[1] == pytest.approx(0.1 * min(C.omega_max, 0.2 * TURN_PER_SPEED))
+    px, py = heading_rollout(0.0, 0.0, 0.0, 0.0, [0.0, 0.2], [math.nan, math.nan], C.k_theta,
+                             0.1, 1, LIMITS, [1.0, 1.0])
+    assert px[0, 0] == 0.0 and py[0, 0] == 0.0
+    state = unicycle_step(BodyState(0.0, 0.0, 0.0), 0.2, 1.0, 0.1, LIMITS, 0.0)
+    assert (px[1, 0], py[1, 0]) == pytest.approx((state.x, state.y), abs=1e-12)
+    assert state.yaw == pytest.approx(0.1 * min(C.omega_max, 0.1 * TURN_PER_SPEED))
 
 
 far_humans = st.lists(st.tuples(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0),

@@ -98,26 +98,6 @@ def steering_angle(v: float, omega: float, wheelbase: float, steering_max: float
     return max(-steering_max, min(steering_max, math.atan(wheelbase * omega / v)))
 
 
-def unicycle_step_arrays(x, y, yaw, v0, v_cmd, omega_cmd, dt: float,
-                         limits: KinematicLimits = KinematicLimits()):
-    """
-    unicycle_step for K states at once: arrays (K,) in, (x, y, yaw, v) arrays (K,) out.
-
-    The same step: v moves from v0 toward v_cmd by at most accel_max dt within [v_min, v_max],
-    omega is clipped to omega_max and, with steering_limited, to v tan(steering_max) / L at
-    the new speed, and the pose moves on the exact arc (yaw is not wrapped).
-    """
-    dv = np.clip(v_cmd - v0, -limits.accel_max * dt, limits.accel_max * dt)
-    v = np.clip(v0 + dv, limits.v_min, limits.v_max)
-    w_max = limits.omega_max
-    if limits.steering_limited:
-        w_max = np.minimum(w_max, v * (math.tan(limits.steering_max) / limits.wheelbase))
-    w = np.clip(omega_cmd, -w_max, w_max)
-    half = 0.5 * w * dt
-    chord = v * dt * sinc_array(half)
-    return x + chord * np.cos(yaw + half), y + chord * np.sin(yaw + half), yaw + w * dt, v
-
-
 def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k_theta: float,
                     dt: float, steps: int, limits: KinematicLimits = KinematicLimits(),
                     omega=None):
@@ -125,22 +105,41 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     Positions [m] of the walker holding K (speed, heading) plans: px, py arrays (K, steps).
 
     Each plan commands the speed v_cmd [m/s] and the turn rate of the controller's heading
-    law, omega = k_theta wrap(heading - yaw) [rad/s], every dt [s] for `steps` steps of
-    unicycle_step_arrays (the simulation's step, its limits included) from the pose (x, y,
-    yaw) [m, rad] at speed v0 [m/s]. v_cmd, heading: arrays (K,); omega: None or (K,)
-    constant turn rates [rad/s] commanded instead where heading is NaN (an arc).
+    law, omega = k_theta wrap(heading - yaw) [rad/s], every dt [s] for `steps` unicycle_step's
+    (the simulation's step, its limits included) from the pose (x, y, yaw) [m, rad] at speed
+    v0 [m/s] in [v_min, v_max]. v_cmd, heading: arrays (K,); omega: None or (K,) constant turn
+    rates [rad/s] commanded instead where heading is NaN (an arc). The speed ramp is in closed
+    form, v_n = clip(v0 + sign(v_cmd - v0) min(accel_max dt n, |v_cmd - v0|)), the heading
+    law is stepped, each step an exact arc.
     """
-    v_cmd = np.asarray(v_cmd, dtype=float)
+    v_cmd = np.asarray(v_cmd, dtype=float)[:, None]
     heading = np.asarray(heading, dtype=float)
-    k = len(v_cmd)
-    px, py = np.empty((k, steps)), np.empty((k, steps))
-    cx, cy, cyaw, cv = np.full(k, float(x)), np.full(k, float(y)), np.full(k, float(yaw)), \
-        np.full(k, float(v0))
+    n = np.arange(1, steps + 1, dtype=float)[None, :]
+    gap = v_cmd - v0
+    v = np.minimum(np.maximum(v0 + np.sign(gap) * np.minimum(limits.accel_max * dt * n,
+                                                             np.abs(gap)), limits.v_min),
+                   limits.v_max)                                          # (K, S)
+    w_max = np.full_like(v, limits.omega_max)
+    if limits.steering_limited:
+        w_max = np.minimum(w_max, v * (math.tan(limits.steering_max) / limits.wheelbase))
     arc = np.isnan(heading)
-    fixed = np.zeros(k) if omega is None else np.asarray(omega, dtype=float)
-    for n in range(steps):
-        err = np.mod(heading - cyaw + math.pi, 2.0 * math.pi) - math.pi
-        w = np.where(arc, fixed, k_theta * err)
-        cx, cy, cyaw, cv = unicycle_step_arrays(cx, cy, cyaw, cv, v_cmd, w, dt, limits)
-        px[:, n], py[:, n] = cx, cy
-    return px, py
+    w = np.empty_like(v)
+    if arc.any():
+        fixed = np.asarray(omega, dtype=float)[arc, None]
+        w[arc] = np.minimum(np.maximum(fixed, -w_max[arc]), w_max[arc])
+    held = ~arc
+    if held.any():
+        target, limit = heading[held], w_max[held]
+        cur = np.full(len(target), float(yaw))
+        turn = np.empty_like(limit)
+        for j in range(steps):
+            err = np.mod(target - cur + math.pi, 2.0 * math.pi) - math.pi
+            turn[:, j] = np.minimum(np.maximum(k_theta * err, -limit[:, j]), limit[:, j])
+            cur = cur + turn[:, j] * dt
+        w[held] = turn
+    step_turn = w * dt
+    before = yaw + np.cumsum(step_turn, axis=1) - step_turn              # yaw before each step
+    half = 0.5 * step_turn
+    chord = v * dt * sinc_array(half)
+    return (x + np.cumsum(chord * np.cos(before + half), axis=1),
+            y + np.cumsum(chord * np.sin(before + half), axis=1))

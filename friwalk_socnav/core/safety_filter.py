@@ -108,21 +108,29 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps = max(1, int(round(horizon / STEP)))
     dt = horizon / steps
-    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
-    px, py = heading_rollout(robot.x, robot.y, robot.yaw, min(max(v0, limits.v_min),
-                                                              limits.v_max),
-                             v, psi, k_theta, dt, steps, limits, arc_omega)
+    v0 = min(max(v0, limits.v_min), limits.v_max)
     times = dt * np.arange(1, steps + 1)
-    clear = clearances(px, py, humans, times, margin_rate, margin_cap)
-    if clear[0] >= clearance:
-        return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
+    # the field's own plan first: most steps it keeps R, and nothing else is rolled out
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, [v_f], [heading_f], k_theta, dt,
+                             steps, limits)
+    field = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
+    if field >= clearance:
+        return Filtered(v_f, omega_f, 'field', field, heading_f)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
+                             steps, limits, arc_omega[1:])
+    clear = np.concatenate(([field], clearances(px, py, humans, times, margin_rate,
+                                                margin_cap)))
+    px_end = np.concatenate(([np.nan], px[:, -1]))
+    py_end = np.concatenate(([np.nan], py[:, -1]))
     capped = np.minimum(clear, clearance)
     best = capped >= capped.max() - TIE
     # an arc's heading: where it points halfway through the horizon
     planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
     closeness = ((v - v_f) / limits.v_max) ** 2 + (wrap_array(planned - heading_f) / math.pi) ** 2
     closeness = np.round(closeness, 6)
-    left = np.hypot(goal[0] - px[:, -1], goal[1] - py[:, -1])
+    left = np.hypot(goal[0] - px_end, goal[1] - py_end)
+    left[0] = -math.inf         # the field's plan itself wins any tie it is in
     k = int(np.lexsort((left, closeness, ~best))[0])
     n_caps = len(CAP_SHARES)
     if k == 0:
