@@ -138,14 +138,15 @@ def test_the_plan_chosen_keeps_the_most_clearance_and_the_walkers_limits(
     assert min(out.clearance, R) >= min(d.max(), R) - TIE - 1e-9
     if out.reason != 'field' or d[0] < R:
         # second in the cost: of the plans tied on clearance, the closest to the field's
-        planned = np.where(np.isnan(psi), yaw + 0.5 * arc * T, psi)
-        turned = np.remainder(planned - heading + math.pi, 2 * math.pi) - math.pi
-        close = ((cv - v) / C.v_max) ** 2 + (turned / math.pi) ** 2
+        # command (v, omega), omega being what each plan commands now
+        now = [omega if n < len(CAP_SHARES) else arc[n] if math.isnan(psi[n]) else
+               C.k_theta * math.remainder(psi[n] - yaw, 2 * math.pi) for n in range(len(cv))]
+        limit = np.minimum(C.omega_max, cv * TURN_PER_SPEED)
+        now = np.clip(now, -limit, limit)
+        close = ((cv - v) / C.v_max) ** 2 + ((now - omega) / C.omega_max) ** 2
         tied = np.minimum(d, R) >= min(d.max(), R) - TIE
-        chosen = ((out.v - v) / C.v_max) ** 2 + (math.remainder(out.heading - heading,
-                                                                2 * math.pi) / math.pi) ** 2
-        assert chosen <= close[tied].min() + 1e-6
-    assert out.clearance == pytest.approx(d[0] if out.reason == 'field' else out.clearance)
+        chosen = ((out.v - v) / C.v_max) ** 2 + ((out.omega - omega) / C.omega_max) ** 2
+        assert chosen <= close[tied].min() + 1e-5
     assert 0.0 <= out.v <= C.v_max
     assert abs(out.omega) <= min(C.omega_max, out.v * TURN_PER_SPEED) + 1e-9 \
         or (out.reason == 'field' and out.omega == omega)

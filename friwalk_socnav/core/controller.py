@@ -532,13 +532,24 @@ class ProposedController(ControllerBase):
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _filter(self, robot, command, heading, humans, growth, previous_steering):
-        """Apply the safety filter (core/safety_filter.py): (command, reason)."""
+        """
+        Apply the safety filter (core/safety_filter.py): (command, reason).
+
+        heading: the field's desired heading [rad]; growth: None or per human the widening
+        rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
+        within reach (in a denser crowd widening every pedestrian leaves no plan but standing).
+        """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
         dist = np.hypot(rows[:, 0] - robot.x, rows[:, 1] - robot.y)
         speed = np.hypot(rows[:, 2], rows[:, 3])
+        if growth is not None and not any(g > 0.0 for g in growth):
+            growth = None
         cap = c.guard_growth_cap if growth is not None else 0.0
         near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance + cap)
+        if growth is not None and np.count_nonzero(near) > c.guard_growth_max_humans:
+            growth, cap = None, 0.0
+            near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance)
         rate = None if growth is None else np.asarray(growth, dtype=float)[near]
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
                             rows[near], rate, self.limits, c.k_theta, c.filter_clearance,

@@ -14,7 +14,8 @@ at prediction time t, r [m/s] being how wrong its constant-velocity prediction h
     d_k = min_h min_t ( |p_k(t) - p_h - v_h t| - min(g r_h t, cap) )                     [m]
 
 and the one cost, lexicographic: (1) min(d_k, R) the most (within TIE), R the clearance;
-(2) the closest to the field's plan, ((v - v_f)/v_max)^2 + (wrap(psi - theta_d)/pi)^2;
+(2) the closest to the field's command, ((v - v_f)/v_max)^2 + ((omega - omega_f)/omega_max)^2
+with omega the turn rate the plan commands now;
 (3) the most progress: the least distance to the goal at the horizon. When the field's own
 plan keeps every human R away its command is driven as it is ('field'); else the winner's
 reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
@@ -77,6 +78,21 @@ def candidates(v_f, heading_f, yaw, limits):
     return v, psi, omega
 
 
+def first_turn(v, psi, arc_omega, omega_f, yaw, k_theta, limits):
+    """
+    Turn rate [rad/s] each plan commands now: (K,), within omega_max and the front steering.
+
+    The field's own turn rate at the caps, k_theta wrap(psi - yaw) for a held heading, the
+    arc's omega for an arc; then within min(omega_max, v tan(steering_max) / L) at its v.
+    """
+    first = np.where(np.isnan(psi), arc_omega, k_theta * wrap_array(psi - yaw))
+    first[:len(CAP_SHARES)] = omega_f
+    limit = np.full_like(v, limits.omega_max)
+    if limits.steering_limited:
+        limit = np.minimum(limit, v * (math.tan(limits.steering_max) / limits.wheelbase))
+    return np.minimum(np.maximum(first, -limit), limit)
+
+
 def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
     """
     d_k [m] of each rollout (K, S) against humans (N, 4) at constant velocity: array (K,).
@@ -127,25 +143,16 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     best = capped >= capped.max() - TIE
     # an arc's heading: where it points halfway through the horizon
     planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
-    closeness = ((v - v_f) / limits.v_max) ** 2 + (wrap_array(planned - heading_f) / math.pi) ** 2
+    first = first_turn(v, psi, arc_omega, omega_f, robot.yaw, k_theta, limits)
+    closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
     closeness = np.round(closeness, 6)
     left = np.hypot(goal[0] - px_end, goal[1] - py_end)
     left[0] = -math.inf         # the field's plan itself wins any tie it is in
     k = int(np.lexsort((left, closeness, ~best))[0])
-    n_caps = len(CAP_SHARES)
     if k == 0:
         return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
-    if k < n_caps:
+    if k < len(CAP_SHARES):
         reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
-        omega = omega_f
-    elif np.isnan(psi[k]):
-        reason = 'filter:swerve'
-        omega = float(arc_omega[k])
     else:
         reason = 'filter:swerve'
-        omega = k_theta * float(wrap_array(psi[k] - robot.yaw))
-    omega = max(-limits.omega_max, min(limits.omega_max, omega))
-    if limits.steering_limited:
-        turn = float(v[k]) * math.tan(limits.steering_max) / limits.wheelbase
-        omega = max(-turn, min(turn, omega))
-    return Filtered(float(v[k]), omega, reason, float(clear[k]), float(planned[k]))
+    return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
