@@ -179,6 +179,19 @@ def test_scenario_writes_metrics_and_plot(tmp_path, name, method):
             assert close(doc['metrics'][key], value if math.isfinite(value) else None), key
 
 
+def test_scenario_reports_each_reasons_share_of_the_ticks(tmp_path):
+    assert run_cli(['scenario', 'crossing', '--out', tmp_path]) == 0
+    doc = json.loads((tmp_path / 'metrics.json').read_text())
+    share = doc['reason_share']
+    assert sum(share.values()) == pytest.approx(1.0)
+    # the crossing human is let through by speed, on the line: no swerve, no vortex
+    assert share['field'] > 0.0 and share['filter:slow'] > 0.0
+    # and the loop's own reason on its last tick, where it stops at the goal
+    assert set(share) <= {'field', 'filter:slow', 'filter:stop', 'at_goal'}
+    run = simulate(paper_scenarios()['crossing'], Params())
+    assert share['filter:slow'] == pytest.approx(float((run.reason == 'filter:slow').mean()))
+
+
 def test_scenario_list_prints_every_name(capsys):
     assert run_cli(['scenario', '--list']) == 0
     out = capsys.readouterr().out

@@ -33,6 +33,7 @@ from friwalk_socnav.cli.common import (
     tracking_noise_argument, UsageError, walker_note, with_tracking_noise, write_json)
 from friwalk_socnav.cli.progress import map_in_order
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
+from friwalk_socnav.core.metrics import reason_shares
 from friwalk_socnav.core.scenarios import paper_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
 from friwalk_socnav.datasets import DatasetError
@@ -163,6 +164,7 @@ def cmd_scenario(args):
         'parameters': params.flat(), 'metrics': run.metrics, 'steps': int(len(run.t)),
         'simulated_time': float(run.t[-1]) if len(run.t) else 0.0,
         'inside_time_share': float(run.inside.mean()) if len(run.inside) else 0.0,
+        'reason_share': reason_shares(run.reason),
     })
     write_json(os.path.join(out, 'metrics.json'), doc)
     plots.plot_run(run, os.path.join(out, 'scenario.png'), params)

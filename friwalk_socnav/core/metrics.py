@@ -144,3 +144,12 @@ def summarize(runs: list[dict]) -> dict:
         'backing_longest_max': max((r['backing_longest'] for r in runs
                                     if 'backing_longest' in r), default=None),
     }
+
+
+def reason_shares(reasons) -> dict:
+    """Share [-] of the steps each reason decided the command (Internals.reason), by name."""
+    total = len(reasons)
+    if total == 0:
+        return {}
+    names, counts = np.unique(np.asarray(reasons, dtype=str), return_counts=True)
+    return {str(name): float(count) / total for name, count in zip(names, counts)}

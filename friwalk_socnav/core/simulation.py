@@ -72,6 +72,8 @@ class Run:
     metrics: dict
     # (T, N, 3): held oval per human, axis yaw [rad], b1, x_t [m]; NaN
     ovals: Optional[np.ndarray] = None
+    # (T,): Internals.reason of each step's command ('field', 'side:opinion', 'filter:slow'...)
+    reason: Optional[np.ndarray] = None
 
 
 def _opinion_of(controller):
@@ -141,7 +143,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     offset = 1 if two else 0
     replayed = [i for i, m in enumerate(models) if hasattr(m, 'present')]
     absent = (math.nan, math.nan, math.nan)
-    rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
+    rob, hum, cmd, opi, att, inside, ovals, reasons = [], [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
     perception_other = Perception()
     noise = scenario.tracking_noise
@@ -187,6 +189,10 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
         command = tick.command
         internals = tick.internals if tick.internals is not None else internals
         cmd.append((command.v, command.omega, command.steering))
+        # the loop's own reason when it holds the walker ('at_goal', 'human_too_close', ...),
+        # else the stage of the controller that decided (Internals.reason)
+        reasons.append(tick.reason if tick.reason != 'ok' or tick.internals is None
+                       else tick.internals.reason)
         if internals is None:
             opi.append((0.0, 0.0, 0))
             att.append(-1)
@@ -224,7 +230,8 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     method = params.controller.method if controller is None else controller.method
     return Run(scenario, method, t_arr, rob, hum, cmd, opi[:, 0], opi[:, 1],
                opi[:, 2].astype(int), np.array(att, dtype=int), np.array(inside, dtype=bool),
-               metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3))
+               metrics, np.array(ovals, dtype=float).reshape(len(t_arr), n, 3),
+               np.array(reasons, dtype=str))
 
 
 def with_method(params: Params, method: str) -> Params:
