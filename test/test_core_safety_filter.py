@@ -5,7 +5,7 @@ from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.kinematics import heading_rollout, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import (
-    candidates, CAP_SHARES, clearances, in_reach, safety_filter, STEP, TIE)
+    candidates, CAP_SHARES, clearances, field_rollout, in_reach, safety_filter, STEP, TIE)
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -60,6 +60,15 @@ def test_the_rollout_is_the_simulations_kinematics_step(yaw, v0, v_cmd, omega, h
         v = state.speed
         assert px[0, n] == pytest.approx(state.x, abs=1e-9)
         assert py[0, n] == pytest.approx(state.y, abs=1e-9)
+
+
+@settings(max_examples=100)
+@given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(0.0, 0.5), st.floats(-3.2, 3.2))
+def test_the_fields_plain_float_rollout_is_the_array_rollout(yaw, v0, v_f, heading):
+    robot = BodyState(0.2, 0.1, yaw)
+    plain = field_rollout(robot, v0, v_f, heading, C.k_theta, 0.2, 12, LIMITS)
+    arrays = heading_rollout(0.2, 0.1, yaw, v0, [v_f], [heading], C.k_theta, 0.2, 12, LIMITS)
+    assert np.allclose(plain, arrays, atol=1e-9)
 
 
 def test_the_rollout_keeps_the_front_steering_limit():

@@ -30,7 +30,7 @@ from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot
                    to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
-from .safety_filter import in_reach, safety_filter
+from .safety_filter import reach_slack, safety_filter
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
@@ -540,19 +540,23 @@ class ProposedController(ControllerBase):
         within reach (in a denser crowd widening every pedestrian leaves no plan but standing).
         """
         c = self.params.controller
-        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
-        dist = np.hypot(rows[:, 0] - robot.x, rows[:, 1] - robot.y)
-        speed = np.hypot(rows[:, 2], rows[:, 3])
         if growth is not None and not any(g > 0.0 for g in growth):
             growth = None
         cap = c.guard_growth_cap if growth is not None else 0.0
-        near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance + cap)
-        if growth is not None and np.count_nonzero(near) > c.guard_growth_max_humans:
+        # reach in plain floats: most steps nobody is within it, and no array is built
+        slack = [reach_slack(math.hypot(h.x - robot.x, h.y - robot.y), math.hypot(h.vx, h.vy),
+                             c.filter_horizon, c.v_max) for h in humans]
+        near = [k for k, s in enumerate(slack) if s <= c.filter_clearance + cap]
+        if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
-            near = in_reach(dist, speed, c.filter_horizon, c.v_max, c.filter_clearance)
-        rate = None if growth is None else np.asarray(growth, dtype=float)[near]
+            near = [k for k in near if slack[k] <= c.filter_clearance]
+        if not near:
+            return command, 'field'
+        rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
+                        dtype=float)
+        rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
-                            rows[near], rate, self.limits, c.k_theta, c.filter_clearance,
+                            rows, rate, self.limits, c.k_theta, c.filter_clearance,
                             c.filter_horizon, cap)
         if out.reason == 'field':
             return command, 'field'

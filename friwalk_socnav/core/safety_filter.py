@@ -26,7 +26,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import heading_rollout, KinematicLimits
+from .kinematics import heading_rollout, KinematicLimits, unicycle_step
+from .types import BodyState
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
 SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
@@ -46,9 +47,19 @@ class Filtered(NamedTuple):
     heading: float          # heading psi of the plan chosen [rad]
 
 
+def reach_slack(dist, speed, horizon, v_max):
+    """
+    How far [m] beyond any radius a human stays for horizon [s]: dist - horizon (v_max + speed).
+
+    dist [m] from the walker, speed [m/s] its own; floats or arrays. It may come within a
+    radius r in that time (both walking straight, the walker at v_max) only if slack <= r.
+    """
+    return dist - horizon * (v_max + speed)
+
+
 def in_reach(dist, speed, horizon, v_max, radius):
     """Which humans may come within radius [m] in horizon [s], both walking straight: (N,)."""
-    return dist - horizon * (v_max + speed) <= radius
+    return reach_slack(dist, speed, horizon, v_max) <= radius
 
 
 def wrap_array(a):
@@ -76,6 +87,23 @@ def candidates(v_f, heading_f, yaw, limits):
     omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
                             np.tile(ARC_TURNS, len(speeds)) * limit))
     return v, psi, omega
+
+
+def field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits):
+    """
+    Positions [m] of the field's plan, (1, steps) each: unicycle_step repeated in plain floats.
+
+    The plan commands v_f [m/s] and omega = k_theta wrap(heading_f - yaw) every dt [s]: the
+    same as heading_rollout for one plan, without numpy's per-call cost.
+    """
+    state, v = BodyState(robot.x, robot.y, robot.yaw), v0
+    px, py = np.empty((1, steps)), np.empty((1, steps))
+    for n in range(steps):
+        err = math.remainder(heading_f - state.yaw, 2.0 * math.pi)
+        state = unicycle_step(state, v_f, k_theta * err, dt, limits, v)
+        v = state.speed
+        px[0, n], py[0, n] = state.x, state.y
+    return px, py
 
 
 def first_turn(v, psi, arc_omega, omega_f, yaw, k_theta, limits):
@@ -126,9 +154,9 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     dt = horizon / steps
     v0 = min(max(v0, limits.v_min), limits.v_max)
     times = dt * np.arange(1, steps + 1)
-    # the field's own plan first: most steps it keeps R, and nothing else is rolled out
-    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, [v_f], [heading_f], k_theta, dt,
-                             steps, limits)
+    # the field's own plan first, in plain floats through the simulation's own step: most
+    # steps it keeps R, and nothing else is rolled out
+    px, py = field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits)
     field = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
     if field >= clearance:
         return Filtered(v_f, omega_f, 'field', field, heading_f)
