@@ -24,12 +24,13 @@ import numpy as np
 from .baselines import OpinionOnlyController, OvalsOnlyController
 from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
 from .guard import guarded
-from .kinematics import steering_angle
+from .kinematics import KinematicLimits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
 from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot_level,
                    to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
+from .safety_filter import reach_slack, safety_filter
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
@@ -69,18 +70,20 @@ class Encounter:
     The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
 
     gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
+    `by` says what set it: the opinion or the side rule (behind_sense);
     the frame translates with the human and keeps its orientation and shape until the
     encounter ends (the shape's feedback may be weakened when the sense is fixed,
     ProposedController._hold_sense).
     """
 
-    __slots__ = ('ex', 'ey', 'shape', 'gamma')
+    __slots__ = ('ex', 'ey', 'shape', 'gamma', 'by')
 
-    def __init__(self, ex, ey, shape, gamma=None):
+    def __init__(self, ex, ey, shape, gamma=None, by='opinion'):
         self.ex, self.ey, self.shape, self.gamma = ex, ey, shape, gamma
+        self.by = by        # what set gamma: 'opinion' or 'rule' (behind_sense)
 
     def __deepcopy__(self, memo):
-        return Encounter(self.ex, self.ey, self.shape, self.gamma)
+        return Encounter(self.ex, self.ey, self.shape, self.gamma, self.by)
 
 
 def stretched(shape, relative_speed, lookahead_time):
@@ -198,6 +201,10 @@ class ProposedController(ControllerBase):
         self.encounters = {}
         self._velocity = {}
         c = self.params.controller
+        self.limits = KinematicLimits(v_max=c.v_max, v_min=0.0, accel_max=1.0,
+                                      omega_max=c.omega_max, steering_max=c.steering_max,
+                                      wheelbase=c.wheelbase,
+                                      steering_limited=c.steering_turn_limit)
         self.prediction_error = PredictionError(c.prediction_error_lag,
                                                 c.prediction_error_window)
 
@@ -319,11 +326,13 @@ class ProposedController(ControllerBase):
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         c = self.params.controller
+        self._goal = goal
         shape = self.shape()
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
         growth, rates = None, None
-        guard_grows = c.guard_radius > 0.0 and c.guard_growth_gain > 0.0
+        filtering = c.safety == 'filter'
+        guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
         if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
@@ -350,16 +359,19 @@ class ProposedController(ControllerBase):
         if c.conflict_clearance > 0.0 and inside:
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates))
+        yield_cap = speed_cap
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
+        side, strongest = 'field', 0.0      # the reason: who set the strongest vortex's side
         for i in inside:
             gamma = sense
+            by = 'opinion'
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
                 if enc.gamma is None:
                     self._hold_sense(robot, humans[i], goal, enc, i == attended, z, sense)
                 if enc.gamma is not None:
-                    gamma = enc.gamma
+                    gamma, by = enc.gamma, enc.by
                 else:
                     # not committed yet: the circulation grows with the opinion, so a
                     # hesitating robot does not swerve on the sign of a tiny z
@@ -373,6 +385,8 @@ class ProposedController(ControllerBase):
             fx, fy = lane_limited(fx, fy, robot, h, c.lane_push_share)
             rx += fx
             ry += fy
+            if fx * fx + fy * fy > strongest:
+                side, strongest = 'side:' + by, fx * fx + fy * fy
             if c.compensate_in_view and abs(bearing(robot, h)) >= c.fov_half_angle:
                 continue
             cx_i, cy_i = toward_robot_part(h, robot)
@@ -402,14 +416,28 @@ class ProposedController(ControllerBase):
         internals = Internals(z=z, u=u, gamma=gamma_out, attended=attended, rho=tuple(levels),
                               k_rep=k_rep, heading_desired=heading,
                               axes=tuple(math.nan if a is None else math.atan2(a[1], a[0])
-                                         for a in axes))
+                                         for a in axes), reason=side)
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)
         previous_steering = self.steering
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
-        if c.guard_radius > 0.0 and measured:
+        if yield_cap < c.v_max and command.v <= yield_cap:
+            # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
+            internals = internals._replace(reason='filter:stop' if command.v <= 0.0
+                                           else 'filter:slow')
+        if filtering and measured:
+            command, reason = self._filter(robot, command, heading, measured, growth,
+                                           previous_steering)
+            if reason != 'field':
+                internals = internals._replace(guarded=True, reason=reason)
+        elif c.guard_radius > 0.0 and measured:
+            field = command
             command, active = self._guard(robot, command, measured, growth, previous_steering)
+            if active and command != field:
+                reason = ('filter:stop' if command.v <= 0.0 else
+                          'filter:slow' if command.omega == field.omega else 'filter:swerve')
+                internals = internals._replace(reason=reason)
             internals = internals._replace(guarded=active)
         return command, internals
 
@@ -434,11 +462,11 @@ class ProposedController(ControllerBase):
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
         if not is_attended and c.unattended_sense == 'behind':
-            enc.gamma = behind_sense(robot, human, goal, x2)
+            enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
         elif abs(z) < c.z_commit:
             return
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
-            enc.gamma = behind_sense(robot, human, goal, x2)
+            enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
             if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:
                 # only a crossing human's sense can be against the side: behind it
                 enc.shape = replace(enc.shape,
@@ -502,6 +530,39 @@ class ProposedController(ControllerBase):
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
+
+    def _filter(self, robot, command, heading, humans, growth, previous_steering):
+        """
+        Apply the safety filter (core/safety_filter.py): (command, reason).
+
+        heading: the field's desired heading [rad]; growth: None or per human the widening
+        rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
+        within reach (in a denser crowd widening every pedestrian leaves no plan but standing).
+        """
+        c = self.params.controller
+        if growth is not None and not any(g > 0.0 for g in growth):
+            growth = None
+        cap = c.guard_growth_cap if growth is not None else 0.0
+        # reach in plain floats: most steps nobody is within it, and no array is built
+        slack = [reach_slack(math.hypot(h.x - robot.x, h.y - robot.y), math.hypot(h.vx, h.vy),
+                             c.filter_horizon, c.v_max) for h in humans]
+        near = [k for k, s in enumerate(slack) if s <= c.filter_clearance + cap]
+        if growth is not None and len(near) > c.guard_growth_max_humans:
+            growth, cap = None, 0.0
+            near = [k for k in near if slack[k] <= c.filter_clearance]
+        if not near:
+            return command, 'field'
+        rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
+                        dtype=float)
+        rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
+        out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
+                            rows, rate, self.limits, c.k_theta, c.filter_clearance,
+                            c.filter_horizon, cap)
+        if out.reason == 'field':
+            return command, 'field'
+        self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
+                                       previous_steering)
+        return Command(out.v, out.omega, self.steering), out.reason
 
     def _guard(self, robot, command, humans, growth, previous_steering):
         """

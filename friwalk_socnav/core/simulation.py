@@ -143,7 +143,7 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
     offset = 1 if two else 0
     replayed = [i for i, m in enumerate(models) if hasattr(m, 'present')]
     absent = (math.nan, math.nan, math.nan)
-    rob, hum, cmd, opi, att, inside, ovals = [], [], [], [], [], [], []
+    rob, hum, cmd, opi, att, inside, ovals, reasons = [], [], [], [], [], [], [], []
     reached, t_goal = False, math.nan
     perception_other = Perception()
     noise = scenario.tracking_noise
@@ -159,7 +159,6 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
                        controller=ctrl)
     loop.set_goal(scenario.goal)
     internals = None
-    reasons = []
     for k in range(steps):
         t = k * dt
         rob.append((robot.x, robot.y, robot.yaw, v_robot))

@@ -1,0 +1,186 @@
+"""
+Safety filter: one sampling-based predictive filter on the field's command (numpy only).
+
+Every candidate is a plan (v [m/s], psi [rad]): command the speed v and follow the heading psi
+with the controller's heading law omega = sat(k_theta wrap(psi - theta)), for the horizon T
+[s], through the simulation's own kinematics step (core/kinematics.heading_rollout: the
+acceleration, turn-rate and front-steering limits). The candidates are the field's plan
+(v_f, theta_d) with its speed capped at CAP_SHARES of v_f, down to standstill, and swerves:
+SWERVE_SPEEDS shares of v_max toward the headings theta + SWERVE_HEADINGS (turn, then walk
+straight). Every human is predicted at constant velocity, its distance less min(g r t, cap)
+at prediction time t, r [m/s] being how wrong its constant-velocity prediction has been
+(core/prediction.py). A candidate's clearance is
+
+    d_k = min_h min_t ( |p_k(t) - p_h - v_h t| - min(g r_h t, cap) )                     [m]
+
+and the one cost, lexicographic: (1) min(d_k, R) the most (within TIE), R the clearance;
+(2) the closest to the field's command, ((v - v_f)/v_max)^2 + ((omega - omega_f)/omega_max)^2
+with omega the turn rate the plan commands now;
+(3) the most progress: the least distance to the goal at the horizon. When the field's own
+plan keeps every human R away its command is driven as it is ('field'); else the winner's
+reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
+'filter:swerve' (another heading).
+"""
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .kinematics import heading_rollout, KinematicLimits, unicycle_step
+from .types import BodyState
+
+CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
+SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
+SWERVE_HEADINGS = np.radians([0.0, -20.0, 20.0, -45.0, 45.0, -70.0, 70.0, -90.0, 90.0])
+ARC_TURNS = np.linspace(-1.0, 1.0, 9)     # arcs: of the turn-rate limit at their speed
+TIE = 0.01          # clearances within this of the best count as equal [m]
+STEP = 0.2          # rollout step [s]
+
+
+class Filtered(NamedTuple):
+    """The filter's output: the command to drive and why."""
+
+    v: float                # [m/s]
+    omega: float            # [rad/s]
+    reason: str             # 'field', 'filter:slow', 'filter:stop', 'filter:swerve'
+    clearance: float        # predicted d of the plan chosen [m] (inf: nobody in reach)
+    heading: float          # heading psi of the plan chosen [rad]
+
+
+def reach_slack(dist, speed, horizon, v_max):
+    """
+    How far [m] beyond any radius a human stays for horizon [s]: dist - horizon (v_max + speed).
+
+    dist [m] from the walker, speed [m/s] its own; floats or arrays. It may come within a
+    radius r in that time (both walking straight, the walker at v_max) only if slack <= r.
+    """
+    return dist - horizon * (v_max + speed)
+
+
+def in_reach(dist, speed, horizon, v_max, radius):
+    """Which humans may come within radius [m] in horizon [s], both walking straight: (N,)."""
+    return reach_slack(dist, speed, horizon, v_max) <= radius
+
+
+def wrap_array(a):
+    """Angles [rad] wrapped to [-pi, pi)."""
+    return np.mod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
+
+
+def candidates(v_f, heading_f, yaw, limits):
+    """
+    Return the plans (v [m/s], psi [rad], omega [rad/s]), arrays (K,).
+
+    The field's at CAP_SHARES, the heading swerves, then the arcs (psi NaN: constant omega,
+    ARC_TURNS of the turn-rate limit at that speed).
+    """
+    n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
+    speeds = SWERVE_SPEEDS * limits.v_max
+    arc_v = np.repeat(speeds, m)
+    limit = np.full_like(arc_v, limits.omega_max)
+    if limits.steering_limited:
+        limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
+    v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
+    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
+                          yaw + np.tile(SWERVE_HEADINGS, len(speeds)),
+                          np.full(len(arc_v), np.nan)))
+    omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
+                            np.tile(ARC_TURNS, len(speeds)) * limit))
+    return v, psi, omega
+
+
+def field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits):
+    """
+    Positions [m] of the field's plan, (1, steps) each: unicycle_step repeated in plain floats.
+
+    The plan commands v_f [m/s] and omega = k_theta wrap(heading_f - yaw) every dt [s]: the
+    same as heading_rollout for one plan, without numpy's per-call cost.
+    """
+    state, v = BodyState(robot.x, robot.y, robot.yaw), v0
+    px, py = np.empty((1, steps)), np.empty((1, steps))
+    for n in range(steps):
+        err = math.remainder(heading_f - state.yaw, 2.0 * math.pi)
+        state = unicycle_step(state, v_f, k_theta * err, dt, limits, v)
+        v = state.speed
+        px[0, n], py[0, n] = state.x, state.y
+    return px, py
+
+
+def first_turn(v, psi, arc_omega, omega_f, yaw, k_theta, limits):
+    """
+    Turn rate [rad/s] each plan commands now: (K,), within omega_max and the front steering.
+
+    The field's own turn rate at the caps, k_theta wrap(psi - yaw) for a held heading, the
+    arc's omega for an arc; then within min(omega_max, v tan(steering_max) / L) at its v.
+    """
+    first = np.where(np.isnan(psi), arc_omega, k_theta * wrap_array(psi - yaw))
+    first[:len(CAP_SHARES)] = omega_f
+    limit = np.full_like(v, limits.omega_max)
+    if limits.steering_limited:
+        limit = np.minimum(limit, v * (math.tan(limits.steering_max) / limits.wheelbase))
+    return np.minimum(np.maximum(first, -limit), limit)
+
+
+def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
+    """
+    d_k [m] of each rollout (K, S) against humans (N, 4) at constant velocity: array (K,).
+
+    margin_rate: None or (N,) widening rates g r [m/s], each distance less min(g r t, cap).
+    """
+    hx = humans[:, 0, None] + humans[:, 2, None] * times             # (N, S)
+    hy = humans[:, 1, None] + humans[:, 3, None] * times
+    dx = px[:, None, :] - hx[None]
+    dy = py[:, None, :] - hy[None]
+    d = np.sqrt(dx * dx + dy * dy)                                    # (K, N, S)
+    if margin_rate is not None and np.any(margin_rate > 0.0):
+        d = d - np.minimum(margin_rate[:, None] * times[None, :], margin_cap)[None]
+    return d.min(axis=(1, 2))
+
+
+def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap):
+    """
+    Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
+
+    robot: BodyState (pose); v0: its current speed [m/s]; goal (x, y) [m]; humans: array
+    (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: None
+    or (N,) widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py);
+    k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
+    largest widening.
+    """
+    if len(humans) == 0:
+        return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
+    steps = max(1, int(round(horizon / STEP)))
+    dt = horizon / steps
+    v0 = min(max(v0, limits.v_min), limits.v_max)
+    times = dt * np.arange(1, steps + 1)
+    # the field's own plan first, in plain floats through the simulation's own step: most
+    # steps it keeps R, and nothing else is rolled out
+    px, py = field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits)
+    field = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
+    if field >= clearance:
+        return Filtered(v_f, omega_f, 'field', field, heading_f)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
+                             steps, limits, arc_omega[1:])
+    clear = np.concatenate(([field], clearances(px, py, humans, times, margin_rate,
+                                                margin_cap)))
+    px_end = np.concatenate(([np.nan], px[:, -1]))
+    py_end = np.concatenate(([np.nan], py[:, -1]))
+    capped = np.minimum(clear, clearance)
+    best = capped >= capped.max() - TIE
+    # an arc's heading: where it points halfway through the horizon
+    planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
+    first = first_turn(v, psi, arc_omega, omega_f, robot.yaw, k_theta, limits)
+    closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
+    closeness = np.round(closeness, 6)
+    left = np.hypot(goal[0] - px_end, goal[1] - py_end)
+    left[0] = -math.inf         # the field's plan itself wins any tie it is in
+    k = int(np.lexsort((left, closeness, ~best))[0])
+    if k == 0:
+        return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
+    if k < len(CAP_SHARES):
+        reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
+    else:
+        reason = 'filter:swerve'
+    return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
