@@ -28,7 +28,7 @@ def reasons(name, values, monkeypatch):
 
 @pytest.mark.parametrize('safety', ['legacy', 'filter'])
 def test_the_opinion_sets_the_side_of_a_head_on_human(safety, monkeypatch):
-    seen = reasons('head_on_straight', {'safety': safety}, monkeypatch)
+    seen = reasons('head_on', {'safety': safety}, monkeypatch)
     assert set(seen) <= REASONS
     assert seen['side:opinion'] > 0 and seen['side:rule'] == 0
     assert seen['field'] > 0            # before and after the encounter: the field alone
