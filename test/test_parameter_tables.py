@@ -55,3 +55,14 @@ def test_the_readme_tables_are_the_generated_ones():
     for table in pt.TABLES:
         assert f'<!-- parameters:{table} -->\n' in readme, table
     assert pt.update(readme) == readme, 'README parameter tables are stale: run make readme'
+
+
+def test_the_readme_is_a_reference_not_a_notebook():
+    from pathlib import Path
+    lines = (Path(__file__).resolve().parents[1] / 'README.md').read_text(
+        encoding='utf-8').splitlines()
+    assert len(lines) <= 300, f'README.md has {len(lines)} lines: move the rest to doc/'
+    long = [k + 1 for k, line in enumerate(lines) if len(line) > 200]
+    assert not long, f'README.md lines over 200 characters: {long}'
+    first_screen = '\n'.join(lines[:40])
+    assert 'ros2 launch friwalk_socnav robot.launch.py' in first_screen

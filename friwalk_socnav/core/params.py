@@ -114,27 +114,22 @@ class OvalParams(_Validated):
                        0.0)
     alpha2: float = _p(5.0, 'feedback gain alpha2 along the minor axis', '-', 0.0)
     x_t: float = _p(1.75, "shift x_t of the oval's centre from the human along the axis, toward "
-                    "the robot's side (0.5 b1, chosen on the frontier, see the README; the "
-                    "authors' code uses 0.75 b1)", 'm',
+                          "the robot's side", 'm',
                     0.0)
-    scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f| fading to 0 "
-                      "on the limit cycle, or 'unscaled' k_rep f (the paper's sum)", '',
+    scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f|, fading on the "
+                                 "limit cycle, or 'unscaled' k_rep f", '',
                       choices=('boldrer', 'unscaled'))
     size_from_attention: bool = _p(False, 'two-agent mode: b1 = b1_min + (b1_max - b1_min) '
                                    'u / u_max (x_t and b2 scale with it)')
     b1_min: float = _p(2.1, 'two-agent mode: b1 at zero attention', 'm', 0.0, low_open=True)
     b1_max: float = _p(3.5, 'two-agent mode: b1 at full attention', 'm', 0.0, low_open=True)
-    frame: str = _p('held', "'held': the oval's axis and rotation sense are fixed when the robot "
-                    "enters the oval and kept for the encounter (Boldrer's code); 'per_step': "
-                    "re-oriented along the human-robot line every step (the paper's text)", '',
+    frame: str = _p('held', "'held': axis and sense fixed when the robot enters the oval "
+                            "(Boldrer); 'per_step': re-oriented each step", '',
                     choices=('held', 'per_step'))
-    lookahead_time: float = _p(4.5, 'a held oval is lengthened (b1 and x_t alike, b2 kept) '
-                               'until its tip lies this much relative motion ahead of the '
-                               'human, x_t + b1 >= T |v_i - v_r|, so a fast encounter starts '
-                               'early (0: the fixed size)', 's', 0.0)
-    axis: str = _p('relative_velocity', "held axis chosen at entry: 'relative_velocity' (the "
-                   "robot's approach direction seen from the moving human), 'path' (back along "
-                   "the robot's path to its goal) or 'line_of_sight' (human to robot)", '',
+    lookahead_time: float = _p(4.5, 'a held oval is lengthened until its tip lies this much '
+                                    'relative motion ahead of the human', 's', 0.0)
+    axis: str = _p('relative_velocity', "held axis chosen at entry: 'relative_velocity', 'path' "
+                                        "(back along the robot's path) or 'line_of_sight'", '',
                    choices=('relative_velocity', 'path', 'line_of_sight'))
 
     def _check(self):
@@ -153,10 +148,8 @@ class OvalParams(_Validated):
 class ControllerParams(_Validated):
     """Gains and limits of the combined controller (the paper's Algorithm 1) and of the FriWalk."""
 
-    preset: str = _p('default', "starting point of the other values: 'default' (this package's "
-                     "tuned method) or 'paper' (the paper's reading: oval re-oriented along the "
-                     'human-robot line every step, repulsion k_u u, no bound, no velocity '
-                     'compensation); values given beside it override it', '',
+    preset: str = _p('default', "starting point of the other values: 'default' (this package) "
+                                "or 'paper' (the paper's reading)", '',
                      choices=('default', 'paper'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
@@ -170,8 +163,7 @@ class ControllerParams(_Validated):
     k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
     hold_in_oval: bool = _p(True, 'keep attending a human who leaves the field of view while '
-                            'the robot is still inside their oval (false: reset as soon as '
-                            "no human is in view, the paper's Algorithm 1 read literally)")
+                                  'the robot is inside their oval')
     fov_half_angle: float = _p(math.pi / 3, 'half-angle of the field of view in which a human '
                                'can be attended', 'rad', 0.0, math.pi, low_open=True)
     k_r: float = _p(1.5, 'opinion-only baseline: heading gain k_r', '1/s', 0.0, low_open=True)
@@ -180,143 +172,84 @@ class ControllerParams(_Validated):
     attention_range: float = _p(8.0, 'farthest human attended by the opinion-only baseline, and '
                                 "by the proposed method with attend: 'in_view'", 'm',
                                 0.0, low_open=True)
-    attend: str = _p('in_view', "which human the opinion is about: 'in_view' (the most urgent "
-                     'human in the field of view within attention_range, so the side is chosen '
-                     "before the robot enters the oval) or 'in_oval' (the closest in view whose "
-                     "oval holds the robot, the paper's Algorithm 1)", '',
+    attend: str = _p('in_view', "whom the opinion is about: 'in_view' (most urgent in view) or "
+                                "'in_oval' (the paper's Algorithm 1)", '',
                      choices=('in_view', 'in_oval'))
-    vortex_bound: float = _p(0.99, 'bound on the summed vortex fields |sum F_rep| <= '
-                             'vortex_bound k_att, so the desired heading never points away from '
-                             "the goal (Boldrer's code clips at 0.99 k_a; 0 disables: the paper)",
+    vortex_bound: float = _p(0.99, 'bound on the summed vortex fields, |sum F_rep| <= '
+                                   'vortex_bound k_att (0: none, the paper)',
                              '-', 0.0, 1.0, high_open=True)
     vortex_back_bound: float = _p(1.0, 'cap on the part of the summed vortex against the goal '
                                   'direction, as a share of k_att (1: only vortex_bound)', '-',
                                   0.0, 1.0)
-    hold_sense: bool = _p(True, 'keep the rotation sense of each held oval once the opinion has '
-                          'committed (|z| >= z_commit) for the rest of the encounter')
+    hold_sense: bool = _p(True, "keep each held oval's rotation sense once the opinion has "
+                                'committed (|z| >= z_commit)')
     vortex_while_closing: bool = _p(True, 'a vortex acts only while its human is closing in '
-                                    '(the distance shrinks): once past the closest approach the '
-                                    'robot turns back to its goal instead of circling on')
-    velocity_compensation: float = _p(0.5, "share lambda of a moving human's velocity added to "
-                                      'the desired velocity where its vortex acts: the vortex '
-                                      "then shapes the robot's path relative to the human "
-                                      '(0: the paper, the vortex acts on the heading alone)',
+                                          '(the distance shrinks)')
+    velocity_compensation: float = _p(0.5, "share lambda of a moving human's velocity added "
+                                           'where its vortex acts (0: the paper)',
                                       '-', 0.0, 1.0)
     lane_push_share: float = _p(0.0, "share kept of a vortex's push along a moving human's "
-                                'walking direction while the robot is ahead of that human '
-                                "(0: only the part across the human's lane acts, so the walker "
-                                'steps out of the lane instead of fleeing ahead of a faster '
-                                'pedestrian; 1: the whole field, the paper)', '-', 0.0, 1.0)
+                                     'walking direction while ahead of it', '-', 0.0, 1.0)
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
-                                    'velocity used for the held axis, the closing test and the '
-                                    'compensation (a swaying gait is not a course change; 0: '
-                                    'raw)', 's', 0.0)
-    compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of '
-                                  'view (a human coming from behind or beside is avoided, not '
-                                  'followed; 19 against 16 of 50 zara01 windows, but 10.8 % '
-                                  'head-on in the lab)')
-    safety: str = _p('legacy', "last safety stage: 'filter' (the sampling-based predictive "
-                     "filter, core/safety_filter.py) or 'legacy' (the clearance guard, "
-                     'core/guard.py)', '', choices=('legacy', 'filter'))
+                                         'velocity (held axis, closing test)', 's', 0.0)
+    compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of view')
+    safety: str = _p('legacy', "last safety stage: 'filter' (core/safety_filter.py) or 'legacy' "
+                               '(the clearance guard, core/guard.py)', '',
+                     choices=('legacy', 'filter'))
     filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
                                  0.0)
     filter_horizon: float = _p(2.5, 'prediction horizon of the safety filter', 's', 0.0,
                                low_open=True)
-    guard_radius: float = _p(0.7, 'clearance guard: when the command, driven for '
-                             'guard_horizon with each human at its current velocity, would come '
-                             'closer than this to a human, the arc or turn that keeps the most '
-                             'clearance is driven instead, stopping included (0 disables: the '
-                             'paper)', 'm',
+    guard_radius: float = _p(0.7, 'clearance guard: a command that would come closer than this '
+                                  'to a human is replaced (0: off)', 'm',
                              0.0)
     guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
                               low_open=True)
-    guard_growth_gain: float = _p(0.5, 'the guard widens its clearance to a human whose '
-                                  'constant-velocity prediction has been wrong by min(gain r t, '
-                                  'guard_growth_cap) at prediction time t, r [m/s] being its '
-                                  'observed prediction error per second (core/prediction.py; 0 '
-                                  'disables: every human predicted at constant velocity)', '-',
+    guard_growth_gain: float = _p(0.5, 'the guard widens its clearance by min(gain r t, '
+                                       'guard_growth_cap), r the prediction error rate', '-',
                                   0.0)
     guard_growth_cap: float = _p(0.5, 'largest widening of the clearance guard for a human '
                                  'whose prediction has been wrong', 'm', 0.0)
     guard_growth_max_humans: int = _p(2, 'the guard widens its clearance only while at most '
-                                      'this many humans are within its reach: in a denser '
-                                      'crowd, widening every pedestrian leaves no plan but '
-                                      'stopping, and a crowd that does not give way keeps the '
-                                      'walker waiting', '-', 0)
-    prediction_error_lag: float = _p(2.0, 'age of the constant-velocity prediction of each '
-                                     'human checked against its measured position (the error '
-                                     'rate r is that error per second)', 's', 0.0,
+                                         'this many humans are within reach', '-', 0)
+    prediction_error_lag: float = _p(2.0, 'age of the constant-velocity prediction checked '
+                                          "against each human's measured position", 's', 0.0,
                                      low_open=True)
     prediction_error_window: float = _p(3.0, "how long a human's largest prediction error "
                                         'is remembered', 's', 0.0)
     conflict_clearance: float = _p(1.2, 'a human whose oval holds the robot gets a vortex only '
-                                   'while its predicted closest approach to the plan straight '
-                                   'at the goal is below this; else the walker keeps its line '
-                                   'and yields by speed: the fastest speed keeping every human '
-                                   'this far (core/yielding.py; 0 disables: the paper, every '
-                                   'oval acts)', 'm', 0.0)
+                                        'while its closest approach is below this', 'm', 0.0)
     conflict_horizon: float = _p(4.0, 'prediction horizon of the conflict test and the yield '
                                  'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
                                  low_open=True)
-    yield_heading_spread: float = _p(0.3, 'the yield speed must also keep the clearance with '
-                                     "each human's heading turned by +- this (a wandering "
-                                     'walker may not keep its course)', 'rad', 0.0, math.pi / 2)
-    yield_stop: bool = _p(True, 'when no speed from v_min up keeps the yield clearance, the '
-                          'walker stands still while standing keeps every human (each heading '
-                          "hypothesis) that far over the human's whole walk, no horizon, and "
-                          'only moving humans are in the way (waiting does not move a standing '
-                          'one); False: it then drives at v_max, passing the human')
-    plan_clearance: float = _p(0.9, 'with several humans, the speed cap and whether the '
-                               "conflicting human's vortex acts come from rollouts of the "
-                               'field (core/speed_plan.py): the fastest cap whose predicted '
-                               'path keeps every human this far over plan_horizon, else the '
-                               'one that keeps the most (0 disables: the straight-line yield '
-                               'test alone)',
+    yield_heading_spread: float = _p(
+        0.3, "the yield speed must keep the clearance with each human's heading turned by +- "
+        'this', 'rad', 0.0, math.pi / 2)
+    yield_stop: bool = _p(True, 'when no speed keeps the yield clearance, stand still where '
+                                'standing keeps every human that far')
+    plan_clearance: float = _p(0.9, "with several humans, the speed plan's clearance over "
+                                    'plan_horizon (0: the straight-line test)',
                                'm', 0.0)
     plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
                              low_open=True)
-    plan_wait_horizon: float = _p(10.0, 'the speed plan first tries waiting: each cap below '
-                                  'v_max without the vortex, then standing still, its path '
-                                  'judged over this longer horizon (a slow walker reaches the '
-                                  "humans' lines later than plan_horizon shows); the first "
-                                  'that keeps plan_clearance is driven before any vortex is '
-                                  'tried (0: no waiting first, each cap tries no vortex, then '
-                                  'the vortex)', 's', 0.0)
-    plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human within '
-                                     'reach over plan_wait_horizon has kept to its '
-                                     'constant-velocity prediction this well (error rate, '
-                                     'core/prediction.py): a wait bets on each of them walking '
-                                     'past as predicted', 'm/s', 0.0)
-    plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans '
-                              'are tracked (one human: the straight-line test, measured '
-                              'shorter on the single-human protocol)', '-', 1)
+    plan_wait_horizon: float = _p(10.0, 'horizon over which the speed plan judges waiting (each '
+                                        'cap without the vortex, then standing)', 's', 0.0)
+    plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human in reach '
+                                          'kept to its prediction this well', 'm/s', 0.0)
+    plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans are '
+                                 'tracked', '-', 1)
     vortex_for: str = _p('attended', 'with conflict_clearance > 0, whose vortex acts: '
-                         "'attended' (one: the attended human if in conflict, else the "
-                         'earliest conflict; measured: 11.3 against 18.0 % path with several '
-                         "humans) or 'every' human in conflict", '',
+                                     "'attended' (one) or 'every' human in conflict", '',
                          choices=('attended', 'every'))
-    entry_side_offset: float = _p(0.2, 'when the robot enters the held oval of the attended '
-                                  'human more than this far to one side of its axis, the held '
-                                  'rotation sense passes a human crossing the goal line '
-                                  '(lateral speed > 0.2 m/s) behind it and one walking along '
-                                  'it on the side the robot is on; closer to the axis, the '
-                                  "opinion's sign decides (0: always the opinion)", 'm', 0.0)
-    behind_feedback_share: float = _p(0.5, 'when entry_side_offset passes the attended human '
-                                      'behind it as it crosses the goal line, against the '
-                                      'side of the axis the robot entered on, only this share '
-                                      'of the alpha2 feedback acts on that side: in full it '
-                                      'holds the robot where the circulation runs back, and '
-                                      'the walker went ahead of the human (1: the plain '
-                                      'field)', '-', 0.0, 1.0)
+    entry_side_offset: float = _p(0.2, 'entering the attended oval this far to one side, its '
+                                       'held sense follows the crossing rule', 'm', 0.0)
+    behind_feedback_share: float = _p(
+        0.5, 'share of the alpha2 feedback kept while passing a crossing human behind '
+        '(entry_side_offset)', '-', 0.0, 1.0)
     z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
                          0.0)
-    unattended_sense: str = _p('behind', 'rotation sense held for the vortex of a human other '
-                               'than the attended one (the opinion is about someone else): '
-                               "'behind' passes a human crossing the goal line (lateral speed "
-                               '> 0.2 m/s) on the side it comes from, and one walking along it '
-                               "on the side of the held axis the robot is on; 'opinion' takes "
-                               "the attended opinion's sign (several humans, seeds 0/1/3/7: "
-                               '10.4/10.7/10.7/10.3 against 11.3/13.1/14.6/12.1 % path)', '',
+    unattended_sense: str = _p('behind', 'rotation sense of a vortex the opinion is not about: '
+                                         "'behind' (crossing rule) or 'opinion'", '',
                                choices=('behind', 'opinion'))
     v_max: float = _p(0.5, 'cruise speed (FriWalk walking speed)', 'm/s', 0.0, low_open=True)
     v_min: float = _p(0.1, 'least forward speed while not at the goal (the front-steered '
@@ -332,8 +265,7 @@ class ControllerParams(_Validated):
                                         'field of view (0 disables)', 'm', 0.0)
     human_stop_distance: float = _p(0.5, 'speed reaches v_min at this human distance', 'm', 0.0)
     steering_turn_limit: bool = _p(True, 'limit the turn rate to v tan(steering_max) / L, what '
-                                   'the front-steered FriWalk can follow (false: the unicycle '
-                                   "of the paper's Algorithm 1, which may turn on the spot)")
+                                         'the front-steered FriWalk can follow')
     wheelbase: float = _p(0.6, 'FriWalk wheelbase L (front steered wheels to rear axle)', 'm',
                           0.0, low_open=True)
     steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,

@@ -48,8 +48,7 @@ class NodeParams(_Validated):
                                   'opinion ({body}: its body name)')
     frame_id: str = _p('world', "frame of the poses and the goal ('' accepts any)")
     goal_frames: tuple = _p(('world', 'map'), 'further frames a goal_pose may be in, taken as '
-                            "frame_id (RViz's 2D Goal Pose: 'map', where it coincides with "
-                            'the mocap world)')
+                                              "frame_id (RViz's 2D Goal Pose: 'map')")
     base_frame: str = _p('base_link', 'frame_id of the TwistStamped command')
     mocap_qos: str = _p('sensor_data', "QoS of the pose subscriptions: 'sensor_data' (best "
                         "effort, as vrpn_mocap) or 'reliable'",
@@ -60,9 +59,8 @@ class NodeParams(_Validated):
     goal_x: float = _p(math.nan, 'goal x in the mocap frame (NaN: wait for goal_pose)', 'm')
     goal_y: float = _p(math.nan, 'goal y in the mocap frame (NaN: wait for goal_pose)', 'm')
     stamped: bool = _p(True, 'publish cmd_vel as TwistStamped (else Twist)')
-    command_heartbeat: bool = _p(False, 'publish a command every tick, goal or not (for a '
-                                 'base that needs a heartbeat); false: commands while a goal '
-                                 'is active, one zero when it ends, then silence (nav2)')
+    command_heartbeat: bool = _p(False, 'publish a command every tick, goal or not; false: '
+                                        'while a goal is active, one zero after')
     stale_timeout: float = _p(0.2, 'robot pose older than this is not used; a human seen '
                               'longer ago is remembered standing', 's', 0.001, 10.0)
     human_timeout: float = _p(1.0, 'a human not seen for this long is dropped once its '
@@ -81,12 +79,12 @@ class NodeParams(_Validated):
     warn_period: float = _p(2.0, 'at most one warning of a kind per period', 's', 0.0, 3600.0)
     marker_rate_hz: float = _p(5.0, 'rate of the oval markers (0: off)', 'Hz', 0.0, 1000.0)
     max_dt: float = _p(0.2, 'longest controller step after a pause', 's', 0.001, 10.0)
-    executor: str = _p('events', "executor of the process: 'single' (rclpy's "
-                       "SingleThreadedExecutor) or 'events' (rclpy's EventsExecutor, cheaper "
-                       'per message)', choices=('single', 'events'))
-    human_intake: str = _p('tick', "'tick': each control tick takes every pose waiting for each "
-                           "human (no callback per message, cheaper); 'callback': one callback "
-                           'per human pose message', choices=('tick', 'callback'))
+    executor: str = _p('events', "executor of the process: 'single' (SingleThreadedExecutor) or "
+                                 "'events' (EventsExecutor, cheaper)",
+                       choices=('single', 'events'))
+    human_intake: str = _p('tick', "'tick': each tick takes the poses waiting for each human; "
+                                   "'callback': one callback per pose",
+                           choices=('tick', 'callback'))
 
     READ_ONLY = ('robot_body', 'robot_topic', 'mocap_prefix', 'human_bodies', 'human_topics',
                  'discover_humans', 'ignore_bodies', 'agent_bodies', 'agent_opinion_topic',

@@ -118,8 +118,7 @@ def simulator_parameters():
         _entry('steering_max', lim.steering_max, 'front steering angle limit [rad]',
                floating_point_range=_range(0.01, PHYSICAL_CAPS['steering_max'])),
         _entry('bicycle_turn_limit', lim.steering_limited, 'limit the turn rate by the '
-               'steering angle, |omega| <= |v| tan(steering_max) / wheelbase (on: the '
-               'front-steered FriWalk of core.simulation, so the two give the same runs)'),
+               'steering angle, |omega| <= |v| tan(steering_max) / wheelbase (the FriWalk)'),
         _entry('wheelbase', lim.wheelbase, 'walker wheelbase [m]',
                floating_point_range=_range(0.01, 5.0)),
         _entry('goal_tolerance', ControllerParams().goal_tolerance + 0.05,
