@@ -11,7 +11,7 @@ ROBOT = topics.mocap_topic(topics.ROBOT_BODY)
 GOAL = topics.resolved(topics.GOAL, 'planner')
 PLANNER_OUT = {topics.resolved(t, 'planner') for t in (
     topics.OPINION, topics.ATTENTION, topics.ATTENDED, topics.CMD_VEL, topics.STEERING,
-    topics.DIAGNOSTICS)}
+    topics.DIAGNOSTICS, topics.REASON)}
 
 
 def _displays(rviz):
@@ -44,6 +44,7 @@ def test_foxglove_layout_shows_markers_and_plots_the_planner_outputs():
     raw = {v['topicPath'].split('.')[0] for k, v in panels.items()
            if k.startswith('RawMessages!')}
     assert plotted | raw <= PLANNER_OUT, (plotted | raw) - PLANNER_OUT
+    assert topics.resolved(topics.REASON, 'planner') in raw      # which stage decided
 
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node['first']) + leaves(
