@@ -96,10 +96,15 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
                 round_trip.append(time.perf_counter() - sent.pop(last))
                 sent.clear()
 
+    windows = []      # the planner's own (rate [Hz], longest gap [ms]) per 1 s window
+
     def on_diag(msg):
         for st in msg.status:
             if st.name == 'planner':
                 diag.update({kv.key: kv.value for kv in st.values})
+                if state['measuring'] and 'command_rate_hz' in diag:
+                    windows.append((float(diag['command_rate_hz']),
+                                    float(diag['command_gap_max_ms'])))
 
     node.create_subscription(TwistStamped, topics.CMD_VEL, on_cmd, topics.reliable_qos())
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
@@ -185,6 +190,11 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
         # as published by the planner (its steady clock, the last diagnostics window)
         'planner_command_rate_hz': float(diag.get('command_rate_hz', 'nan')),
         'planner_command_gap_max_ms': ms('command_gap_max_ms'),
+        # over every diagnostics window of the measurement: the planner's side, whatever
+        # delays the feeder's own reception of cmd_vel
+        'planner_windows': len(windows),
+        'planner_command_rate_hz_min': min((w[0] for w in windows), default=math.nan),
+        'planner_command_gap_max_ms_all': max((w[1] for w in windows), default=math.nan),
         'step_ms_median': ms('step_median_ms'), 'step_ms_p99': ms('step_p99_ms'),
         'pose_to_cmd_ms_median': ms('latency_median_ms'),
         'pose_to_cmd_ms_p99': ms('latency_p99_ms'),
@@ -230,8 +240,9 @@ def format_scale(r):
     return (
         f"planner at {r['rate_hz']:g} Hz, {r['humans']} humans at {r['mocap_hz']:g} Hz "
         f"({r['human_poses_per_s']:,.0f} poses/s offered), human_intake {r['human_intake']}:\n"
-        f"  commands as published: {r['planner_command_rate_hz']:.2f} Hz, longest gap "
-        f"{r['planner_command_gap_max_ms']:.1f} ms (last 1 s diagnostics window)\n"
+        f"  commands as published (planner's diagnostics, {r['planner_windows']} windows of 1 s):"
+        f" slowest window {r['planner_command_rate_hz_min']:.2f} Hz, longest gap "
+        f"{r['planner_command_gap_max_ms_all']:.1f} ms\n"
         f"  commands as received:  {r['command_rate_hz']:.2f} Hz over {r['measured_s']:.1f} s, "
         f"longest gap {r['command_gap_max_ms']:.1f} ms ({r['command_gap_max_ms'] / period:.2f} "
         f"periods), p99 {r['command_gap_p99_ms']:.1f} ms; step {r['step_ms_median']:.3f} ms "
