@@ -10,11 +10,9 @@ import time
 
 from friwalk_socnav.loop.command_gate import CommandGate, FINAL, QUIET, SEND
 from friwalk_socnav.ros import topics
-from friwalk_socnav.ros.planner_node import PlannerNode
-from geometry_msgs.msg import PoseStamped, TwistStamped
-from rclpy.parameter import Parameter
+from geometry_msgs.msg import PoseStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from test_nodes_support import is_zero, LogRecorder, pose, probe_node, RosContext
+from test_nodes_support import is_zero, planner_with_probe, pose, probe_node, RosContext
 
 
 def test_gate_streams_while_active_then_one_final_zero_then_quiet():
@@ -41,17 +39,7 @@ def test_gate_heartbeat_sends_every_tick():
 
 
 def _setup(ros, **kw):
-    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=[
-        Parameter(k, value=v) for k, v in kw.items()]))
-    rec = LogRecorder(planner.throttle.logger)
-    planner.throttle.logger = rec
-    probe = ros.add(probe_node(ros.context))
-    pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
-                                 topics.sensor_qos())
-    cmds = []     # (steady receipt time [s], Twist)
-    probe.create_subscription(TwistStamped, topics.CMD_VEL,
-                              lambda m: cmds.append((time.monotonic(), m.twist)),
-                              topics.reliable_qos())
+    planner, probe, pub, cmds, rec = planner_with_probe(ros, **kw)
     assert ros.spin_until(lambda: planner.count_subscribers(topics.CMD_VEL) > 0
                           and pub.get_subscription_count() > 0, 5.0)
     return planner, probe, pub, cmds, rec

@@ -9,12 +9,12 @@ import time
 
 from friwalk_socnav.ros import topics
 from friwalk_socnav.ros.planner_node import PlannerNode
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Empty
-from test_nodes_support import is_zero, LogRecorder, pose, probe_node, RosContext
+from test_nodes_support import is_zero, planner_with_probe, pose, probe_node, RosContext
 
 REACTION = {}
 """Measured reaction times [s] by fault (printed with -s; the report quotes them)."""
@@ -28,17 +28,7 @@ def _setup(ros, **kw):
     """Start a planner with a goal ahead, and a probe: robot pose publisher, timed cmd_vel."""
     kw.setdefault('goal_x', 5.0)
     kw.setdefault('goal_y', 0.0)
-    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(**kw)))
-    rec = LogRecorder(planner.throttle.logger)
-    planner.throttle.logger = rec
-    probe = ros.add(probe_node(ros.context))
-    pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
-                                 topics.sensor_qos())
-    cmds = []     # (steady receipt time [s], Twist)
-    probe.create_subscription(TwistStamped, topics.CMD_VEL,
-                              lambda m: cmds.append((time.monotonic(), m.twist)),
-                              topics.reliable_qos())
-    return planner, probe, pub, cmds, rec
+    return planner_with_probe(ros, **kw)
 
 
 def _moving(cmds):

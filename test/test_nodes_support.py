@@ -192,3 +192,28 @@ class LogRecorder:
     def texts(self):
         """All recorded warning texts."""
         return [t for _, t in self.records]
+
+
+def planner_with_probe(ros, **params):
+    """
+    Start a planner (parameter overrides `params`) and a probe on `ros`.
+
+    Returns (planner, probe, robot pose publisher, cmds, log recorder); cmds collects
+    (steady receipt time [s], Twist) of every cmd_vel.
+    """
+    from friwalk_socnav.ros import topics
+    from friwalk_socnav.ros.planner_node import PlannerNode
+    from geometry_msgs.msg import PoseStamped, TwistStamped
+    from rclpy.parameter import Parameter
+    planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in params.items()]))
+    rec = LogRecorder(planner.throttle.logger)
+    planner.throttle.logger = rec
+    probe = ros.add(probe_node(ros.context))
+    pub = probe.create_publisher(PoseStamped, topics.mocap_topic(topics.ROBOT_BODY),
+                                 topics.sensor_qos())
+    cmds = []
+    probe.create_subscription(TwistStamped, topics.CMD_VEL,
+                              lambda m: cmds.append((time.monotonic(), m.twist)),
+                              topics.reliable_qos())
+    return planner, probe, pub, cmds, rec

@@ -87,29 +87,38 @@ def text(width=99):
     return '\n'.join(lines) + '\n'
 
 
-def default_path():
-    """Return config/planner.yaml of the source tree."""
+def default_path(name='planner.yaml'):
+    """Return config/<name> of the source tree."""
     here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.join(here, '..', '..', 'config', 'planner.yaml')
+    return os.path.join(here, '..', '..', 'config', name)
 
 
-USAGE = 'usage: python -m friwalk_socnav.ros.planner_yaml [OUT.yaml]'
+def write_main(argv, module, node, file_text):
+    """
+    Write a generated parameter file: the one entry point of planner_yaml and simulator_yaml.
+
+    argv: [OUT.yaml] or nothing (config/<node>.yaml of the source tree); module: the module's
+    short name for the messages; node: 'planner' or 'simulator'; file_text: () -> the text.
+    Returns 0, or 2 on bad arguments.
+    """
+    usage = f'usage: python -m friwalk_socnav.ros.{module} [OUT.yaml]'
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] in ('-h', '--help'):
+        print(f'{usage}\nwrites the {node} parameter file (default: config/{node}.yaml)')
+        return 0
+    if len(argv) > 1 or (argv and argv[0].startswith('-')):
+        print(f'{usage}\n{module}: unexpected arguments {argv}', file=sys.stderr)
+        return 2
+    path = argv[0] if argv else default_path(f'{node}.yaml')
+    with open(path, 'w', encoding='utf-8') as fh:
+        fh.write(file_text())
+    print(os.path.normpath(path))
+    return 0
 
 
 def main(argv=None):
     """Write the file (default: the source tree's config/planner.yaml); 2 on bad arguments."""
-    argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] in ('-h', '--help'):
-        print(USAGE + '\nwrites the planner parameter file (default: config/planner.yaml)')
-        return 0
-    if len(argv) > 1 or (argv and argv[0].startswith('-')):
-        print(f'{USAGE}\nplanner_yaml: unexpected arguments {argv}', file=sys.stderr)
-        return 2
-    path = argv[0] if argv else default_path()
-    with open(path, 'w', encoding='utf-8') as fh:
-        fh.write(text())
-    print(os.path.normpath(path))
-    return 0
+    return write_main(argv, 'planner_yaml', 'planner', text)
 
 
 if __name__ == '__main__':

@@ -6,10 +6,9 @@ Write config/simulator.yaml: every simulator parameter with its default, unit an
 From `simulator_node.simulator_parameters()`, the data the node declares: run it after a
 change there (a test checks that the shipped file is current and loads in the node).
 """
-import os
 import sys
 
-from .planner_yaml import _comment, _value
+from .planner_yaml import _comment, _value, write_main
 from .simulator_node import simulator_parameters
 
 HEADER = """\
@@ -42,29 +41,9 @@ def text(width=99):
     return '\n'.join(lines) + '\n'
 
 
-def default_path():
-    """Return config/simulator.yaml of the source tree."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.join(here, '..', '..', 'config', 'simulator.yaml')
-
-
-USAGE = 'usage: python -m friwalk_socnav.ros.simulator_yaml [OUT.yaml]'
-
-
 def main(argv=None):
     """Write the file (default: the source tree's config/simulator.yaml); 2 on bad arguments."""
-    argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] in ('-h', '--help'):
-        print(USAGE + '\nwrites the simulator parameter file (default: config/simulator.yaml)')
-        return 0
-    if len(argv) > 1 or (argv and argv[0].startswith('-')):
-        print(f'{USAGE}\nsimulator_yaml: unexpected arguments {argv}', file=sys.stderr)
-        return 2
-    path = argv[0] if argv else default_path()
-    with open(path, 'w', encoding='utf-8') as fh:
-        fh.write(text())
-    print(os.path.normpath(path))
-    return 0
+    return write_main(argv, 'simulator_yaml', 'simulator', text)
 
 
 if __name__ == '__main__':
