@@ -36,3 +36,12 @@ def test_demo_unknown_scenario_exits_2(tmp_path):
                           text=True, timeout=60)
     assert proc.returncode == 2
     assert "scenario 'nowhere' not found" in proc.stderr and 'Traceback' not in proc.stderr
+
+
+def test_the_demo_draws_the_oval_the_planner_held_from_its_bag():
+    from friwalk_socnav.cli.demo import held_oval_in_bag
+    bag = Path(__file__).resolve().parents[1] / 'bags' / 'live_head_on'
+    xs, ys = held_oval_in_bag(bag, 5.0, 'human1')       # a live run's /planner/ovals
+    assert len(xs) == len(ys) > 10 and min(xs) < max(xs) and min(ys) < 0.0 < max(ys)
+    assert held_oval_in_bag(bag, 5.0, 'nobody') is None
+    assert held_oval_in_bag(bag.parent / 'no_such_bag', 5.0, 'human1') is None

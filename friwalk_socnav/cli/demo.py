@@ -136,13 +136,41 @@ def run(args):
         v = m.get(key)
         text = f'{v:.3f}' if isinstance(v, float) and not isinstance(v, bool) else str(v)
         print(f'  {key:22s} {text}')
-    plot = _plot(result, sf, args.method, out / 'demo.png')
+    plot = _plot(result, sf, args.method, out / 'demo.png', bag if args.bag else None)
     print(f'demo: plot {plot}, metrics {metrics_file}, logs {out}/planner.log, '
           f'{out}/simulator.log' + (f', bag {bag}' if args.bag and bag.is_dir() else ''))
     return 0 if m['success'] else 1
 
 
-def _plot(result, sf, method, path):
+def held_oval_in_bag(bag, t, name):
+    """
+    Points (xs, ys) [m] of the oval the planner drew around `name` nearest to time t [s].
+
+    Read from the run's bag (/planner/ovals: the planner's markers, bag time = simulated time),
+    so the demo draws the oval the planner held, as replay and evaluate do; None without it.
+    """
+    from ..bagio import messages as m
+    from ..bagio.reader import Bag, BagError
+    try:
+        with Bag(bag) as b:
+            topic = b.find(m.OVALS_TOPIC)
+            if topic is None:
+                return None
+            best = None
+            for _topic, ns, data in b.messages([topic]):
+                if best is None or abs(ns * 1e-9 - t) < abs(best[0] * 1e-9 - t):
+                    best = (ns, data)
+    except (BagError, OSError):
+        return None
+    if best is None:
+        return None
+    for marker in m.decode(best[1], m.MARKER_ARRAY).markers:
+        if marker.ns == 'ovals' and marker.text == name and len(marker.points) > 2:
+            return [p.x for p in marker.points], [p.y for p in marker.points]
+    return None
+
+
+def _plot(result, sf, method, path, bag=None):
     """Plot the run's trajectories, opinion and attention (plots.plot_trajectories)."""
     from .. import plots    # matplotlib: imported only when the picture is drawn
     tr = result['trajectory']
@@ -157,9 +185,17 @@ def _plot(result, sf, method, path):
     u = np.where(np.isfinite(zui[:, 1]), zui[:, 1], 0.0)
     goal = sf.scenario.goal
     names = ([sf.agent_body] if sf.agent_body else []) + list(sf.human_bodies)
-    return plots.plot_trajectories(t, robot[:, :2], humans, zui[:, 2] > 0.5, z, u, goal,
+    inside = zui[:, 2] > 0.5
+    oval, moment = None, None
+    if bag is not None and humans.size:
+        moment, i = plots.representative_moment(robot[:, :2], humans, inside)
+        if moment is not None and i < len(names):
+            oval = held_oval_in_bag(bag, float(t[moment]), names[i])
+            moment = moment if oval is not None else None
+    return plots.plot_trajectories(t, robot[:, :2], humans, inside, z, u, goal,
                                    str(path), title=title, human_names=names,
-                                   human_goals=plots.human_goals(sf.scenario))
+                                   human_goals=plots.human_goals(sf.scenario), oval=oval,
+                                   moment=moment)
 
 
 def main(argv=None):
