@@ -353,24 +353,27 @@ class PlannerNode(Node):
         # never before the last tick: an earlier time would read as the clock going back
         # (every pose forgotten), as on simulated time, whose clock moves in /clock steps
         floor = -math.inf if self.loop.last_now is None else self.loop.last_now
-        rules = self.loop.rules
+        rules, topics_of, depth = self.loop.rules, self.topics, HUMAN_QOS_DEPTH
         for name, sub in self.intake.items():
-            taken = []
-            for _ in range(HUMAN_QOS_DEPTH):        # bounded: poses keep arriving meanwhile
-                with sub.handle:
-                    msg = sub.handle.take_message(sub.msg_type, True)
+            handle, msg_type = sub.handle, sub.msg_type
+            with handle:                            # one hold of the handle for its takes
+                msg = handle.take_message(msg_type, True)
                 if msg is None:
-                    break
-                taken.append(msg)
-            if not taken:
-                continue
-            topic = self.topics[name]
+                    continue
+                taken = [msg]
+                for _ in range(depth - 1):          # bounded: poses keep arriving meanwhile
+                    msg = handle.take_message(msg_type, True)
+                    if msg is None:
+                        break
+                    taken.append(msg)
+            topic = topics_of[name]
             poses = []
             for data, info in taken:
                 values = self._decode(name, topic, data)
                 if values is not None:
                     poses.append((values, max(floor, now - receipt_age(info, wall))))
-            if not poses:
+            if len(poses) == 1:
+                self._offer_human(name, topic, *poses[0])
                 continue
             for k in taken_at_tick(rules, [(t, v[1], v[2]) for v, t in poses]):
                 self._offer_human(name, topic, *poses[k])
