@@ -299,7 +299,7 @@ def track_of(hypothesis_id):
     return head if sep and tail.isdigit() else hypothesis_id
 
 
-def supersedes(rules, newer, t_newer, older, t_older, frame=None):
+def supersedes(rules, newer, t_newer, older, t_older):
     """
     Whether pose `newer` (x, y [m] at t_newer [s]) explains the older one, which adds nothing.
 
@@ -334,11 +334,6 @@ def taken_at_tick(rules, poses):
 def memory_radius(rules, age):
     """Radius [m] of the disc a human seen `age` [s] ago may be in: human_memory_speed * age."""
     return rules.human_memory_speed * max(0.0, age)
-
-
-def hypothesis_owner(hypothesis_id):
-    """Return the human name a hypothesis id belongs to: '<name>' or '<name>#k' -> '<name>'."""
-    return hypothesis_id.split('#', 1)[0]     # '#' cannot occur in a ROS name
 
 
 class Hypothesis:

@@ -26,11 +26,11 @@ from . import messages, outputs
 from .reader import Bag, BagError, read_pose_fast
 from .recorder import BagRecorder
 from .. import jsonio
-from ..core.controller_base import held_oval
 from ..core.kinematics import FRIWALK_LIMITS, KinematicLimits
 from ..core.metrics import evaluate_run, reason_shares
 from ..core.oval import OvalShape
 from ..core.params import Params
+from ..core.simulation import held_oval_rows
 from ..core.types import BodyState
 from ..core.world import step_world
 from ..loop.params import NodeParams
@@ -395,7 +395,7 @@ class _Trace:
         """
         Keep row k: the robot (or None), the loop's Tick; index: {human topic: column}.
 
-        With the `controller`, also the ovals it holds (core.controller_base.held_oval), as
+        With the `controller`, also the ovals it holds (core.simulation.held_oval_rows), as
         the simulation records them, so a replay draws the oval the controller held.
         """
         if robot is not None:
@@ -415,10 +415,8 @@ class _Trace:
             level = self.rho[k, i]
             self.rho[k, i] = internals.rho[j] if not level >= internals.rho[j] else level
         self.inside[k] = any(level > 0.0 for level in internals.rho)
-        for name, i in zip(tick.names, used):
-            held = held_oval(controller, name) if controller is not None else None
-            if held is not None and not np.isfinite(self.ovals[k, i, 0]):
-                self.ovals[k, i] = held[0], held[1].b1, held[1].x_t
+        if controller is not None:
+            self.ovals[k] = held_oval_rows(controller, tick.names, index, self.n)
 
     def result(self, last, period_ns, t0, names, goal, frame_id):
         """Return the ReplayResult of the rows of the ticks before `last` (metrics empty)."""

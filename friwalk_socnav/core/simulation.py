@@ -28,7 +28,7 @@ from .velocity import Perception
 from .world import step_world
 from ..loop.params import NodeParams
 from ..loop.planner_loop import PlannerLoop
-from ..pose_filter import hypothesis_owner, quaternion_of_yaw
+from ..pose_filter import quaternion_of_yaw, track_of
 
 
 @dataclass
@@ -82,14 +82,21 @@ def _opinion_of(controller):
     return None if state is None else state.z
 
 
-def _held_ovals(ctrl, names, column, n):
-    """Rows (axis yaw [rad], b1 [m], x_t [m]) of the held ovals by human row (NaN: none)."""
+def held_oval_rows(ctrl, names, column, n):
+    """
+    Rows (axis yaw [rad], b1 [m], x_t [m]) of the held ovals by human row (NaN: none).
+
+    names: the tick's hypothesis ids; column: {track name: row}. A person seen in two places
+    has two hypotheses: the first that holds an oval gives the row. Used by the simulation
+    and by replay, so both record the ovals the same way.
+    """
     rows = [(math.nan, math.nan, math.nan)] * n
     if getattr(ctrl, 'encounters', None):
         for key in names:
             held = held_oval(ctrl, key)
-            if held is not None:
-                rows[column[hypothesis_owner(key)]] = (held[0], held[1].b1, held[1].x_t)
+            i = column[track_of(key)]
+            if held is not None and math.isnan(rows[i][0]):
+                rows[i] = (held[0], held[1].b1, held[1].x_t)
     return rows
 
 
@@ -198,11 +205,9 @@ def simulate(scenario, params=None, dt=0.02, limits=FRIWALK_LIMITS, collision_ra
         else:
             opi.append((internals.z, internals.u, internals.gamma))
             a = internals.attended
-            owner = hypothesis_owner(tick.names[a]) if 0 <= a < len(tick.names) else None
-            att.append(-1 if owner is None else column[owner] - offset if not two else
-                       column[owner])
+            att.append(column[track_of(tick.names[a])] if 0 <= a < len(tick.names) else -1)
             inside.append(any(level > 0.0 for level in internals.rho))
-            ovals.append(_held_ovals(loop.controller, tick.names, column, len(row)))
+            ovals.append(held_oval_rows(loop.controller, tick.names, column, len(row)))
         if tick.reason == 'at_goal':
             reached, t_goal = True, t
             break

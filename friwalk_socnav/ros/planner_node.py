@@ -51,7 +51,7 @@ from ..loop.params import NodeParams
 from ..loop.planner_loop import clock_hint, explain_skip, PlannerLoop
 from ..loop.robot_source import impossible_jump, publisher_conflict
 from ..pose_cdr import decode_pose_stamped, PoseDecodeError
-from ..pose_filter import hypothesis_owner, taken_at_tick
+from ..pose_filter import taken_at_tick, track_of
 
 NODE_NAME = 'planner'
 MARKER_SAMPLES = 24
@@ -636,7 +636,7 @@ class PlannerNode(Node):
         if tick.stepped:
             # one line per tick however many appear (a crowd entering the room is one line,
             # not a stall of one log call each); names of humans, not of their hypotheses
-            names = tuple(dict.fromkeys(hypothesis_owner(i) for i in tick.names))
+            names = tuple(dict.fromkeys(track_of(i) for i in tick.names))
             if names != self.present_names:
                 before, now = set(self.present_names), set(names)
                 new = [n for n in names if n not in before]
