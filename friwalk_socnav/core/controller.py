@@ -31,6 +31,7 @@ from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot
 from .params import Params
 from .prediction import PredictionError
 from .safety_filter import reach_slack, safety_filter
+from .scene import in_reach, reach_of
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
@@ -197,6 +198,7 @@ class ProposedController(ControllerBase):
         super().reset()
         self.opinion = OpinionState(self.params.opinion)
         self._base_shape = OvalShape.from_params(self.params.oval)
+        self._reach = reach_of(self.params)
         self._attended_id = None
         self.encounters = {}
         self._velocity = {}
@@ -325,10 +327,29 @@ class ProposedController(ControllerBase):
         return attended
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
+        """
+        One control step: (Command, Internals), Internals per human of `humans`.
+
+        Only the humans within reach (core/scene.py) enter the stages; the others get level
+        -1 and no axis, as any human out of every oval's reach.
+        """
+        keys = list(range(len(humans))) if ids is None else list(ids)
+        scene = in_reach(robot, humans, self._reach)
+        if len(scene) == len(humans):
+            return self._step(robot, humans, goal, dt, keys, opinions)
+        command, internals = self._step(
+            robot, [humans[k] for k in scene], goal, dt, [keys[k] for k in scene],
+            None if opinions is None else [opinions[k] for k in scene])
+        rho, axes = [-1.0] * len(humans), [math.nan] * len(humans)
+        for j, k in enumerate(scene):
+            rho[k], axes[k] = internals.rho[j], internals.axes[j]
+        attended = scene[internals.attended] if internals.attended >= 0 else -1
+        return command, internals._replace(rho=tuple(rho), axes=tuple(axes), attended=attended)
+
+    def _step(self, robot, humans, goal, dt, keys, opinions):
         c = self.params.controller
         self._goal = goal
         shape = self.shape()
-        keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
         growth, rates = None, None
         filtering = c.safety == 'filter'

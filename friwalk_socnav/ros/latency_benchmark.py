@@ -103,8 +103,10 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
             if st.name == 'planner':
                 diag.update({kv.key: kv.value for kv in st.values})
                 if state['measuring'] and 'command_rate_hz' in diag:
+                    tracked = diag.get('humans_tracked', '')
                     windows.append((float(diag['command_rate_hz']),
-                                    float(diag['command_gap_max_ms'])))
+                                    float(diag['command_gap_max_ms']),
+                                    len(tracked.split(',')) if tracked else 0))
 
     node.create_subscription(TwistStamped, topics.CMD_VEL, on_cmd, topics.reliable_qos())
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, 10)
@@ -195,6 +197,8 @@ def _one_run(trigger, rate_hz, humans, mocap_hz, duration, warmup, domain, execu
         'planner_windows': len(windows),
         'planner_command_rate_hz_min': min((w[0] for w in windows), default=math.nan),
         'planner_command_gap_max_ms_all': max((w[1] for w in windows), default=math.nan),
+        # the crowd really reached the planner: fewest humans it tracked in a window
+        'planner_humans_tracked_min': min((w[2] for w in windows), default=0),
         'step_ms_median': ms('step_median_ms'), 'step_ms_p99': ms('step_p99_ms'),
         'pose_to_cmd_ms_median': ms('latency_median_ms'),
         'pose_to_cmd_ms_p99': ms('latency_p99_ms'),
@@ -242,7 +246,8 @@ def format_scale(r):
         f"({r['human_poses_per_s']:,.0f} poses/s offered), human_intake {r['human_intake']}:\n"
         f"  commands as published (planner's diagnostics, {r['planner_windows']} windows of 1 s):"
         f" slowest window {r['planner_command_rate_hz_min']:.2f} Hz, longest gap "
-        f"{r['planner_command_gap_max_ms_all']:.1f} ms\n"
+        f"{r['planner_command_gap_max_ms_all']:.1f} ms, at least {r['planner_humans_tracked_min']}"
+        f" of {r['humans']} humans tracked\n"
         f"  commands as received:  {r['command_rate_hz']:.2f} Hz over {r['measured_s']:.1f} s, "
         f"longest gap {r['command_gap_max_ms']:.1f} ms ({r['command_gap_max_ms'] / period:.2f} "
         f"periods), p99 {r['command_gap_p99_ms']:.1f} ms; step {r['step_ms_median']:.3f} ms "

@@ -1,0 +1,75 @@
+"""
+The humans one control step looks at: those within the walker's reach (no ROS, plain Python).
+
+A human at distance d [m] from the walker, walking at |v| [m/s], can come within r [m] of it
+in T [s] only if both walk straight at each other:
+
+    d - T (v_max + |v|) <= r                                        (reach slack <= r)
+
+Every stage of the proposed controller looks no farther: the oval (its tip plus its width,
+stretched over lookahead_time), the conflict test, the speed plan (also over its waiting
+horizon), the clearance guard and the safety filter (clearance plus the largest widening), and
+the opinion's attention (attention_range, a disc: a standing human there is attended). With T
+the longest of their horizons and r the largest of their radii, a human out of that reach
+cannot change the command, so the step drops such humans once, before any stage runs, instead
+of every stage looping over a crowd the walker cannot reach. A human enters the scene at
+least T seconds before it could come within r, so the stages' own memories of it (velocity
+filter, prediction error) start well before it can matter.
+"""
+import math
+from typing import NamedTuple, Sequence
+
+from .oval import OvalShape
+from .params import Params
+from .types import BodyState
+
+
+class Reach(NamedTuple):
+    """
+    How far a step looks: a human is in reach if d - T (v_max + |v|) <= r for one (T, r).
+
+    bounds: ((T [s], r [m]), ...), one per kind of stage; v_max: the walker's top speed [m/s].
+    """
+
+    bounds: tuple
+    v_max: float
+
+
+def reach_of(params: Params) -> Reach:
+    """
+    Return the union of every stage's reach under `params` (see the module).
+
+    Three bounds: the oval (its tip plus its width, the tip moved out by lookahead_time at the
+    closing speed), the predictive stages (the largest clearance plus widening over the longest
+    horizon: conflict test, speed plan and its wait, guard, safety filter) and the attention
+    disc (attention_range, no horizon; only with attend 'in_view').
+    """
+    c, o = params.controller, params.oval
+    b1 = max(o.b1, o.b1_max) if o.size_from_attention else o.b1
+    shape = OvalShape.from_params(o, b1)
+    widening = c.guard_growth_cap if c.guard_growth_gain > 0.0 else 0.0
+    clearance = max(c.conflict_clearance, c.plan_clearance, c.guard_radius + widening,
+                    c.filter_clearance + widening, c.human_stop_distance)
+    horizon = max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon, c.guard_horizon,
+                  c.filter_horizon)
+    bounds = [(o.lookahead_time, shape.reach + shape.b2), (horizon, clearance)]
+    if c.attend == 'in_view':
+        bounds.append((0.0, c.attention_range))
+    return Reach(tuple(bounds), c.v_max)
+
+
+def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> list:
+    """
+    Return the indices of the humans within `reach` of the walker at `robot` (see the module).
+
+    A human whose distance or speed is not a number is kept: unknown is never out of reach.
+    """
+    x, y, v_max, bounds = robot.x, robot.y, reach.v_max, reach.bounds
+    out = []
+    for k, h in enumerate(humans):
+        d = math.hypot(h.x - x, h.y - y)
+        closing = v_max + math.hypot(h.vx, h.vy)
+        # written as 'not out of every reach': a NaN position or velocity keeps the human
+        if not all(d - horizon * closing > radius for horizon, radius in bounds):
+            out.append(k)
+    return out
