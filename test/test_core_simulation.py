@@ -4,7 +4,8 @@ import json
 import math
 
 from friwalk_socnav.cli.evaluate import METHODS, run_batch
-from friwalk_socnav.core.kinematics import KinematicLimits, unicycle_step
+from friwalk_socnav.core.kinematics import (command_path, FRIWALK_LIMITS, KinematicLimits,
+                                            unicycle_step)
 from friwalk_socnav.core.metrics import evaluate_run, path_increase_pct, summarize
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios, PROTOCOL, random_scenarios
@@ -162,3 +163,17 @@ def test_every_step_says_which_stage_decided_it_and_the_metrics_give_the_shares(
     from friwalk_socnav.core.simulation import Scenario
     held = simulate(Scenario('held', (0.0, 0.0, 0.0), (4.0, 0.0), [lost], 2.0), Params())
     assert set(held.reasons) == {'loop:human_too_close'}
+
+
+def test_the_command_path_is_the_simulations_walk_holding_the_command():
+    state = BodyState(1.0, -0.5, 0.3, 0.2 * math.cos(0.3), 0.2 * math.sin(0.3))
+    xs, ys = command_path(state, 0.5, 0.4, 2.5, 0.1, FRIWALK_LIMITS)
+    assert len(xs) == len(ys) == 26 and (xs[0], ys[0]) == (1.0, -0.5)
+    walked = state
+    for k in range(25):
+        walked = unicycle_step(walked, 0.5, 0.4, 0.1, FRIWALK_LIMITS)
+        assert (xs[k + 1], ys[k + 1]) == pytest.approx((walked.x, walked.y), abs=1e-9)
+    # a zero command from standing stays where the walker is
+    still = BodyState(1.0, -0.5, 0.3, 0.0, 0.0)
+    xs, ys = command_path(still, 0.0, 0.0, 2.5, 0.1, FRIWALK_LIMITS)
+    assert set(xs) == {1.0} and set(ys) == {-0.5}

@@ -400,6 +400,14 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     assert decided and all(d == 'field' or d.startswith(('side:', 'filter:', 'loop:'))
                            for d in decided)
     assert reason.type == Marker.TEXT_VIEW_FACING and reason.text in decided
+    # the command's path over the safety horizon, from the walker, coloured by its stage
+    (path,) = [m for m in last if m.ns == 'command_path']
+    assert path.type == Marker.LINE_STRIP and path.text == reason.text and len(path.points) > 10
+    assert (path.points[0].x, path.points[0].y) == pytest.approx((-1.0, 0.0))
+    colour = (path.color.r, path.color.g, path.color.b)
+    assert colour == pytest.approx((1.0, 0.2, 0.2) if reason.text.startswith('loop:') else
+                                   (1.0, 0.6, 0.0) if reason.text.startswith('filter:') else
+                                   (0.2, 0.9, 0.3))
     shares = dict(kv.rsplit(':', 1) for kv in values['decided_by'].split(','))
     assert set(shares) <= decided | {'loop:no_robot_pose', 'loop:no_goal'}
     assert all(int(n) > 0 for n in shares.values())

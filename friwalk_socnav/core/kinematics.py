@@ -143,3 +143,19 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     chord = v * dt * sinc_array(half)
     return (x + np.cumsum(chord * np.cos(before + half), axis=1),
             y + np.cumsum(chord * np.sin(before + half), axis=1))
+
+
+def command_path(state: BodyState, v_cmd: float, omega_cmd: float, horizon: float, dt: float,
+                 limits: KinematicLimits = KinematicLimits()):
+    """
+    Positions [m] of the walker holding the command (v [m/s], omega [rad/s]) for horizon [s].
+
+    The safety stage's picture of a command: the simulation's step (heading_rollout with a
+    constant turn rate, its limits included) every dt [s] from `state`; returns xs, ys lists
+    starting at the walker's position.
+    """
+    steps = max(1, int(round(horizon / dt)))
+    v0 = min(max(state.speed, limits.v_min), limits.v_max)
+    px, py = heading_rollout(state.x, state.y, state.yaw, v0, [v_cmd], [math.nan], 0.0, dt,
+                             steps, limits, omega=[omega_cmd])
+    return [state.x] + px[0].tolist(), [state.y] + py[0].tolist()

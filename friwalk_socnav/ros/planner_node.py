@@ -44,6 +44,7 @@ from .conversions import fill_twist
 from .parameters import PlannerParameters, refuse_undeclared_overrides
 from .watchdog import SteadyWatchdog
 from ..core.controller_base import held_oval
+from ..core.kinematics import command_path, FRIWALK_LIMITS
 from ..core.oval import boundary, OvalShape
 from ..core.types import Command
 from ..loop.command_gate import CommandGate, FINAL, SEND
@@ -56,6 +57,8 @@ from ..pose_filter import taken_at_tick, track_of
 NODE_NAME = 'planner'
 MARKER_SAMPLES = 24
 """Points per half of an oval marker (the marker has 2 (n + 1))."""
+MARKER_PATH_STEP = 0.1
+"""Time step [s] of the command path drawn in the markers."""
 POSE_QOS_DEPTH = 1
 """The robot's pose queue: only the newest is needed (a second publisher shows as jumps)."""
 HUMAN_QOS_DEPTH = 8
@@ -626,7 +629,7 @@ class PlannerNode(Node):
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
                     and self.pub_markers.get_subscription_count():
                 self._last_marker = start
-                self._publish_markers(tick.humans, tick.names, tick.internals, decided)
+                self._publish_markers(tick.humans, tick.names, tick.internals, decided, command)
 
     _last_tick = None
     _clock_resets = 0
@@ -699,13 +702,14 @@ class PlannerNode(Node):
         if self.pub_krep.get_subscription_count():
             self.pub_krep.publish(Float64(data=float(internals.k_rep)))
 
-    def _publish_markers(self, humans, names, internals, reason='field'):
+    def _publish_markers(self, humans, names, internals, reason='field', command=None):
         """
         Publish the scene as markers, in the mocap frame.
 
         Each person's oval (held or this step's), red when attended, orange when the walker
         is inside; a sphere on the attended person; the stage that decided the command as text
-        above the walker (Tick.decided_by: 'field', 'loop:human_too_close', ...).
+        above the walker (Tick.decided_by: 'field', 'loop:human_too_close', ...); the path of
+        the command sent over the safety horizon.
         """
         controller = self.loop.controller
         shape_of = getattr(controller, 'shape', None)
@@ -746,10 +750,31 @@ class PlannerNode(Node):
             if attended:
                 arr.markers.append(_marker(frame, stamp, 'attended', Marker.SPHERE, h.x, h.y,
                                            (1.0, 0.2, 0.2), 0.35, name))
-        why = reason
         arr.markers.append(_marker(frame, stamp, 'reason', Marker.TEXT_VIEW_FACING, r.x, r.y,
-                                   (1.0, 1.0, 1.0), 0.25, why, z=1.2))
+                                   (1.0, 1.0, 1.0), 0.25, reason, z=1.2))
+        if command is not None:
+            arr.markers.append(self._command_path_marker(frame, stamp, r, command, reason))
         self.pub_markers.publish(arr)
+
+    def _command_path_marker(self, frame, stamp, robot, command, reason):
+        """
+        Return the path of the command sent, held for the safety horizon [m].
+
+        core.kinematics.command_path draws it with the simulation's step.
+        Green when the field's command went out as it was, orange when the safety stage
+        changed it (filter:*), red when the loop held the walker (loop:*).
+        """
+        controller = self.loop.controller
+        c = controller.params.controller
+        horizon = c.filter_horizon if c.safety == 'filter' else c.guard_horizon
+        limits = getattr(controller, 'limits', FRIWALK_LIMITS)
+        xs, ys = command_path(robot, command.v, command.omega, horizon, MARKER_PATH_STEP, limits)
+        m = _marker(frame, stamp, 'command_path', Marker.LINE_STRIP, 0.0, 0.0,
+                    (1.0, 0.2, 0.2) if reason.startswith('loop:') else
+                    (1.0, 0.6, 0.0) if reason.startswith('filter:') else (0.2, 0.9, 0.3),
+                    0.04, reason)
+        m.points = [_point(x, y) for x, y in zip(xs, ys)]
+        return m
 
     def stats(self):
         """Latency statistics [s]: {'latency_median', 'latency_p99', 'step_median', ...}."""
