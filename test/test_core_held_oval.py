@@ -287,7 +287,7 @@ def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_
         enc = Encounter(ex, ey, shape)
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, ex, ey, shape.x_t)
         assert abs(x2) > params.controller.entry_side_offset, name
-        controller._hold_sense(robot, human, goal, enc, True, 0.5, -1)
+        controller._hold_sense(robot, human, goal, enc, True, -1)
         assert enc.gamma == behind_sense(robot, human, goal, x2), name
         weak = copy.deepcopy(enc).shape           # what controller.copy() keeps
         assert (weak.alpha2_against < weak.alpha2) is expected, name
@@ -296,7 +296,7 @@ def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_
     # the plain field: the rule off
     controller = make_controller(params.with_values({'behind_feedback_share': 1.0}))
     enc = Encounter(-0.94, -0.35, OvalShape.from_params(params.oval))
-    controller._hold_sense(robot, cases['crossing, walking side'][0], goal, enc, True, 0.5, -1)
+    controller._hold_sense(robot, cases['crossing, walking side'][0], goal, enc, True, -1)
     assert enc.gamma == -1 and enc.shape.alpha2_against == enc.shape.alpha2
 
 

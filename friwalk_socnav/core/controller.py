@@ -70,7 +70,7 @@ class Encounter:
     """
     The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
 
-    gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
+    gamma is None until the human's vortex first acts (then fixed, ProposedController._hold_sense);
     `by` says what set it: the opinion or the side rule (behind_sense);
     the frame translates with the human and keeps its orientation and shape until the
     encounter ends (the shape's feedback may be weakened when the sense is fixed,
@@ -390,15 +390,8 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])     # none in the per-step frame
             if enc is not None and c.hold_sense:
                 if enc.gamma is None:
-                    self._hold_sense(robot, humans[i], goal, enc, i == attended, z, sense)
-                if enc.gamma is not None:
-                    gamma, by = enc.gamma, enc.by
-                else:
-                    # not committed yet: the circulation grows with the opinion, so a
-                    # hesitating robot does not swerve on the sign of a tiny z
-                    # (a quarter of it at least: z = 0 exactly, head-on with no cue, still
-                    # breaks the tie to the left, the paper's gamma = -1 for z >= 0)
-                    gamma = sense * max(abs(z) / c.z_commit, 0.25)
+                    self._hold_sense(robot, humans[i], goal, enc, i == attended, sense)
+                gamma, by = enc.gamma, enc.by
             ex, ey = axes[i]
             h = humans[i]
             fx, fy, _ = vortex_field_along(robot.x, robot.y, h.x, h.y, ex, ey, gamma, k_rep,
@@ -408,23 +401,12 @@ class ProposedController(ControllerBase):
             ry += fy
             if fx * fx + fy * fy > strongest:
                 side, strongest = 'side:' + by, fx * fx + fy * fy
-            if c.compensate_in_view and abs(bearing(robot, h)) >= c.fov_half_angle:
-                continue
             cx_i, cy_i = toward_robot_part(h, robot)
             share = min(1.0, math.hypot(fx, fy) / c.k_att)
             cx += share * cx_i
             cy += share * cy_i
         rx, ry = bounded(rx, ry, c.vortex_bound * c.k_att)
         ax, ay = goal_attraction(robot, goal, c.k_att)
-        if c.vortex_back_bound < 1.0:
-            # the part of the vortex against the goal direction is capped: the summed field
-            # keeps a forward share, so the heading stays well defined at the oval's tip,
-            # where the axis push and the attraction would otherwise nearly cancel
-            back = -(rx * ax + ry * ay) / c.k_att
-            limit = c.vortex_back_bound * c.k_att
-            if back > limit:
-                rx += (back - limit) * ax / c.k_att
-                ry += (back - limit) * ay / c.k_att
         heading = math.atan2(ay + ry, ax + rx)
         if c.velocity_compensation > 0.0 and (cx or cy):
             heading, speed = compensated(heading, c.v_max, c.velocity_compensation * cx,
@@ -462,9 +444,9 @@ class ProposedController(ControllerBase):
             internals = internals._replace(guarded=active)
         return command, internals
 
-    def _hold_sense(self, robot, human, goal, enc, is_attended, z, sense):
+    def _hold_sense(self, robot, human, goal, enc, is_attended, sense):
         """
-        Fix enc.gamma for a vortex acting with no sense yet (left None while z is undecided).
+        Fix enc.gamma when the human's vortex first acts: the opinion's sense, or the rule's.
 
         The opinion is about the attended human: its sense, unless the robot enters well to
         one side of the held axis (entry_side_offset), where the opinion's sign is no longer
@@ -484,8 +466,6 @@ class ProposedController(ControllerBase):
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
         if not is_attended and c.unattended_sense == 'behind':
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
-        elif abs(z) < c.z_commit:
-            return
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
             if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:

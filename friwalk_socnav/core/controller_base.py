@@ -98,8 +98,6 @@ class ControllerBase:
         if speed_law:
             if c.heading_slowdown > 0.0:
                 v *= max(math.cos(heading_error), 0.0) ** c.heading_slowdown
-            if c.human_slowdown_distance > 0.0 and humans:
-                v *= self._human_slowdown(robot, humans)
         if c.slowdown_radius > 0.0:
             v *= min(1.0, dist / c.slowdown_radius)
         # a cap of 0 is the yield standing (core/yielding.py): the only stop short of the goal
@@ -109,18 +107,6 @@ class ControllerBase:
             omega = max(-limit, min(limit, omega))
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, self.steering)
         return Command(v, omega, self.steering)
-
-    def _human_slowdown(self, robot, humans):
-        """Speed factor in [0, 1] for the closest human in the field of view."""
-        c = self.params.controller
-        i = closest_in_view(robot, humans, c.fov_half_angle, range(len(humans)))
-        if i < 0:
-            return 1.0
-        d = math.hypot(humans[i].x - robot.x, humans[i].y - robot.y)
-        span = c.human_slowdown_distance - c.human_stop_distance
-        if span <= 0.0:
-            return 1.0 if d > c.human_stop_distance else 0.0
-        return min(1.0, max(0.0, (d - c.human_stop_distance) / span))
 
 
 def held_oval(controller, key):

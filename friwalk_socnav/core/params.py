@@ -178,11 +178,8 @@ class ControllerParams(_Validated):
     vortex_bound: float = _p(0.99, 'bound on the summed vortex fields, |sum F_rep| <= '
                                    'vortex_bound k_att (0: none, the paper)',
                              '-', 0.0, 1.0, high_open=True)
-    vortex_back_bound: float = _p(1.0, 'cap on the part of the summed vortex against the goal '
-                                  'direction, as a share of k_att (1: only vortex_bound)', '-',
-                                  0.0, 1.0)
-    hold_sense: bool = _p(True, "keep each held oval's rotation sense once the opinion has "
-                                'committed (|z| >= z_commit)')
+    hold_sense: bool = _p(True, "fix each held oval's rotation sense when its vortex first "
+                                'acts')
     vortex_while_closing: bool = _p(True, 'a vortex acts only while its human is closing in '
                                           '(the distance shrinks)')
     velocity_compensation: float = _p(0.5, "share lambda of a moving human's velocity added "
@@ -192,7 +189,6 @@ class ControllerParams(_Validated):
                                      'walking direction while ahead of it', '-', 0.0, 1.0)
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
                                          'velocity (held axis, closing test)', 's', 0.0)
-    compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of view')
     safety: str = _p('legacy', "last safety stage: 'filter' (core/safety_filter.py) or 'legacy' "
                                '(the clearance guard, core/guard.py)', '',
                      choices=('legacy', 'filter'))
@@ -246,8 +242,6 @@ class ControllerParams(_Validated):
     behind_feedback_share: float = _p(
         0.5, 'share of the alpha2 feedback kept while passing a crossing human behind '
         '(entry_side_offset)', '-', 0.0, 1.0)
-    z_commit: float = _p(0.0, 'opinion magnitude at which a held rotation sense is fixed', '-',
-                         0.0)
     unattended_sense: str = _p('behind', 'rotation sense of a vortex the opinion is not about: '
                                          "'behind' (crossing rule) or 'opinion'", '',
                                choices=('behind', 'opinion'))
@@ -261,9 +255,6 @@ class ControllerParams(_Validated):
                                0.0, low_open=True)
     slowdown_radius: float = _p(0.8, 'distance to the goal below which speed ramps down', 'm',
                                 0.0)
-    human_slowdown_distance: float = _p(0.0, 'slow down for a human closer than this in the '
-                                        'field of view (0 disables)', 'm', 0.0)
-    human_stop_distance: float = _p(0.5, 'speed reaches v_min at this human distance', 'm', 0.0)
     steering_turn_limit: bool = _p(True, 'limit the turn rate to v tan(steering_max) / L, what '
                                          'the front-steered FriWalk can follow')
     wheelbase: float = _p(0.6, 'FriWalk wheelbase L (front steered wheels to rear axle)', 'm',

@@ -49,7 +49,7 @@ def reach_of(params: Params) -> Reach:
     shape = OvalShape.from_params(o, b1)
     widening = c.guard_growth_cap if c.guard_growth_gain > 0.0 else 0.0
     clearance = max(c.conflict_clearance, c.plan_clearance, c.guard_radius + widening,
-                    c.filter_clearance + widening, c.human_stop_distance)
+                    c.filter_clearance + widening)
     horizon = max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon, c.guard_horizon,
                   c.filter_horizon)
     bounds = [(o.lookahead_time, shape.reach + shape.b2), (horizon, clearance)]
