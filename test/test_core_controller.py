@@ -3,8 +3,9 @@ import math
 
 from friwalk_socnav.core.baselines import boldrer_side, OvalsOnlyController
 from friwalk_socnav.core.controller import make_controller, ProposedController
+from friwalk_socnav.core.controller_base import goal_attraction
 from friwalk_socnav.core.kinematics import KinematicLimits, steering_angle, unicycle_step
-from friwalk_socnav.core.oval import OvalShape
+from friwalk_socnav.core.oval import OvalShape, vortex_field_along
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.simulation import with_method
 from friwalk_socnav.core.types import BodyState
@@ -151,12 +152,55 @@ def test_ovals_baseline_freezes_side_per_encounter():
     c = OvalsOnlyController()
     robot = BodyState(0.0, 0.0, 0.0)
     c.step(robot, [BodyState(2.0, 0.0, math.pi)], (5.0, 2.0), 0.02, ids=['a'])
-    side = c.sides['a']
+    side = c.encounters['a'].gamma
+    assert c.encounters['a'].by == 'rule'
     # the goal moves to the other side: the frozen side does not change during the encounter
     c.step(robot, [BodyState(2.0, 0.0, math.pi)], (5.0, -2.0), 0.02, ids=['a'])
-    assert c.sides['a'] == side
+    assert c.encounters['a'].gamma == side
     c.step(robot, [BodyState(9.0, 0.0, math.pi)], (5.0, -2.0), 0.02, ids=['a'])
-    assert 'a' not in c.sides                  # encounter over: forgotten
+    assert 'a' not in c.encounters             # encounter over: forgotten
+
+
+def test_ovals_baseline_holds_its_frame_through_an_encounter():
+    """Boldrer's held frame: axis and sense fixed at the first activation, field in that frame."""
+    c = OvalsOnlyController()
+    shape = OvalShape.from_params(c.params.oval)
+    human = BodyState(2.5, 0.3, math.pi, -0.8, 0.0)     # walking at the robot along -x
+    c.step(BodyState(0.0, 0.0, 0.0, 0.5, 0.0), [human], GOAL, 0.02, ids=['a'])
+    enc = c.encounters['a']
+    axis, side = (enc.ex, enc.ey), enc.gamma
+    assert axis == pytest.approx((-1.0, 0.0))          # relative velocity v_i - v_r: -x
+    for k in range(1, 40):
+        # the robot slides to its left and the human walks on: the line of sight turns
+        robot = BodyState(0.02 * k, 0.03 * k, 0.3, 0.5, 0.0)
+        human = BodyState(2.5 - 0.016 * k, 0.3, math.pi, -0.8, 0.0)
+        _, internals = c.step(robot, [human], GOAL, 0.02, ids=['a'])
+        assert (c.encounters['a'].ex, c.encounters['a'].ey) == axis
+        assert c.encounters['a'].gamma == side
+        assert abs(internals.axes[0]) == pytest.approx(math.pi)
+    # the field acts in the held frame, not in the per-step (line of sight) frame
+    fx, fy, level = vortex_field_along(robot.x, robot.y, human.x, human.y, *axis, side,
+                                       c.params.controller.k_rep_ovals, shape)
+    assert level > 0.0 and internals.rho[0] == pytest.approx(level)
+    ax, ay = goal_attraction(robot, GOAL, c.params.controller.k_att)
+    limit = 0.99 * c.params.controller.k_att
+    clip = lambda v: min(limit, max(-limit, v))                         # noqa: E731
+    assert internals.heading_desired == pytest.approx(math.atan2(ay + clip(fy), ax + clip(fx)))
+
+
+def test_ovals_baseline_clips_the_summed_field_below_the_attraction():
+    """
+    Boldrer's bound: each component of the summed vortex within 0.99 k_att.
+
+    With the goal along +x the desired heading then never points back, even between two humans.
+    """
+    c = OvalsOnlyController(params(k_rep_ovals=20.0))
+    for y in (-0.6, -0.2, 0.0, 0.3, 0.7):
+        c.reset()
+        humans = [BodyState(1.0, y + 0.5, math.pi), BodyState(1.2, y - 0.6, math.pi)]
+        _, internals = c.step(BodyState(0.0, y, 0.0), humans, GOAL, 0.02)
+        assert any(r > 0.0 for r in internals.rho)
+        assert math.cos(internals.heading_desired) > 0.0
 
 
 def test_unicycle_step_limits_and_arc():

@@ -3,17 +3,22 @@ The two methods the paper combines, as baselines (the paper's Table I).
 
 - Opinion dynamics only (Cathcart et al. 2023): the same opinion and attention about the
   closest human in view, heading law d(theta)/dt = k_r sin(beta_r tanh(z) + phi_g), constant speed.
-- Oval limit cycles only (Boldrer et al. 2020): the vortex fields of core/oval.py with a constant
-  k_rep and Boldrer's own side rule, frozen at the first activation of each encounter.
+- Oval limit cycles only (Boldrer et al. 2020): the vortex fields of core/oval.py in a frame
+  held from the first activation of each encounter (Boldrer's code), a constant k_rep,
+  Boldrer's own side rule frozen at that activation, and the summed field clipped below the
+  attraction (Boldrer's code).
 """
 import math
 
-from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
+from .controller_base import (bearing, closest_in_view, ControllerBase, Encounter,
+                              goal_attraction)
 from .opinion import OpinionState, wrap
-from .oval import OvalShape, robot_level, vortex_field
+from .oval import encounter_axis, OvalShape, rho, to_frame, vortex_field_along
 from .types import Internals
 
 COS_45 = math.cos(math.pi / 4)
+# Boldrer's code clips the summed limit-cycle force per component to this share of k_a
+BOLDRER_CLIP = 0.99
 
 
 class OpinionOnlyController(ControllerBase):
@@ -78,47 +83,77 @@ def boldrer_side(robot, human, goal):
 
 
 class OvalsOnlyController(ControllerBase):
-    """Vortex fields with constant repulsion and Boldrer's frozen side, no opinion."""
+    """
+    Boldrer et al. 2020 as their code runs it: held oval frames, frozen sides, clipped sum.
+
+    - Frame (Boldrer's `dynamic_obstacle_limit_cycles3.m` computes it, `rot_matrix_store` of
+      `main_simplified.m` keeps it and `dynamic_obstacle_limit_cycles4.m` reuses it): chosen
+      once, when the robot first enters the oval, then held for the encounter while the oval
+      translates with the human. Its axis is oval.axis, the one the proposed method holds (the
+      paper ran all three methods with the same parameters, its Sec. IV); Boldrer's code
+      orients it along the robot's planned path ('path'). Re-oriented along the human->robot
+      line every step (the paper's Sec. II-B read literally), the robot sits on the axis,
+      x2 = 0: alpha2, b2 and nu never act there, the field is a radial push that backs the
+      robot away, and the paths get long (doc/tuning.md, "The baselines").
+    - Rotation sense: boldrer_side at that first step, frozen for the encounter.
+    - Magnitude: the nested-oval scaling k_rep (1 - D) f/|f| (core/oval.py, 'boldrer'), with
+      the constant k_rep_ovals in place of F_max.
+    - Bound: the summed limit-cycle force is clipped per world component to +-0.99 k_att
+      (`main_simplified.m`: F_lc = min(.99 k_a, max(-.99 k_a, F_lc))), below the attraction.
+    An encounter ends when the human is out of reach of the held oval (Boldrer's code, one
+    obstacle, never ends it).
+    """
 
     method = 'ovals'
 
     def reset(self):
         super().reset()
-        self.sides = {}
+        self.encounters = {}
         self._shape = OvalShape.from_params(self.params.oval)
 
     def step(self, robot, humans, goal, dt, ids=None, opinions=None):
         c = self.params.controller
         shape = self._shape
-        ids = range(len(humans)) if ids is None else ids
+        ids = list(range(len(humans)) if ids is None else ids)
         fx, fy = goal_attraction(robot, goal, c.k_att)
-        levels, inside = [], []
-        reach2 = shape.reach ** 2
+        levels, inside, axes = [], [], []
+        reach2 = (shape.reach + shape.b2) ** 2
+        for key in [k for k in self.encounters if k not in ids]:
+            del self.encounters[key]
+        rx, ry = 0.0, 0.0
         for i, (key, h) in enumerate(zip(ids, humans)):
+            enc = self.encounters.get(key)
             if (h.x - robot.x) ** 2 + (h.y - robot.y) ** 2 >= reach2:
                 levels.append(-1.0)
-                self.sides.pop(key, None)
+                axes.append(math.nan)
+                if enc is not None:
+                    del self.encounters[key]
                 continue
-            level = robot_level(robot.x, robot.y, h.x, h.y, shape)
+            ex, ey = (enc.ex, enc.ey) if enc is not None else encounter_axis(
+                self.params.oval.axis, robot, h, goal)
+            x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, shape.x_t)
+            level = rho(x1, x2, shape)
+            if enc is None and level > 0.0:
+                enc = self.encounters[key] = Encounter(ex, ey, shape,
+                                                       boldrer_side(robot, h, goal), 'rule')
             levels.append(level)
-            if level <= 0.0:
-                self.sides.pop(key, None)
+            axes.append(math.atan2(ey, ex) if enc is not None else math.nan)
+            if enc is None or level <= 0.0:
                 continue
             inside.append(i)
-            side = self.sides.get(key)
-            if side is None:
-                side = self.sides[key] = boldrer_side(robot, h, goal)
-            rx, ry, _ = vortex_field(robot.x, robot.y, robot.x, robot.y, h.x, h.y, side,
-                                     c.k_rep_ovals, shape)
-            fx += rx
-            fy += ry
+            vx, vy, _ = vortex_field_along(robot.x, robot.y, h.x, h.y, ex, ey, enc.gamma,
+                                           c.k_rep_ovals, shape)
+            rx += vx
+            ry += vy
+        limit = BOLDRER_CLIP * c.k_att
+        fx += min(limit, max(-limit, rx))
+        fy += min(limit, max(-limit, ry))
         nearest = min(inside, key=lambda i: (humans[i].x - robot.x) ** 2
                       + (humans[i].y - robot.y) ** 2, default=-1)
-        ids = list(ids)
         heading = math.atan2(fy, fx)
-        internals = Internals(gamma=self.sides[ids[nearest]] if nearest >= 0 else 0,
+        internals = Internals(gamma=self.encounters[ids[nearest]].gamma if nearest >= 0 else 0,
                               attended=nearest, rho=tuple(levels), k_rep=c.k_rep_ovals,
-                              heading_desired=heading)
+                              heading_desired=heading, axes=tuple(axes))
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)

@@ -22,7 +22,7 @@ from typing import Optional
 import numpy as np
 
 from .baselines import OpinionOnlyController, OvalsOnlyController
-from .controller_base import bearing, closest_in_view, ControllerBase, goal_attraction
+from .controller_base import bearing, closest_in_view, ControllerBase, Encounter, goal_attraction
 from .guard import guarded
 from .kinematics import KinematicLimits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
@@ -63,27 +63,6 @@ def behind_sense(robot, human, goal, x2):
         if abs(lateral) > MOVING_SPEED:
             return -1 if lateral < 0.0 else 1
     return side_sense(x2)
-
-
-class Encounter:
-    """
-    The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
-
-    gamma is None until the opinion commits (|z| >= z_commit) while the human's vortex acts;
-    `by` says what set it: the opinion or the side rule (behind_sense);
-    the frame translates with the human and keeps its orientation and shape until the
-    encounter ends (the shape's feedback may be weakened when the sense is fixed,
-    ProposedController._hold_sense).
-    """
-
-    __slots__ = ('ex', 'ey', 'shape', 'gamma', 'by')
-
-    def __init__(self, ex, ey, shape, gamma=None, by='opinion'):
-        self.ex, self.ey, self.shape, self.gamma = ex, ey, shape, gamma
-        self.by = by        # what set gamma: 'opinion' or 'rule' (behind_sense)
-
-    def __deepcopy__(self, memo):
-        return Encounter(self.ex, self.ey, self.shape, self.gamma, self.by)
 
 
 def stretched(shape, relative_speed, lookahead_time):

@@ -123,12 +123,36 @@ class ControllerBase:
         return min(1.0, max(0.0, (d - c.human_stop_distance) / span))
 
 
+class Encounter:
+    """
+    The held oval of one human: unit axis (ex, ey) in the world, shape and rotation sense.
+
+    The proposed controller (core/controller.py) and the ovals baseline (core/baselines.py)
+    hold one per encounter. gamma is None until the opinion commits (|z| >= z_commit) while
+    the human's vortex acts; `by` says what set it: the opinion or a side rule (behind_sense,
+    boldrer_side);
+    the frame translates with the human and keeps its orientation and shape until the
+    encounter ends (the shape's feedback may be weakened when the sense is fixed,
+    ProposedController._hold_sense).
+    """
+
+    __slots__ = ('ex', 'ey', 'shape', 'gamma', 'by')
+
+    def __init__(self, ex, ey, shape, gamma=None, by='opinion'):
+        self.ex, self.ey, self.shape, self.gamma = ex, ey, shape, gamma
+        self.by = by        # what set gamma: 'opinion' or 'rule' (behind_sense, boldrer_side)
+
+    def __deepcopy__(self, memo):
+        return Encounter(self.ex, self.ey, self.shape, self.gamma, self.by)
+
+
 def held_oval(controller, key):
     """
     Return (axis yaw [rad], OvalShape) of the oval `controller` holds for human `key`, or None.
 
-    The proposed controller holds each encounter's frame and stretched size (core/controller.py,
-    Encounter); the baselines hold none. Figures, markers and recorded rows all draw this one.
+    The proposed controller holds each encounter's frame and stretched size (core/controller.py),
+    the ovals baseline its frame (core/baselines.py), both as an Encounter; the opinion-only
+    baseline holds none. Figures, markers and recorded rows all draw this one.
     """
     held = getattr(controller, 'encounters', None)
     held = held.get(key) if held else None

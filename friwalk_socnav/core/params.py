@@ -158,8 +158,8 @@ class ControllerParams(_Validated):
                       0.0, low_open=True)
     k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
     k_0: float = _p(8.0, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
-    k_rep_ovals: float = _p(3.0, 'ovals-only baseline: constant repulsion gain k_rep (about half '
-                            'the proposed peak k_0 + k_u u_max, always on)', '-', 0.0)
+    k_rep_ovals: float = _p(0.9375, 'ovals-only baseline: constant repulsion gain k_rep, '
+                            "1.25 k_att as Boldrer's F_max = 5 with k_a = 4", '-', 0.0)
     k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
     hold_in_oval: bool = _p(True, 'keep attending a human who leaves the field of view while '
