@@ -94,7 +94,8 @@ class OvalsOnlyController(ControllerBase):
       orients it along the robot's planned path ('path'). Re-oriented along the human->robot
       line every step (the paper's Sec. II-B read literally), the robot sits on the axis,
       x2 = 0: alpha2, b2 and nu never act there, the field is a radial push that backs the
-      robot away, and the paths get long (doc/tuning.md, "The baselines").
+      robot away, and the paths get long (doc/tuning.md, "The baselines"). oval.frame is not
+      read here: the baseline always holds.
     - Rotation sense: boldrer_side at that first step, frozen for the encounter.
     - Magnitude: the nested-oval scaling k_rep (1 - D) f/|f| (core/oval.py, 'boldrer'), with
       the constant k_rep_ovals in place of F_max.
