@@ -119,8 +119,9 @@ class OvalsOnlyController(ControllerBase):
         fx, fy = goal_attraction(robot, goal, c.k_att)
         levels, inside, axes = [], [], []
         reach2 = (shape.reach + shape.b2) ** 2
-        for key in [k for k in self.encounters if k not in ids]:
-            del self.encounters[key]
+        present = set(ids)
+        for key in [k for k in self.encounters if k not in present]:
+            del self.encounters[key]      # a human no longer tracked: encounter over
         rx, ry = 0.0, 0.0
         for i, (key, h) in enumerate(zip(ids, humans)):
             enc = self.encounters.get(key)
