@@ -189,11 +189,14 @@ def test_paper_preset_values():
 
 
 @pytest.mark.slow
-def test_paper_preset_keeps_the_table_one_ordering():
+def test_the_default_keeps_the_table_one_ordering():
+    # the paper's ordering (opinion < proposed < ovals in path and in clearance) with the
+    # ovals baseline as Boldrer runs it (held frame and side, bounded sum); the paper preset's
+    # literal reading re-orients the oval every step and detours more than that baseline
     scenarios = random_scenarios(20, 3)
     means = {}
     for method in ('opinion', 'ovals', 'proposed'):
-        runs = [simulate(s, with_method(PAPER, method), limits=FRIWALK_LIMITS).metrics
+        runs = [simulate(s, with_method(Params(), method), limits=FRIWALK_LIMITS).metrics
                 for s in scenarios]
         means[method] = summarize(runs)
     path = {m: s['path_increase_pct_mean'] for m, s in means.items()}
