@@ -345,12 +345,12 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     from visualization_msgs.msg import Marker, MarkerArray
     with RosContext() as ros:
         planner = ros.add(PlannerNode(context=ros.context, parameter_overrides=_params(
-            goal_x=3.0, goal_y=0.0, stamped=False, human_bodies=['h1', 'h2'],
+            goal_x=3.0, goal_y=0.0, stamped=False, human_bodies=['h1', 'h2', 'h3'],
             marker_rate_hz=20.0)))
         probe = ros.add(probe_node(ros.context))
         qos = topics.sensor_qos()
         pubs = {b: probe.create_publisher(PoseStamped, topics.mocap_topic(b), qos)
-                for b in ('friwalk', 'h1', 'h2')}
+                for b in ('friwalk', 'h1', 'h2', 'h3')}
         got = {k: [] for k in ('twist', 'steer', 'markers', 'diag', 'gamma', 'attended',
                                'reason')}
         rel = topics.reliable_qos()
@@ -372,12 +372,13 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
             t = _now(probe)
             pubs['friwalk'].publish(pose(-1.0, 0.0, 0.0, t))
             pubs['h1'].publish(pose(0.5, 0.2, math.pi, t))      # ahead, close: attended
-            pubs['h2'].publish(pose(-1.0, 4.0, 0.0, t))         # far to the left
+            pubs['h2'].publish(pose(-1.0, 4.0, 0.0, t))         # 4 m to the left
+            pubs['h3'].publish(pose(30.0, 30.0, 0.0, t))        # standing out of every reach
             ros.spin_for(0.01)
             driving = got['diag'][-1].status[0].message == 'driving'
         assert driving, got['diag'][-1].status[0].message
     values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
-    assert values['humans_tracked'] == 'h1,h2' and values['method'] == 'proposed'
+    assert values['humans_tracked'] == 'h1,h2,h3' and values['method'] == 'proposed'
     # commands went out over the last window: a rate up to the nominal 50 Hz, a gap >= 20 ms
     assert 0.0 < float(values['command_rate_hz']) <= 50.0 * 1.05
     assert float(values['command_gap_max_ms']) >= 19.0
@@ -388,7 +389,12 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     last = got['markers'][-1].markers
     assert last[0].action == Marker.DELETEALL
     ovals = [m for m in last[1:] if m.ns == 'ovals']
+    # an oval for each person within the controller's reach, a sphere for every person
     assert [m.text for m in ovals] == ['h1', 'h2']
+    (people,) = [m for m in last if m.ns == 'people']
+    assert people.type == Marker.SPHERE_LIST
+    assert sorted((round(p.x, 3), round(p.y, 3)) for p in people.points) == [
+        (-1.0, 4.0), (0.5, 0.2), (30.0, 30.0)]
     # the attended person marked by a sphere on it, the command's reason above the walker
     (attended,) = [m for m in last if m.ns == 'attended']
     assert attended.type == Marker.SPHERE and attended.text == 'h1'

@@ -46,6 +46,7 @@ from .watchdog import SteadyWatchdog
 from ..core.controller_base import held_oval
 from ..core.kinematics import command_path, FRIWALK_LIMITS
 from ..core.oval import boundary, OvalShape
+from ..core.scene import in_reach, reach_of
 from ..core.types import Command
 from ..loop.command_gate import CommandGate, FINAL, SEND
 from ..loop.params import NodeParams
@@ -706,8 +707,9 @@ class PlannerNode(Node):
         """
         Publish the scene as markers, in the mocap frame.
 
-        Each person's oval (held or this step's), red when attended, orange when the walker
-        is inside; a sphere on the attended person; the stage that decided the command as text
+        Every person as a grey sphere; the oval (held or this step's) of each person within
+        the controller's reach, red when attended, orange when the walker is inside; a sphere
+        on the attended person; the stage that decided the command as text
         above the walker (Tick.decided_by: 'field', 'loop:human_too_close', ...); the path of
         the command sent over the safety horizon.
         """
@@ -722,7 +724,16 @@ class PlannerNode(Node):
         arr.markers.append(clear)
         r = self.loop.robot.state
         frame = self.node_params.frame_id or topics.MOCAP_FRAME
+        # every person as one sphere list; ovals only for those within the controller's reach
+        # (core/scene.py): a crowd's 200 ovals cost a quarter of a second to build and send
+        people = _marker(frame, stamp, 'people', Marker.SPHERE_LIST, 0.0, 0.0, (0.6, 0.6, 0.6),
+                         0.3, '')
+        people.points = [_point(h.x, h.y) for h in humans]
+        arr.markers.append(people)
+        scene = set(in_reach(r, humans, reach_of(controller.params)))
         for k, (h, name) in enumerate(zip(humans, names)):
+            if k not in scene:
+                continue
             m = Marker()
             m.header.frame_id = frame
             m.header.stamp = stamp
