@@ -331,7 +331,7 @@ class ProposedController(ControllerBase):
         keys = list(range(len(humans))) if ids is None else list(ids)
         measured = humans
         growth, rates = None, None
-        filtering = c.safety == 'filter'
+        filtering = c.safety in ('filter', 'filter_line')
         guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
         if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
@@ -419,8 +419,17 @@ class ProposedController(ControllerBase):
                                          for a in axes), reason=side)
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
-        err = wrap(heading - robot.yaw)
         previous_steering = self.steering
+        line = None
+        if c.safety == 'filter_line':
+            # the field without the vortices: the plan straight at the goal (its yield speed
+            # is the filter's to choose, core/safety_filter.line_filter)
+            psi_g = math.atan2(ay, ax)
+            err_g = wrap(psi_g - robot.yaw)
+            straight = self._drive(robot, goal, c.k_theta * err_g, err_g, measured)
+            line = (straight.v, straight.omega, psi_g)
+            self.steering = previous_steering
+        err = wrap(heading - robot.yaw)
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
         if yield_cap < c.v_max and command.v <= yield_cap:
             # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
@@ -428,8 +437,10 @@ class ProposedController(ControllerBase):
                                            else 'filter:slow')
         if filtering and measured:
             command, reason = self._filter(robot, command, heading, measured, growth,
-                                           previous_steering)
-            if reason != 'field':
+                                           previous_steering, line)
+            if reason == 'line':
+                internals = internals._replace(reason='field')
+            elif reason != 'field':
                 internals = internals._replace(guarded=True, reason=reason)
         elif c.guard_radius > 0.0 and measured:
             field = command
@@ -531,7 +542,7 @@ class ProposedController(ControllerBase):
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
-    def _filter(self, robot, command, heading, humans, growth, previous_steering):
+    def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):
         """
         Apply the safety filter (core/safety_filter.py): (command, reason).
 
@@ -550,16 +561,21 @@ class ProposedController(ControllerBase):
         if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
             near = [k for k in near if slack[k] <= c.filter_clearance]
-        if not near:
+        if not near and line is None:
             return command, 'field'
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
-                        dtype=float)
+                        dtype=float).reshape(-1, 4)
         rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
                             rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap)
+                            c.filter_horizon, cap, line)
         if out.reason == 'field':
             return command, 'field'
+        if out.reason == 'line':
+            # the goal line at its own speed: the field without the vortices, as it is
+            self.steering = steering_angle(line[0], line[1], c.wheelbase, c.steering_max,
+                                           previous_steering)
+            return Command(line[0], line[1], self.steering), 'line'
         self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
                                        previous_steering)
         return Command(out.v, out.omega, self.steering), out.reason

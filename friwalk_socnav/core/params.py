@@ -193,9 +193,10 @@ class ControllerParams(_Validated):
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
                                          'velocity (held axis, closing test)', 's', 0.0)
     compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of view')
-    safety: str = _p('legacy', "last safety stage: 'filter' (core/safety_filter.py) or 'legacy' "
-                               '(the clearance guard, core/guard.py)', '',
-                     choices=('legacy', 'filter'))
+    safety: str = _p('legacy', "last safety stage: 'filter' (core/safety_filter.py), "
+                               "'filter_line' (the filter, the goal line's plans first) or "
+                               "'legacy' (the clearance guard, core/guard.py)", '',
+                     choices=('legacy', 'filter', 'filter_line'))
     filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
                                  0.0)
     filter_horizon: float = _p(2.5, 'prediction horizon of the safety filter', 's', 0.0,

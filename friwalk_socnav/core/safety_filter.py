@@ -138,7 +138,7 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
 
 
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
-                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap):
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None):
     """
     Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
 
@@ -146,8 +146,13 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: None
     or (N,) widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py);
     k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
-    largest widening.
+    largest widening. line: None, or (v_g [m/s], omega_g [rad/s], psi_g [rad]) the field's
+    command without the vortices (the goal line): its plans at CAP_SHARES of v_g come before
+    every other plan in the cost (see line_filter).
     """
+    if line is not None:
+        return line_filter(robot, v0, goal, (v_f, omega_f, heading_f), line, humans,
+                           margin_rate, limits, k_theta, clearance, horizon, margin_cap)
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps = max(1, int(round(horizon / STEP)))
@@ -181,6 +186,73 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
         return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
     if k < len(CAP_SHARES):
         reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
+    else:
+        reason = 'filter:swerve'
+    return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
+
+
+def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
+                clearance, horizon, margin_cap):
+    """
+    The filter with the goal line's plans ahead of the field's in the cost: a Filtered.
+
+    field, line: (v [m/s], omega [rad/s], psi [rad]) of the field's command and of the field
+    without the vortices (the walker's plan straight at the goal). The plans are the goal
+    line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the field's set
+    (candidates). The cost, lexicographic: (1) min(d_k, R) the most (within TIE); (2) a goal
+    line plan before any other, the fastest first; the others the closest to the field's
+    command; (3) the most progress. When the goal line's plan at v_g keeps R it is driven as
+    it is ('line'), and nothing else is rolled out; else the winner's reason is 'line'
+    (the goal line at v_g), 'filter:slow' / 'filter:stop' (the goal line or the field's
+    heading, slower / standing), 'field' (the field's own plan) or 'filter:swerve'.
+    """
+    v_g, omega_g, psi_g = line
+    if len(humans) == 0:
+        return Filtered(v_g, omega_g, 'line', math.inf, psi_g)
+    steps = max(1, int(round(horizon / STEP)))
+    dt = horizon / steps
+    v0 = min(max(v0, limits.v_min), limits.v_max)
+    times = dt * np.arange(1, steps + 1)
+    px, py = field_rollout(robot, v0, v_g, psi_g, k_theta, dt, steps, limits)
+    first_line = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
+    if first_line >= clearance:
+        return Filtered(v_g, omega_g, 'line', first_line, psi_g)
+    v_f, omega_f, heading_f = field
+    n_line = len(CAP_SHARES)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    v = np.concatenate((CAP_SHARES * v_g, v))
+    psi = np.concatenate((np.full(n_line, psi_g), psi))
+    arc_omega = np.concatenate((np.zeros(n_line), arc_omega))
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
+                             steps, limits, arc_omega[1:])
+    clear = np.concatenate(([first_line], clearances(px, py, humans, times, margin_rate,
+                                                     margin_cap)))
+    px_end = np.concatenate(([np.nan], px[:, -1]))
+    py_end = np.concatenate(([np.nan], py[:, -1]))
+    capped = np.minimum(clear, clearance)
+    best = capped >= capped.max() - TIE
+    planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
+    first = first_turn(v[n_line:], psi[n_line:], arc_omega[n_line:], omega_f, robot.yaw,
+                       k_theta, limits)
+    first_l = first_turn(v[:n_line], psi[:n_line], arc_omega[:n_line], omega_g, robot.yaw,
+                         k_theta, limits)
+    first_l[0] = omega_g
+    first = np.concatenate((first_l, first))
+    closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
+    closeness = np.round(closeness, 6)
+    closeness[:n_line] = np.arange(n_line)          # the goal line: the fastest first
+    tier = np.concatenate((np.zeros(n_line), np.ones(len(v) - n_line)))
+    left = np.hypot(goal[0] - px_end, goal[1] - py_end)
+    left[0] = -math.inf
+    left[n_line] = -math.inf    # the field's own plan wins any tie it is in among its set
+    k = int(np.lexsort((left, closeness, tier, ~best))[0])
+    if k == 0:
+        return Filtered(v_g, omega_g, 'line', float(clear[0]), psi_g)
+    if k == n_line:
+        return Filtered(v_f, omega_f, 'field', float(clear[k]), heading_f)
+    share = CAP_SHARES[k % n_line] if k < 2 * n_line else 1.0
+    if k < 2 * n_line:
+        reason = 'filter:stop' if share == 0.0 or v[k] <= 0.0 else 'filter:slow'
     else:
         reason = 'filter:swerve'
     return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
