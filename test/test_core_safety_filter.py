@@ -226,3 +226,81 @@ def test_the_controller_reports_the_filters_reason():
 def test_cap_shares_end_at_standstill():
     assert CAP_SHARES[0] == 1.0 and CAP_SHARES[-1] == 0.0
     assert np.all(np.diff(CAP_SHARES) < 0.0)
+
+
+# safety: filter_line, the filter taking over the conflict test and the speed plan -----------
+
+LINE = {'safety': 'filter_line', 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
+        'filter_clearance': 0.9, 'filter_horizon': 6.0}
+
+
+def run_line(robot, field, line, humans, rate=None, cap=0.5):
+    """Run the filter with the goal line's plans, at LINE's clearance and horizon."""
+    return safety_filter(robot, robot.speed, GOAL, *field,
+                         np.asarray(humans, dtype=float).reshape(-1, 4),
+                         None if rate is None else np.asarray(rate, dtype=float), LIMITS,
+                         C.k_theta, LINE['filter_clearance'], LINE['filter_horizon'], cap,
+                         line=line)
+
+
+def test_with_nobody_in_reach_the_goal_line_is_driven_not_the_vortex():
+    """The field turned 40 deg by a vortex; nobody near: the plan straight at the goal."""
+    out = run_line(walker(v=0.5), (0.45, 1.0, math.radians(40.0)), (0.5, 0.0, 0.0), [])
+    assert (out.v, out.omega, out.reason, out.heading) == (0.5, 0.0, 'line', 0.0)
+
+
+def test_a_human_crossing_ahead_is_let_through_by_speed_on_the_goal_line():
+    """
+    A human crosses the goal line 2 m ahead just as the walker would get there.
+
+    The field swerves on the vortex (heading 35 deg); the filter keeps the goal line's
+    heading and lowers the speed (or stands): the walker lets the human through.
+    """
+    human = [2.0, -2.5, 0.0, 0.6]                   # at the line in about 4 s
+    out = run_line(walker(v=0.5), (0.4, 1.0, math.radians(35.0)), (0.5, 0.0, 0.0), [human])
+    assert out.reason in ('filter:slow', 'filter:stop')
+    assert out.heading == 0.0 and out.v < 0.5
+    assert out.clearance >= LINE['filter_clearance']
+
+
+def test_a_head_on_human_is_not_waited_for():
+    """Standing on the line keeps nobody clear of a human walking at it: the field's plan."""
+    human = [3.5, 0.0, -0.6, 0.0]
+    field = (0.45, 0.6, math.radians(30.0))
+    out = run_line(walker(v=0.5), field, (0.5, 0.0, 0.0), [human])
+    assert out.reason in ('field', 'filter:swerve', 'filter:slow')
+    assert out.heading != 0.0
+
+
+def test_a_bounded_arc_turns_at_its_rate_until_its_heading_then_holds_it():
+    """heading_rollout's turn_cap: the heading law within the cap, step for step."""
+    dt, steps, cap, target = 0.2, 30, 0.3, math.pi / 2
+    px, py = heading_rollout(0.0, 0.0, 0.0, 0.5, [0.5], [target], C.k_theta, dt, steps,
+                             LIMITS, None, [cap])
+    state, v = BodyState(0.0, 0.0, 0.0), 0.5
+    for n in range(steps):
+        omega = max(-cap, min(cap, C.k_theta * math.remainder(target - state.yaw, 2 * math.pi)))
+        state = unicycle_step(state, 0.5, omega, dt, LIMITS, v)
+        v = state.speed
+        assert (px[0, n], py[0, n]) == pytest.approx((state.x, state.y), abs=1e-9)
+    assert state.yaw == pytest.approx(target, abs=1e-3)     # never past it: no curl back
+
+
+def test_lab_crossing_the_filter_alone_yields_by_speed_where_it_used_to_swerve():
+    """
+    The lab crossing with the conflict test and the speed plan off.
+
+    The plain filter lets every oval's vortex act and swerves (path up several %); with the
+    goal line's plans first it keeps the line and slows down: no path increase, no swerve,
+    the human passed at the filter's clearance.
+    """
+    from friwalk_socnav.core.scenarios import paper_scenarios
+    from friwalk_socnav.core.simulation import simulate
+    scenario = paper_scenarios()['crossing']
+    plain = simulate(scenario, Params().with_values({**LINE, 'safety': 'filter'}))
+    line = simulate(scenario, Params().with_values(LINE))
+    assert plain.metrics['path_increase_pct'] > 3.0
+    assert line.metrics['path_increase_pct'] < 0.1
+    assert not line.metrics['collision'] and line.metrics['min_distance'] >= 0.85
+    assert 'filter:swerve' not in line.reasons
+    assert line.metrics['reason_shares']['filter:slow'] > 0.2

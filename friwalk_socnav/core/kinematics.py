@@ -100,7 +100,7 @@ def steering_angle(v: float, omega: float, wheelbase: float, steering_max: float
 
 def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k_theta: float,
                     dt: float, steps: int, limits: KinematicLimits = KinematicLimits(),
-                    omega=None):
+                    omega=None, turn_cap=None):
     """
     Positions [m] of the walker holding K (speed, heading) plans: px, py arrays (K, steps).
 
@@ -110,7 +110,8 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     v0 [m/s] in [v_min, v_max]. v_cmd, heading: arrays (K,); omega: None or (K,) constant turn
     rates [rad/s] commanded instead where heading is NaN (an arc). The speed ramp is in closed
     form, v_n = clip(v0 + sign(v_cmd - v0) min(accel_max dt n, |v_cmd - v0|)), the heading
-    law is stepped, each step an exact arc.
+    law is stepped, each step an exact arc. turn_cap: None or (K,) a held heading's own
+    turn-rate limit [rad/s] (inf: none), within the walker's.
     """
     v_cmd = np.asarray(v_cmd, dtype=float)[:, None]
     heading = np.asarray(heading, dtype=float)
@@ -130,6 +131,8 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     held = ~arc
     if held.any():
         target, limit = heading[held], w_max[held]
+        if turn_cap is not None:
+            limit = np.minimum(limit, np.asarray(turn_cap, dtype=float)[held, None])
         cur = np.full(len(target), float(yaw))
         turn = np.empty_like(limit)
         for j in range(steps):

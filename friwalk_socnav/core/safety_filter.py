@@ -67,13 +67,15 @@ def wrap_array(a):
     return np.mod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
 
 
-def candidates(v_f, heading_f, yaw, limits):
+def candidates(v_f, heading_f, yaw, limits, around=None):
     """
     Return the plans (v [m/s], psi [rad], omega [rad/s]), arrays (K,).
 
-    The field's at CAP_SHARES, the heading swerves, then the arcs (psi NaN: constant omega,
+    The field's at CAP_SHARES, the heading swerves (SWERVE_HEADINGS about the yaw, or about
+    the heading `around` [rad] when given), then the arcs (psi NaN: constant omega,
     ARC_TURNS of the turn-rate limit at that speed).
     """
+    around = yaw if around is None else around
     n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
     speeds = SWERVE_SPEEDS * limits.v_max
     arc_v = np.repeat(speeds, m)
@@ -82,7 +84,7 @@ def candidates(v_f, heading_f, yaw, limits):
         limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
     v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
     psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
-                          yaw + np.tile(SWERVE_HEADINGS, len(speeds)),
+                          around + np.tile(SWERVE_HEADINGS, len(speeds)),
                           np.full(len(arc_v), np.nan)))
     omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
                             np.tile(ARC_TURNS, len(speeds)) * limit))
@@ -194,17 +196,19 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
 def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
                 clearance, horizon, margin_cap):
     """
-    The filter with the goal line's plans ahead of the field's in the cost: a Filtered.
+    Filter with the goal line's plans ahead of the field's in the cost: return a Filtered.
 
     field, line: (v [m/s], omega [rad/s], psi [rad]) of the field's command and of the field
     without the vortices (the walker's plan straight at the goal). The plans are the goal
     line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the field's set
-    (candidates). The cost, lexicographic: (1) min(d_k, R) the most (within TIE); (2) a goal
-    line plan before any other, the fastest first; the others the closest to the field's
-    command; (3) the most progress. When the goal line's plan at v_g keeps R it is driven as
-    it is ('line'), and nothing else is rolled out; else the winner's reason is 'line'
-    (the goal line at v_g), 'filter:slow' / 'filter:stop' (the goal line or the field's
-    heading, slower / standing), 'field' (the field's own plan) or 'filter:swerve'.
+    (candidates): its swerves about psi_g, its arcs turning only until they head across the
+    goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1) min(d_k, R)
+    the most (within TIE); (2) a goal line plan before any other, the fastest first, the
+    others the closest to the field's command; (3) the most progress. When the goal line's
+    plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out; else
+    the winner's reason is 'line' (the goal line at v_g), 'filter:slow' / 'filter:stop' (the
+    goal line's or the field's heading, slower / standing), 'field' (the field's own plan) or
+    'filter:swerve'.
     """
     v_g, omega_g, psi_g = line
     if len(humans) == 0:
@@ -219,12 +223,20 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
         return Filtered(v_g, omega_g, 'line', first_line, psi_g)
     v_f, omega_f, heading_f = field
     n_line = len(CAP_SHARES)
-    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits, psi_g)
     v = np.concatenate((CAP_SHARES * v_g, v))
     psi = np.concatenate((np.full(n_line, psi_g), psi))
     arc_omega = np.concatenate((np.zeros(n_line), arc_omega))
+    # an arc turns at its rate only until it heads across the goal line (psi_g +- 90 deg),
+    # then holds that heading: over a long horizon a constant turn curls back toward where
+    # the walker came from, and re-planned every step it spins the walker round
+    cap = np.full(len(v), np.inf)
+    arc = np.isnan(psi)
+    cap[arc] = np.abs(arc_omega[arc])
+    psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
+                        np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
     px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
-                             steps, limits, arc_omega[1:])
+                             steps, limits, arc_omega[1:], cap[1:])
     clear = np.concatenate(([first_line], clearances(px, py, humans, times, margin_rate,
                                                      margin_cap)))
     px_end = np.concatenate(([np.nan], px[:, -1]))
@@ -238,6 +250,7 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
                          k_theta, limits)
     first_l[0] = omega_g
     first = np.concatenate((first_l, first))
+    first = np.minimum(np.maximum(first, -cap), cap)
     closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
     closeness = np.round(closeness, 6)
     closeness[:n_line] = np.arange(n_line)          # the goal line: the fastest first
@@ -250,9 +263,8 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
         return Filtered(v_g, omega_g, 'line', float(clear[0]), psi_g)
     if k == n_line:
         return Filtered(v_f, omega_f, 'field', float(clear[k]), heading_f)
-    share = CAP_SHARES[k % n_line] if k < 2 * n_line else 1.0
-    if k < 2 * n_line:
-        reason = 'filter:stop' if share == 0.0 or v[k] <= 0.0 else 'filter:slow'
+    if k < 2 * n_line:     # the goal line's or the field's heading, slower
+        reason = 'filter:stop' if v[k] <= 0.0 else 'filter:slow'
     else:
         reason = 'filter:swerve'
     return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
