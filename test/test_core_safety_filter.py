@@ -230,17 +230,21 @@ def test_cap_shares_end_at_standstill():
 
 # safety: filter_line, the filter taking over the conflict test and the speed plan -----------
 
-LINE = {'safety': 'filter_line', 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
-        'filter_clearance': 0.9, 'filter_horizon': 6.0}
+LINE = Params().with_values({'preset': 'filter_line'}).controller
 
 
 def run_line(robot, field, line, humans, rate=None, cap=0.5):
-    """Run the filter with the goal line's plans, at LINE's clearance and horizon."""
+    """Run the filter with the goal line's plans, at the filter_line preset's values."""
     return safety_filter(robot, robot.speed, GOAL, *field,
                          np.asarray(humans, dtype=float).reshape(-1, 4),
                          None if rate is None else np.asarray(rate, dtype=float), LIMITS,
-                         C.k_theta, LINE['filter_clearance'], LINE['filter_horizon'], cap,
-                         line=line)
+                         C.k_theta, LINE.filter_clearance, LINE.filter_horizon, cap,
+                         line=line, spread=LINE.yield_heading_spread)
+
+
+def test_the_filter_line_preset_switches_the_conflict_test_and_the_speed_plan_off():
+    assert (LINE.safety, LINE.conflict_clearance, LINE.plan_clearance) == (
+        'filter_line', 0.0, 0.0)
 
 
 def test_with_nobody_in_reach_the_goal_line_is_driven_not_the_vortex():
@@ -260,7 +264,7 @@ def test_a_human_crossing_ahead_is_let_through_by_speed_on_the_goal_line():
     out = run_line(walker(v=0.5), (0.4, 1.0, math.radians(35.0)), (0.5, 0.0, 0.0), [human])
     assert out.reason in ('filter:slow', 'filter:stop')
     assert out.heading == 0.0 and out.v < 0.5
-    assert out.clearance >= LINE['filter_clearance']
+    assert out.clearance >= LINE.filter_clearance
 
 
 def test_a_head_on_human_is_not_waited_for():
@@ -297,10 +301,11 @@ def test_lab_crossing_the_filter_alone_yields_by_speed_where_it_used_to_swerve()
     from friwalk_socnav.core.scenarios import paper_scenarios
     from friwalk_socnav.core.simulation import simulate
     scenario = paper_scenarios()['crossing']
-    plain = simulate(scenario, Params().with_values({**LINE, 'safety': 'filter'}))
-    line = simulate(scenario, Params().with_values(LINE))
+    plain = simulate(scenario, Params().with_values({'preset': 'filter_line',
+                                                     'safety': 'filter'}))
+    line = simulate(scenario, Params().with_values({'preset': 'filter_line'}))
     assert plain.metrics['path_increase_pct'] > 3.0
     assert line.metrics['path_increase_pct'] < 0.1
-    assert not line.metrics['collision'] and line.metrics['min_distance'] >= 0.85
+    assert not line.metrics['collision'] and line.metrics['min_distance'] >= 0.8
     assert 'filter:swerve' not in line.reasons
     assert line.metrics['reason_shares']['filter:slow'] > 0.2

@@ -566,9 +566,13 @@ class ProposedController(ControllerBase):
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
                         dtype=float).reshape(-1, 4)
         rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
+        # with the goal line's plans, the conflict test's heading spread is the filter's, for
+        # as few humans as the widening (a crowd spread so leaves no plan but standing)
+        spread = (c.yield_heading_spread if line is not None
+                  and len(near) <= c.guard_growth_max_humans else 0.0)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
                             rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap, line)
+                            c.filter_horizon, cap, line, spread)
         if out.reason == 'field':
             return command, 'field'
         if out.reason == 'line':

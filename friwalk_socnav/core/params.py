@@ -148,9 +148,10 @@ class OvalParams(_Validated):
 class ControllerParams(_Validated):
     """Gains and limits of the combined controller (the paper's Algorithm 1) and of the FriWalk."""
 
-    preset: str = _p('default', "starting point of the other values: 'default' (this package) "
-                                "or 'paper' (the paper's reading)", '',
-                     choices=('default', 'paper'))
+    preset: str = _p('default', "starting point of the other values: 'default' (this package), "
+                                "'paper' (the paper's reading) or 'filter_line' (one safety "
+                                'filter for conflict test, speed plan and guard)', '',
+                     choices=('default', 'paper', 'filter_line'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
                      choices=('proposed', 'opinion', 'ovals'))
@@ -224,8 +225,9 @@ class ControllerParams(_Validated):
                                  'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
                                  low_open=True)
     yield_heading_spread: float = _p(
-        0.3, "the yield speed must keep the clearance with each human's heading turned by +- "
-        'this', 'rad', 0.0, math.pi / 2)
+        0.3, "the yield speed (with safety 'filter_line': the filter, for up to "
+        "guard_growth_max_humans) must keep the clearance with each human's heading turned by "
+        '+- this', 'rad', 0.0, math.pi / 2)
     yield_stop: bool = _p(True, 'when no speed keeps the yield clearance, stand still where '
                                 'standing keeps every human that far')
     plan_clearance: float = _p(0.9, "with several humans, the speed plan's clearance over "
@@ -338,6 +340,13 @@ PRESETS = {
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
         'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
         'unattended_sense': 'opinion', 'behind_feedback_share': 1.0,
+    },
+    # one predictive safety filter in place of the conflict test, the speed plan and the guard
+    # (doc/tuning.md, "The filter alone"): the goal line's plans ahead of the field's, judged
+    # over 6 s at 0.8 m, each of up to two humans also turned by +-0.15 rad
+    'filter_line': {
+        'safety': 'filter_line', 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
+        'filter_clearance': 0.8, 'filter_horizon': 6.0, 'yield_heading_spread': 0.15,
     },
 }
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from .kinematics import heading_rollout, KinematicLimits, unicycle_step
 from .types import BodyState
+from .yielding import turned
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
 SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
@@ -140,7 +141,8 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
 
 
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
-                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None):
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
+                  spread=0.0):
     """
     Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
 
@@ -150,11 +152,12 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
     largest widening. line: None, or (v_g [m/s], omega_g [rad/s], psi_g [rad]) the field's
     command without the vortices (the goal line): its plans at CAP_SHARES of v_g come before
-    every other plan in the cost (see line_filter).
+    every other plan in the cost, each human also predicted with its heading turned by
+    +-spread [rad] (see line_filter).
     """
     if line is not None:
         return line_filter(robot, v0, goal, (v_f, omega_f, heading_f), line, humans,
-                           margin_rate, limits, k_theta, clearance, horizon, margin_cap)
+                           margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread)
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps = max(1, int(round(horizon / STEP)))
@@ -194,25 +197,32 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
 
 
 def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
-                clearance, horizon, margin_cap):
+                clearance, horizon, margin_cap, spread=0.0):
     """
     Filter with the goal line's plans ahead of the field's in the cost: return a Filtered.
 
     field, line: (v [m/s], omega [rad/s], psi [rad]) of the field's command and of the field
-    without the vortices (the walker's plan straight at the goal). The plans are the goal
-    line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the field's set
-    (candidates): its swerves about psi_g, its arcs turning only until they head across the
-    goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1) min(d_k, R)
-    the most (within TIE); (2) a goal line plan before any other, the fastest first, the
-    others the closest to the field's command; (3) the most progress. When the goal line's
-    plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out; else
-    the winner's reason is 'line' (the goal line at v_g), 'filter:slow' / 'filter:stop' (the
-    goal line's or the field's heading, slower / standing), 'field' (the field's own plan) or
-    'filter:swerve'.
+    without the vortices (the walker's plan straight at the goal); spread [rad]: each human is
+    predicted at its velocity and, with spread > 0, also at it turned by +-spread. The plans
+    are the goal line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the
+    field's set (candidates): its swerves about psi_g, its arcs turning only until they head
+    across the goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1)
+    min(d_k, R) the most (within TIE); (2) a goal line plan before any other, the fastest
+    first, the others the closest to the field's command; (3) the most progress. When the goal
+    line's plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out;
+    else the winner's reason is 'line' (the goal line at v_g), 'filter:slow' / 'filter:stop'
+    (the goal line's or the field's heading, slower / standing), 'field' (the field's own plan)
+    or 'filter:swerve'.
     """
     v_g, omega_g, psi_g = line
     if len(humans) == 0:
         return Filtered(v_g, omega_g, 'line', math.inf, psi_g)
+    if spread > 0.0:
+        # each human also walking with its heading turned by +-spread: a wait bets on the
+        # human keeping its course, and so does every other plan
+        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+        if margin_rate is not None:
+            margin_rate = np.tile(margin_rate, 3)
     steps = max(1, int(round(horizon / STEP)))
     dt = horizon / steps
     v0 = min(max(v0, limits.v_min), limits.v_max)
