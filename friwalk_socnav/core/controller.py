@@ -10,7 +10,9 @@ in the paper preset) -> cone attraction + the vortices -> desired heading -> tur
 and the FriWalk's front steering angle -> clearance guard (core/guard.py: the plan that keeps
 the most clearance when the command would come within guard_radius of a human within
 guard_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
-core/prediction.py; off in the paper preset).
+core/prediction.py; off in the paper preset). With safety 'filter_line' the last stage is
+instead the predictive filter with the goal line's plans first (core/safety_filter.py), meant
+with the conflict test and the speed plan off (preset 'filter_line').
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.

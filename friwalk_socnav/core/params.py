@@ -149,8 +149,8 @@ class ControllerParams(_Validated):
     """Gains and limits of the combined controller (the paper's Algorithm 1) and of the FriWalk."""
 
     preset: str = _p('default', "starting point of the other values: 'default' (this package), "
-                                "'paper' (the paper's reading) or 'filter_line' (one safety "
-                                'filter for conflict test, speed plan and guard)', '',
+                                "'paper' (the paper's reading), 'filter_line' (doc/tuning.md)",
+                     '',
                      choices=('default', 'paper', 'filter_line'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
@@ -194,9 +194,8 @@ class ControllerParams(_Validated):
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
                                          'velocity (held axis, closing test)', 's', 0.0)
     compensate_in_view: bool = _p(False, 'add the velocity only of humans in the field of view')
-    safety: str = _p('legacy', "last safety stage: 'filter' (core/safety_filter.py), "
-                               "'filter_line' (the filter, the goal line's plans first) or "
-                               "'legacy' (the clearance guard, core/guard.py)", '',
+    safety: str = _p('legacy', "last safety stage: 'legacy' (core/guard.py), 'filter' or "
+                               "'filter_line' (goal line first, core/safety_filter.py)", '',
                      choices=('legacy', 'filter', 'filter_line'))
     filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
                                  0.0)
@@ -225,9 +224,8 @@ class ControllerParams(_Validated):
                                  'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
                                  low_open=True)
     yield_heading_spread: float = _p(
-        0.3, "the yield speed (with safety 'filter_line': the filter, for up to "
-        "guard_growth_max_humans) must keep the clearance with each human's heading turned by "
-        '+- this', 'rad', 0.0, math.pi / 2)
+        0.3, "the yield speed (with 'filter_line': the filter's prediction) keeps each "
+        "human's heading turned by +- this", 'rad', 0.0, math.pi / 2)
     yield_stop: bool = _p(True, 'when no speed keeps the yield clearance, stand still where '
                                 'standing keeps every human that far')
     plan_clearance: float = _p(0.9, "with several humans, the speed plan's clearance over "

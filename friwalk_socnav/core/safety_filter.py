@@ -20,6 +20,11 @@ with omega the turn rate the plan commands now;
 plan keeps every human R away its command is driven as it is ('field'); else the winner's
 reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
 'filter:swerve' (another heading).
+
+With safety 'filter_line' (line_filter) the filter also takes over the conflict test and the
+speed plan: the goal line's plans (the field without the vortices, yielding by speed down to
+standing) come before every other plan in the cost, judged over one longer horizon
+(doc/tuning.md, "The filter alone").
 """
 import math
 from typing import NamedTuple
