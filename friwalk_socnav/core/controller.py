@@ -10,7 +10,9 @@ in the paper preset) -> cone attraction + the vortices -> desired heading -> tur
 and the FriWalk's front steering angle -> clearance guard (core/guard.py: the plan that keeps
 the most clearance when the command would come within guard_radius of a human within
 guard_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
-core/prediction.py; off in the paper preset).
+core/prediction.py; off in the paper preset). With safety 'filter_line' the last stage is
+instead the predictive filter with the goal line's plans first (core/safety_filter.py), meant
+with the conflict test and the speed plan off (preset 'filter_line').
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
@@ -331,7 +333,7 @@ class ProposedController(ControllerBase):
         shape = self.shape()
         measured = humans
         growth, rates = None, None
-        filtering = c.safety == 'filter'
+        filtering = c.safety in ('filter', 'filter_line')
         guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
         if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
@@ -401,8 +403,17 @@ class ProposedController(ControllerBase):
                                          for a in axes), reason=side)
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
-        err = wrap(heading - robot.yaw)
         previous_steering = self.steering
+        line = None
+        if c.safety == 'filter_line':
+            # the field without the vortices: the plan straight at the goal (its yield speed
+            # is the filter's to choose, core/safety_filter.line_filter)
+            psi_g = math.atan2(ay, ax)
+            err_g = wrap(psi_g - robot.yaw)
+            straight = self._drive(robot, goal, c.k_theta * err_g, err_g, measured)
+            line = (straight.v, straight.omega, psi_g)
+            self.steering = previous_steering
+        err = wrap(heading - robot.yaw)
         command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
         if yield_cap < c.v_max and command.v <= yield_cap:
             # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
@@ -410,8 +421,10 @@ class ProposedController(ControllerBase):
                                            else 'filter:slow')
         if filtering and measured:
             command, reason = self._filter(robot, command, heading, measured, growth,
-                                           previous_steering)
-            if reason != 'field':
+                                           previous_steering, line)
+            if reason == 'line':
+                internals = internals._replace(reason='field')
+            elif reason != 'field':
                 internals = internals._replace(guarded=True, reason=reason)
         elif c.guard_radius > 0.0 and measured:
             field = command
@@ -511,7 +524,7 @@ class ProposedController(ControllerBase):
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
-    def _filter(self, robot, command, heading, humans, growth, previous_steering):
+    def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):
         """
         Apply the safety filter (core/safety_filter.py): (command, reason).
 
@@ -530,16 +543,25 @@ class ProposedController(ControllerBase):
         if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
             near = [k for k in near if slack[k] <= c.filter_clearance]
-        if not near:
+        if not near and line is None:
             return command, 'field'
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
-                        dtype=float)
+                        dtype=float).reshape(-1, 4)
         rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
+        # with the goal line's plans, the conflict test's heading spread is the filter's, for
+        # as few humans as the widening (a crowd spread so leaves no plan but standing)
+        spread = (c.yield_heading_spread if line is not None
+                  and len(near) <= c.guard_growth_max_humans else 0.0)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
                             rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap)
+                            c.filter_horizon, cap, line, spread)
         if out.reason == 'field':
             return command, 'field'
+        if out.reason == 'line':
+            # the goal line at its own speed: the field without the vortices, as it is
+            self.steering = steering_angle(line[0], line[1], c.wheelbase, c.steering_max,
+                                           previous_steering)
+            return Command(line[0], line[1], self.steering), 'line'
         self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
                                        previous_steering)
         return Command(out.v, out.omega, self.steering), out.reason

@@ -20,6 +20,11 @@ with omega the turn rate the plan commands now;
 plan keeps every human R away its command is driven as it is ('field'); else the winner's
 reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
 'filter:swerve' (another heading).
+
+With safety 'filter_line' (line_filter) the filter also takes over the conflict test and the
+speed plan: the goal line's plans (the field without the vortices, yielding by speed down to
+standing) come before every other plan in the cost, judged over one longer horizon
+(doc/tuning.md, "The filter alone").
 """
 import math
 from typing import NamedTuple
@@ -28,6 +33,7 @@ import numpy as np
 
 from .kinematics import heading_rollout, KinematicLimits, unicycle_step
 from .types import BodyState
+from .yielding import turned
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
 SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
@@ -67,13 +73,15 @@ def wrap_array(a):
     return np.mod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
 
 
-def candidates(v_f, heading_f, yaw, limits):
+def candidates(v_f, heading_f, yaw, limits, around=None):
     """
     Return the plans (v [m/s], psi [rad], omega [rad/s]), arrays (K,).
 
-    The field's at CAP_SHARES, the heading swerves, then the arcs (psi NaN: constant omega,
+    The field's at CAP_SHARES, the heading swerves (SWERVE_HEADINGS about the yaw, or about
+    the heading `around` [rad] when given), then the arcs (psi NaN: constant omega,
     ARC_TURNS of the turn-rate limit at that speed).
     """
+    around = yaw if around is None else around
     n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
     speeds = SWERVE_SPEEDS * limits.v_max
     arc_v = np.repeat(speeds, m)
@@ -82,7 +90,7 @@ def candidates(v_f, heading_f, yaw, limits):
         limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
     v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
     psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
-                          yaw + np.tile(SWERVE_HEADINGS, len(speeds)),
+                          around + np.tile(SWERVE_HEADINGS, len(speeds)),
                           np.full(len(arc_v), np.nan)))
     omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
                             np.tile(ARC_TURNS, len(speeds)) * limit))
@@ -138,7 +146,8 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
 
 
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
-                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap):
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
+                  spread=0.0):
     """
     Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
 
@@ -146,8 +155,14 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: None
     or (N,) widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py);
     k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
-    largest widening.
+    largest widening. line: None, or (v_g [m/s], omega_g [rad/s], psi_g [rad]) the field's
+    command without the vortices (the goal line): its plans at CAP_SHARES of v_g come before
+    every other plan in the cost, each human also predicted with its heading turned by
+    +-spread [rad] (see line_filter).
     """
+    if line is not None:
+        return line_filter(robot, v0, goal, (v_f, omega_f, heading_f), line, humans,
+                           margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread)
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps = max(1, int(round(horizon / STEP)))
@@ -181,6 +196,90 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
         return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
     if k < len(CAP_SHARES):
         reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
+    else:
+        reason = 'filter:swerve'
+    return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
+
+
+def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
+                clearance, horizon, margin_cap, spread=0.0):
+    """
+    Filter with the goal line's plans ahead of the field's in the cost: return a Filtered.
+
+    field, line: (v [m/s], omega [rad/s], psi [rad]) of the field's command and of the field
+    without the vortices (the walker's plan straight at the goal); spread [rad]: each human is
+    predicted at its velocity and, with spread > 0, also at it turned by +-spread. The plans
+    are the goal line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the
+    field's set (candidates): its swerves about psi_g, its arcs turning only until they head
+    across the goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1)
+    min(d_k, R) the most (within TIE); (2) a goal line plan before any other, the fastest
+    first, the others the closest to the field's command; (3) the most progress. When the goal
+    line's plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out;
+    else the winner's reason is 'line' (the goal line at v_g), 'filter:slow' / 'filter:stop'
+    (the goal line's or the field's heading, slower / standing), 'field' (the field's own plan)
+    or 'filter:swerve'.
+    """
+    v_g, omega_g, psi_g = line
+    if len(humans) == 0:
+        return Filtered(v_g, omega_g, 'line', math.inf, psi_g)
+    if spread > 0.0:
+        # each human also walking with its heading turned by +-spread: a wait bets on the
+        # human keeping its course, and so does every other plan
+        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+        if margin_rate is not None:
+            margin_rate = np.tile(margin_rate, 3)
+    steps = max(1, int(round(horizon / STEP)))
+    dt = horizon / steps
+    v0 = min(max(v0, limits.v_min), limits.v_max)
+    times = dt * np.arange(1, steps + 1)
+    px, py = field_rollout(robot, v0, v_g, psi_g, k_theta, dt, steps, limits)
+    first_line = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
+    if first_line >= clearance:
+        return Filtered(v_g, omega_g, 'line', first_line, psi_g)
+    v_f, omega_f, heading_f = field
+    n_line = len(CAP_SHARES)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits, psi_g)
+    v = np.concatenate((CAP_SHARES * v_g, v))
+    psi = np.concatenate((np.full(n_line, psi_g), psi))
+    arc_omega = np.concatenate((np.zeros(n_line), arc_omega))
+    # an arc turns at its rate only until it heads across the goal line (psi_g +- 90 deg),
+    # then holds that heading: over a long horizon a constant turn curls back toward where
+    # the walker came from, and re-planned every step it spins the walker round
+    cap = np.full(len(v), np.inf)
+    arc = np.isnan(psi)
+    cap[arc] = np.abs(arc_omega[arc])
+    psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
+                        np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
+                             steps, limits, arc_omega[1:], cap[1:])
+    clear = np.concatenate(([first_line], clearances(px, py, humans, times, margin_rate,
+                                                     margin_cap)))
+    px_end = np.concatenate(([np.nan], px[:, -1]))
+    py_end = np.concatenate(([np.nan], py[:, -1]))
+    capped = np.minimum(clear, clearance)
+    best = capped >= capped.max() - TIE
+    planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
+    first = first_turn(v[n_line:], psi[n_line:], arc_omega[n_line:], omega_f, robot.yaw,
+                       k_theta, limits)
+    first_l = first_turn(v[:n_line], psi[:n_line], arc_omega[:n_line], omega_g, robot.yaw,
+                         k_theta, limits)
+    first_l[0] = omega_g
+    first = np.concatenate((first_l, first))
+    first = np.minimum(np.maximum(first, -cap), cap)
+    closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
+    closeness = np.round(closeness, 6)
+    closeness[:n_line] = np.arange(n_line)          # the goal line: the fastest first
+    tier = np.concatenate((np.zeros(n_line), np.ones(len(v) - n_line)))
+    left = np.hypot(goal[0] - px_end, goal[1] - py_end)
+    left[0] = -math.inf
+    left[n_line] = -math.inf    # the field's own plan wins any tie it is in among its set
+    k = int(np.lexsort((left, closeness, tier, ~best))[0])
+    if k == 0:
+        return Filtered(v_g, omega_g, 'line', float(clear[0]), psi_g)
+    if k == n_line:
+        return Filtered(v_f, omega_f, 'field', float(clear[k]), heading_f)
+    if k < 2 * n_line:     # the goal line's or the field's heading, slower
+        reason = 'filter:stop' if v[k] <= 0.0 else 'filter:slow'
     else:
         reason = 'filter:swerve'
     return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
