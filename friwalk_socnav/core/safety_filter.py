@@ -145,6 +145,13 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
     return d.min(axis=(1, 2))
 
 
+def _steps(horizon, v0, limits):
+    """Return (steps, dt [s], times (steps,) [s], v0 clipped to the limits [m/s]) of a horizon."""
+    steps = max(1, int(round(horizon / STEP)))
+    dt = horizon / steps
+    return steps, dt, dt * np.arange(1, steps + 1), min(max(v0, limits.v_min), limits.v_max)
+
+
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
                   limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
                   spread=0.0):
@@ -165,10 +172,7 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
                            margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread)
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
-    steps = max(1, int(round(horizon / STEP)))
-    dt = horizon / steps
-    v0 = min(max(v0, limits.v_min), limits.v_max)
-    times = dt * np.arange(1, steps + 1)
+    steps, dt, times, v0 = _steps(horizon, v0, limits)
     # the field's own plan first, in plain floats through the simulation's own step: most
     # steps it keeps R, and nothing else is rolled out
     px, py = field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits)
@@ -228,10 +232,7 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
         humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
         if margin_rate is not None:
             margin_rate = np.tile(margin_rate, 3)
-    steps = max(1, int(round(horizon / STEP)))
-    dt = horizon / steps
-    v0 = min(max(v0, limits.v_min), limits.v_max)
-    times = dt * np.arange(1, steps + 1)
+    steps, dt, times, v0 = _steps(horizon, v0, limits)
     px, py = field_rollout(robot, v0, v_g, psi_g, k_theta, dt, steps, limits)
     first_line = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
     if first_line >= clearance:
