@@ -1,7 +1,8 @@
 """
 The combined controller of the paper's Algorithm 1 (Sec. III), and make_controller.
 
-One control step: attended human -> attention u, opinion z -> rotation sense gamma and
+One control step: the humans within reach (core/scene.py, once) -> attended human ->
+attention u, opinion z -> rotation sense gamma and
 repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
 only one in conflict with the plan straight at the goal keeps its vortex, and the walker yields
 by speed to the others, standing for one it cannot creep behind; with several humans the speed
