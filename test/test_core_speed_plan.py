@@ -9,7 +9,7 @@ from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios
 from friwalk_socnav.core.simulation import simulate
 from friwalk_socnav.core.speed_plan import in_reach, planned_speed, rollout, speed_caps
 from friwalk_socnav.core.types import BodyState
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 import pytest
 
 C = Params().controller
@@ -59,6 +59,11 @@ def test_humans_out_of_reach_leave_the_walker_at_full_speed():
        st.lists(st.tuples(st.floats(0.5, 5.0), st.floats(-3.0, 3.0), st.floats(-1.0, 1.0),
                           st.floats(-1.0, 1.0)), min_size=1, max_size=3),
        st.sampled_from([-1, 1]), st.sampled_from([C.plan_wait_horizon, 0.0]), st.booleans())
+# found by a local hunt: the straight path's clearance rounds up to the plan clearance (0.90),
+# and a rollout stopped early at 0.905 read as clear although the path later came within
+# 0.05 m (the early stop is now at most the clearance)
+@example((1.0, 1.0, 0.0, -0.28125), [(0.98828125, 0.0, 0.0, 0.625)], -1, 10.0, False)
+@example((1.0, 1.0, 0.0, 0.0), [(0.98828125, 0.0, 0.0, 0.625)], -1, 10.0, False)
 def test_the_plan_is_the_first_option_that_keeps_clear_else_the_clearest(first, others, gamma,
                                                                          wait, predictable):
     # the first human, coming toward the walker within reach, is the one whose vortex may act

@@ -136,9 +136,10 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
         for use in ((False, True) if acting else (False,)):
             if cap == caps[0] and not use:
                 continue            # the straight path at v_max, rolled out above
-            # a path already closer than the clearest so far cannot be chosen: stop it there
+            # a path already closer than the clearest so far (and than the clearance: the
+            # clearest so far may round up to it) cannot be chosen: stop it there
             least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
-                            safest[0] + 0.005)
+                            min(safest[0] + 0.005, c.plan_clearance))
             if least >= c.plan_clearance:
                 return use, cap
             if round(least, 2) > safest[0]:
