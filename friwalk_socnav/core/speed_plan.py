@@ -24,10 +24,12 @@ standing still (cap 0: creeping at v_min often meets the very stream it waits fo
 wait that keeps the clearance is driven before any vortex is tried. A wait bets on each human
 walking past as predicted: the plan waits only while every human in reach has kept to its
 constant-velocity prediction (error rate, core/prediction.py, at most plan_wait_error_rate).
-Plain floats: a rollout of 20 steps
-against a few humans takes a few hundred microseconds.
+Plain floats (numpy for the distances to more than NUMPY_FROM humans): a rollout of 20 steps
+against a few humans takes about a hundred microseconds.
 """
 import math
+
+import numpy as np
 
 from .guard import reach_slack
 from .opinion import wrap
@@ -36,6 +38,7 @@ from .oval import bounded, vortex_field_along
 CAPS = 5            # speed caps tried, from v_max down to v_min
 STEP = 0.2          # rollout time step [s]
 ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
+NUMPY_FROM = 40     # more humans than this: their distances in numpy (same values to 1 ulp)
 
 
 def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
@@ -52,6 +55,8 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
     turn_per_speed = c.turn_per_speed
     limit = c.vortex_bound * c.k_att
     least = math.inf
+    # the distances to a crowd in one numpy expression per step, to a few in plain floats
+    crowd = np.asarray(humans, dtype=float).T if len(humans) > NUMPY_FROM else None
     for k in range(1, int(round(horizon / STEP)) + 1):
         t = (k - 1) * STEP
         gx, gy = goal[0] - x, goal[1] - y
@@ -77,10 +82,16 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
         x += v * STEP * math.cos(yaw)
         y += v * STEP * math.sin(yaw)
         t += STEP
-        for hx, hy, hvx, hvy in humans:
-            dd = math.hypot(x - hx - hvx * t, y - hy - hvy * t)
+        if crowd is not None:
+            hx, hy, hvx, hvy = crowd
+            dd = float(np.min(np.hypot(x - hx - hvx * t, y - hy - hvy * t)))
             if dd < least:
                 least = dd
+        else:
+            for hx, hy, hvx, hvy in humans:
+                dd = math.hypot(x - hx - hvx * t, y - hy - hvy * t)
+                if dd < least:
+                    least = dd
         if least < stop_at:
             break
     return least
