@@ -233,13 +233,13 @@ def test_cap_shares_end_at_standstill():
 LINE = Params().with_values({'preset': 'filter_line'}).controller
 
 
-def run_line(robot, field, line, humans, rate=None, cap=0.5, wait=LINE.plan_wait_horizon):
+def run_line(robot, field, line, humans, rate=None, cap=0.5):
     """Run the filter with the goal line's plans, at the filter_line preset's values."""
     return safety_filter(robot, robot.speed, GOAL, *field,
                          np.asarray(humans, dtype=float).reshape(-1, 4),
                          None if rate is None else np.asarray(rate, dtype=float), LIMITS,
                          C.k_theta, LINE.filter_clearance, LINE.filter_horizon, cap,
-                         line=line, spread=LINE.yield_heading_spread, wait_horizon=wait)
+                         line=line, spread=LINE.yield_heading_spread)
 
 
 def test_the_filter_line_preset_switches_the_conflict_test_and_the_speed_plan_off():
@@ -265,30 +265,6 @@ def test_a_human_crossing_ahead_is_let_through_by_speed_on_the_goal_line():
     assert out.reason in ('filter:slow', 'filter:stop')
     assert out.heading == 0.0 and out.v < 0.5
     assert out.clearance >= LINE.filter_clearance
-
-
-def test_a_wait_is_judged_until_the_line_clears_not_over_the_horizon_of_the_plans_that_go_on():
-    """
-    A human crosses 2 m ahead (a wait lets it through); a second walks head-on from 6.5 m.
-
-    Over T = 6 s the creep on the line keeps R of both; over the wait horizon (10 s, the
-    time the humans take to reach and clear the line) the head-on walker reaches the creeping
-    walker, so the wait is not started: the filter swerves now. A wait horizon of T (or none)
-    is the one horizon of before. With the head-on walker from 7 m, standing keeps R of it
-    for 10 s: the filter stands.
-    """
-    crosser, field, line = [2.0, -2.5, 0.0, 0.6], (0.4, 1.0, math.radians(35.0)), (0.5, 0.0, 0.0)
-    near, far = [6.5, 0.0, -0.6, 0.0], [7.0, 0.0, -0.6, 0.0]
-    one = run_line(walker(v=0.5), field, line, [crosser, near], wait=None)
-    assert run_line(walker(v=0.5), field, line, [crosser, near], wait=LINE.filter_horizon) == one
-    assert one.reason == 'filter:slow' and one.heading == 0.0 and 0.0 < one.v < 0.5
-    own = run_line(walker(v=0.5), field, line, [crosser, near])
-    assert LINE.plan_wait_horizon > LINE.filter_horizon
-    assert own.reason == 'filter:swerve' and own.heading > 0.0
-    assert own.clearance >= LINE.filter_clearance
-    stand = run_line(walker(v=0.5), field, line, [crosser, far])
-    assert (stand.reason, stand.v, stand.heading) == ('filter:stop', 0.0, 0.0)
-    assert stand.clearance >= LINE.filter_clearance
 
 
 def test_a_head_on_human_is_not_waited_for():

@@ -555,7 +555,7 @@ class ProposedController(ControllerBase):
                   and len(near) <= c.guard_growth_max_humans else 0.0)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
                             rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap, line, spread, c.plan_wait_horizon)
+                            c.filter_horizon, cap, line, spread)
         if out.reason == 'field':
             return command, 'field'
         if out.reason == 'line':

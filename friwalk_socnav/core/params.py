@@ -230,8 +230,7 @@ class ControllerParams(_Validated):
     plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
                              low_open=True)
     plan_wait_horizon: float = _p(10.0, 'horizon over which the speed plan judges waiting (each '
-                                        'cap without the vortex, then standing; filter_line: '
-                                        "the goal line's waits)", 's', 0.0)
+                                        'cap without the vortex, then standing)', 's', 0.0)
     plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human in reach '
                                           'kept to its prediction this well', 'm/s', 0.0)
     plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans are '

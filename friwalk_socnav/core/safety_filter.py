@@ -23,9 +23,8 @@ reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill
 
 With safety 'filter_line' (line_filter) the filter also takes over the conflict test and the
 speed plan: the goal line's plans (the field without the vortices, yielding by speed down to
-standing) come before every other plan in the cost, the plans that go on judged over one longer
-horizon and the waits over the speed plan's wait horizon (doc/tuning.md, "The filter alone",
-"Waits judged until the line clears").
+standing) come before every other plan in the cost, judged over one longer horizon
+(doc/tuning.md, "The filter alone").
 """
 import math
 from typing import NamedTuple
@@ -155,7 +154,7 @@ def _steps(horizon, v0, limits):
 
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
                   limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
-                  spread=0.0, wait_horizon=None):
+                  spread=0.0):
     """
     Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
 
@@ -166,13 +165,11 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     largest widening. line: None, or (v_g [m/s], omega_g [rad/s], psi_g [rad]) the field's
     command without the vortices (the goal line): its plans at CAP_SHARES of v_g come before
     every other plan in the cost, each human also predicted with its heading turned by
-    +-spread [rad]; wait_horizon [s] (None: horizon) the horizon of the goal line's slower
-    plans (see line_filter).
+    +-spread [rad] (see line_filter).
     """
     if line is not None:
         return line_filter(robot, v0, goal, (v_f, omega_f, heading_f), line, humans,
-                           margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread,
-                           wait_horizon)
+                           margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread)
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps, dt, times, v0 = _steps(horizon, v0, limits)
@@ -209,7 +206,7 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
 
 
 def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
-                clearance, horizon, margin_cap, spread=0.0, wait_horizon=None):
+                clearance, horizon, margin_cap, spread=0.0):
     """
     Filter with the goal line's plans ahead of the field's in the cost: return a Filtered.
 
@@ -218,10 +215,7 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
     predicted at its velocity and, with spread > 0, also at it turned by +-spread. The plans
     are the goal line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the
     field's set (candidates): its swerves about psi_g, its arcs turning only until they head
-    across the goal line (psi_g +- 90 deg, held from there). Each plan is judged over its own
-    time: the goal line's waits (slower, standing) over wait_horizon [s] >= T (None: T), the
-    time the humans take to reach and clear the line; the plans that go on (the goal line at
-    v_g, the field's, swerves, arcs) over T; progress at T for all. The cost, lexicographic: (1)
+    across the goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1)
     min(d_k, R) the most (within TIE); (2) a goal line plan before any other, the fastest
     first, the others the closest to the field's command; (3) the most progress. When the goal
     line's plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out;
@@ -257,19 +251,12 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
     cap[arc] = np.abs(arc_omega[arc])
     psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
                         np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
-    # the goal line's waits (slower, standing) over the time the humans take to clear the
-    # line, wait_horizon >= T; the plans that go on (the field's, swerves, arcs) over T
-    n_wait = (steps if wait_horizon is None
-              else max(steps, int(round(wait_horizon / dt))))
-    longs = dt * np.arange(1, n_wait + 1)
-    on = n_line - 1                                  # rows of px: the goal line's waits
     px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
-                             n_wait, limits, arc_omega[1:], cap[1:])
-    clear = np.concatenate((
-        [first_line], clearances(px[:on], py[:on], humans, longs, margin_rate, margin_cap),
-        clearances(px[on:, :steps], py[on:, :steps], humans, times, margin_rate, margin_cap)))
-    px_end = np.concatenate(([np.nan], px[:on, steps - 1], px[on:, steps - 1]))
-    py_end = np.concatenate(([np.nan], py[:on, steps - 1], py[on:, steps - 1]))
+                             steps, limits, arc_omega[1:], cap[1:])
+    clear = np.concatenate(([first_line], clearances(px, py, humans, times, margin_rate,
+                                                     margin_cap)))
+    px_end = np.concatenate(([np.nan], px[:, -1]))
+    py_end = np.concatenate(([np.nan], py[:, -1]))
     capped = np.minimum(clear, clearance)
     best = capped >= capped.max() - TIE
     planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
