@@ -152,6 +152,26 @@ def _steps(horizon, v0, limits):
     return steps, dt, dt * np.arange(1, steps + 1), min(max(v0, limits.v_min), limits.v_max)
 
 
+def _rolled_out(robot, v0, plans, k_theta, grid, limits, first_clear, people, clearance):
+    """
+    Roll out the plans after the first (already rolled out, clearance first_clear [m]).
+
+    plans: (v, psi, arc_omega, turn cap or None) arrays (K,); grid: (dt [s], steps, times
+    [s]); people: (humans (N, 4), margin_rate, margin_cap). Returns (clearance (K,) [m],
+    end x (K,), end y (K,) [m], NaN for the first, whether each is among the clearest (K,)).
+    """
+    v, psi, arc_omega, cap = plans
+    dt, steps, times = grid
+    humans, margin_rate, margin_cap = people
+    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
+                             steps, limits, arc_omega[1:], None if cap is None else cap[1:])
+    clear = np.concatenate(([first_clear], clearances(px, py, humans, times, margin_rate,
+                                                      margin_cap)))
+    capped = np.minimum(clear, clearance)
+    return (clear, np.concatenate(([np.nan], px[:, -1])), np.concatenate(([np.nan], py[:, -1])),
+            capped >= capped.max() - TIE)
+
+
 def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
                   limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
                   spread=0.0):
@@ -180,14 +200,9 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     if field >= clearance:
         return Filtered(v_f, omega_f, 'field', field, heading_f)
     v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
-    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
-                             steps, limits, arc_omega[1:])
-    clear = np.concatenate(([field], clearances(px, py, humans, times, margin_rate,
-                                                margin_cap)))
-    px_end = np.concatenate(([np.nan], px[:, -1]))
-    py_end = np.concatenate(([np.nan], py[:, -1]))
-    capped = np.minimum(clear, clearance)
-    best = capped >= capped.max() - TIE
+    clear, px_end, py_end, best = _rolled_out(
+        robot, v0, (v, psi, arc_omega, None), k_theta, (dt, steps, times), limits, field,
+        (humans, margin_rate, margin_cap), clearance)
     # an arc's heading: where it points halfway through the horizon
     planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
     first = first_turn(v, psi, arc_omega, omega_f, robot.yaw, k_theta, limits)
@@ -251,14 +266,9 @@ def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_the
     cap[arc] = np.abs(arc_omega[arc])
     psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
                         np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
-    px, py = heading_rollout(robot.x, robot.y, robot.yaw, v0, v[1:], psi[1:], k_theta, dt,
-                             steps, limits, arc_omega[1:], cap[1:])
-    clear = np.concatenate(([first_line], clearances(px, py, humans, times, margin_rate,
-                                                     margin_cap)))
-    px_end = np.concatenate(([np.nan], px[:, -1]))
-    py_end = np.concatenate(([np.nan], py[:, -1]))
-    capped = np.minimum(clear, clearance)
-    best = capped >= capped.max() - TIE
+    clear, px_end, py_end, best = _rolled_out(
+        robot, v0, (v, psi, arc_omega, cap), k_theta, (dt, steps, times), limits, first_line,
+        (humans, margin_rate, margin_cap), clearance)
     planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
     first = first_turn(v[n_line:], psi[n_line:], arc_omega[n_line:], omega_f, robot.yaw,
                        k_theta, limits)
