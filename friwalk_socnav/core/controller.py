@@ -33,8 +33,8 @@ from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot
                    to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
-from .safety_filter import reach_slack, safety_filter
-from .scene import in_reach, reach_of
+from .safety_filter import safety_filter
+from .scene import in_reach, reach_of, reach_slack
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED

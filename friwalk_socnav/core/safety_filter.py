@@ -32,6 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .kinematics import heading_rollout, KinematicLimits, unicycle_step
+from .scene import reach_slack
 from .types import BodyState
 from .yielding import turned
 
@@ -51,16 +52,6 @@ class Filtered(NamedTuple):
     reason: str             # 'field', 'filter:slow', 'filter:stop', 'filter:swerve'
     clearance: float        # predicted d of the plan chosen [m] (inf: nobody in reach)
     heading: float          # heading psi of the plan chosen [rad]
-
-
-def reach_slack(dist, speed, horizon, v_max):
-    """
-    How far [m] beyond any radius a human stays for horizon [s]: dist - horizon (v_max + speed).
-
-    dist [m] from the walker, speed [m/s] its own; floats or arrays. It may come within a
-    radius r in that time (both walking straight, the walker at v_max) only if slack <= r.
-    """
-    return dist - horizon * (v_max + speed)
 
 
 def in_reach(dist, speed, horizon, v_max, radius):

@@ -35,6 +35,16 @@ class Reach(NamedTuple):
     v_max: float
 
 
+def reach_slack(dist, speed, horizon, v_max):
+    """
+    How far [m] beyond any radius a human stays for horizon [s]: dist - horizon (v_max + speed).
+
+    dist [m] from the walker, speed [m/s] its own; floats or arrays. It may come within a
+    radius r in that time (both walking straight, the walker at v_max) only if slack <= r.
+    """
+    return dist - horizon * (v_max + speed)
+
+
 def reach_of(params: Params) -> Reach:
     """
     Return the union of every stage's reach under `params` (see the module).
@@ -67,9 +77,8 @@ def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> lis
     x, y, v_max, bounds = robot.x, robot.y, reach.v_max, reach.bounds
     out = []
     for k, h in enumerate(humans):
-        d = math.hypot(h.x - x, h.y - y)
-        closing = v_max + math.hypot(h.vx, h.vy)
+        d, speed = math.hypot(h.x - x, h.y - y), math.hypot(h.vx, h.vy)
         # written as 'not out of every reach': a NaN position or velocity keeps the human
-        if not all(d - horizon * closing > radius for horizon, radius in bounds):
+        if not all(reach_slack(d, speed, horizon, v_max) > radius for horizon, radius in bounds):
             out.append(k)
     return out
