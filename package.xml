@@ -24,6 +24,8 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- numba compiles the oval field and the speed plan's rollouts (core/jit.py) -->
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosbags (bag writing and reading): rosdep installs it from pip under this key. mcap has

@@ -64,7 +64,7 @@ setup(
     ] + _tree_data_files('bags', os.path.join(share, 'bags')),
     # what `pip install .` needs at run time (rclpy and the messages come from ROS 2 itself;
     # package.xml names the same dependencies by their rosdep keys where they have one)
-    install_requires=['setuptools', 'numpy', 'PyYAML', 'matplotlib', 'mcap', 'rosbags'],
+    install_requires=['setuptools', 'numpy', 'numba', 'PyYAML', 'matplotlib', 'mcap', 'rosbags'],
     zip_safe=True,
     maintainer='FriWalk socnav maintainers',
     maintainer_email='friwalk-socnav@example.com',

@@ -188,23 +188,3 @@ def test_one_human_is_left_to_the_straight_line_test():
 
 def test_the_paper_preset_has_no_plan():
     assert Params().with_values({'preset': 'paper'}).controller.plan_clearance == 0.0
-
-
-@settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10_000), stop_at=st.sampled_from([-math.inf, 0.5, 1.0]),
-       n=st.integers(41, 80))
-def test_a_crowds_distances_in_numpy_are_the_plain_floats_to_one_ulp(seed, stop_at, n):
-    import friwalk_socnav.core.speed_plan as plan
-    import numpy as np
-    rng = np.random.default_rng(seed)
-    humans = [tuple(r) for r in np.column_stack((
-        rng.uniform(0.5, 8.0, n), rng.uniform(-3.0, 3.0, n), rng.uniform(-1.0, 1.0, n),
-        rng.uniform(-1.0, 1.0, n)))]
-    assert n > plan.NUMPY_FROM
-    crowd = rollout(ROBOT, GOAL, humans, [], C.v_max, C, 10.0, stop_at)
-    default, plan.NUMPY_FROM = plan.NUMPY_FROM, 10 ** 9       # every distance in plain floats
-    try:
-        plain = rollout(ROBOT, GOAL, humans, [], C.v_max, C, 10.0, stop_at)
-    finally:
-        plan.NUMPY_FROM = default
-    assert crowd == pytest.approx(plain, rel=1e-15, abs=0.0)

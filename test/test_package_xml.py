@@ -12,13 +12,14 @@ REPO = Path(__file__).resolve().parent.parent
 
 EXEC_DEPENDS = {
     'rclpy', 'geometry_msgs', 'std_msgs', 'visualization_msgs', 'diagnostic_msgs',
-    'rosgraph_msgs', 'rcl_interfaces', 'builtin_interfaces', 'python3-numpy', 'python3-yaml',
+    'rosgraph_msgs', 'rcl_interfaces', 'builtin_interfaces', 'python3-numpy', 'python3-numba',
+    'python3-yaml',
     'python3-matplotlib', 'ament_index_python', 'python3-rosbags-pip',
 }
 TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest', 'python3-hypothesis'}
 PIP_ONLY = {'mcap'}
 """Runtime dependencies without a rosdep key: setup.py's install_requires carries them."""
-ROSDEP_KEY = {'numpy': 'python3-numpy', 'PyYAML': 'python3-yaml',
+ROSDEP_KEY = {'numpy': 'python3-numpy', 'numba': 'python3-numba', 'PyYAML': 'python3-yaml',
               'matplotlib': 'python3-matplotlib', 'rosbags': 'python3-rosbags-pip'}
 
 

@@ -11,15 +11,29 @@ distances in m, time in s. Plain floats and the math module: one call is a few h
 """
 import math
 
+import numpy as np
+
+from .jit import kernel
 from .params import OpinionParams
 from .types import BodyState
 
 TWO_PI = 2.0 * math.pi
 
 
+@kernel('f8(f8)')
 def wrap(angle: float) -> float:
-    """Map an angle [rad] to (-pi, pi]."""
-    a = math.remainder(angle, TWO_PI)
+    """
+    Map an angle [rad] to (-pi, pi]: the IEEE remainder of angle / 2 pi, exact.
+
+    fmod is exact, and so is the one subtraction of 2 pi from a remainder in (pi, 2 pi)
+    (Sterbenz): the result is math.remainder's (compiled, core/jit.py, where math.remainder is
+    not available). NaN and +-inf give NaN.
+    """
+    a = np.fmod(angle, TWO_PI)
+    if a > math.pi:
+        a -= TWO_PI
+    elif a < -math.pi:
+        a += TWO_PI
     return math.pi if a == -math.pi else a
 
 

@@ -9,12 +9,26 @@ enters the oval (`to_frame`, `vortex_field_along`, and `encounter_axis` for the 
 
     rho(x) = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1)      > 0 inside, 0 on the limit cycle
 
-All lengths in m. Scalar math on plain floats: a field evaluation is a few microseconds.
+All lengths in m. The field's math is compiled scalar kernels (core/jit.py) on the shape's
+numbers, `OvalShape.args` = (b1, b2, nu, x_t, alpha1, alpha2, alpha2_against, boldrer); the
+functions taking an OvalShape call them: a field evaluation is about half a microsecond, and
+the speed plan's rollout (core/speed_plan.py) calls the same kernels.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
+from .jit import kernel
 from .types import BodyState
+
+F8 = 'f8'
+TUPLE2 = 'UniTuple(f8, 2)'
+TUPLE3 = 'UniTuple(f8, 3)'
+
+
+def _sig(result, count):
+    """Numba signature string: `result` of `count` float arguments."""
+    return f"{result}({', '.join([F8] * count)})"
+
 
 Vec2 = tuple[float, float]      # a 2D vector or point [m], or a pair of scalars
 
@@ -32,10 +46,16 @@ class OvalShape:
     scaling: str = 'boldrer'
     # alpha2 where gamma x2 < 0; not given (None): alpha2, set by __post_init__
     alpha2_against: float = None    # type: ignore[assignment]
+    # the kernels' arguments, set by __post_init__ (not compared, not printed)
+    args: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.alpha2_against is None:
             object.__setattr__(self, 'alpha2_against', self.alpha2)
+        object.__setattr__(self, 'args', (
+            float(self.b1), float(self.b2), float(self.nu), float(self.x_t),
+            float(self.alpha1), float(self.alpha2), float(self.alpha2_against),
+            1.0 if self.scaling == 'boldrer' else 0.0))
 
     @classmethod
     def from_params(cls, p, b1=None):
@@ -62,6 +82,7 @@ class OvalShape:
         return self.x_t + self.b1
 
 
+@kernel(_sig(TUPLE2, 7))
 def to_frame(px: float, py: float, human_x: float, human_y: float, ex: float, ey: float,
              x_t: float) -> Vec2:
     """Coordinates (x1, x2) [m] of point p in the oval frame with unit axis (ex, ey)."""
@@ -117,9 +138,26 @@ def to_oval_frame(px: float, py: float, robot_x: float, robot_y: float, human_x:
     return x1, x2, ex, ey
 
 
+@kernel(_sig(F8, 5))
+def level(x1: float, x2: float, b1: float, b2: float, nu: float) -> float:
+    """Oval level rho = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1) [-]: > 0 inside, 0 on the cycle."""
+    return 1.0 - (x1 / b1) ** 2 - (x2 / b2) ** 2 * math.exp(nu * x1)
+
+
 def rho(x1: float, x2: float, shape: OvalShape) -> float:
     """Oval level rho = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1): > 0 inside, 0 on the cycle."""
-    return 1.0 - (x1 / shape.b1) ** 2 - (x2 / shape.b2) ** 2 * math.exp(shape.nu * x1)
+    return level(x1, x2, shape.b1, shape.b2, shape.nu)
+
+
+@kernel(_sig(TUPLE2, 6))
+def _nested(x1: float, x2: float, b1: float, b2: float, nu: float, x_t: float) -> Vec2:
+    """nested_oval on the shape's numbers."""
+    xc = -x_t
+    eps = b2 / b1
+    k = b1 * b1 - xc * xc
+    root = math.sqrt(b1 * b1 * eps * eps * (x1 - xc) ** 2 + x2 * x2 * math.exp(nu * x1) * k)
+    r = b1 * (eps * x1 * xc - eps * xc * xc + root) / (eps * k)
+    return r, xc * (1.0 - r / b1)
 
 
 def nested_oval(x1: float, x2: float, shape: OvalShape) -> Vec2:
@@ -130,12 +168,15 @@ def nested_oval(x1: float, x2: float, shape: OvalShape) -> Vec2:
         / (eps (b1^2 - x_c^2)),    d = x_c (1 - r/b1)
     r = b1, d = 0 on the limit cycle; r -> 0, d -> x_c at the human.
     """
-    b1, xc = shape.b1, shape.x_c
-    eps = shape.b2 / b1
-    k = b1 * b1 - xc * xc
-    root = math.sqrt(b1 * b1 * eps * eps * (x1 - xc) ** 2 + x2 * x2 * math.exp(shape.nu * x1) * k)
-    r = b1 * (eps * x1 * xc - eps * xc * xc + root) / (eps * k)
-    return r, xc * (1.0 - r / b1)
+    return _nested(x1, x2, shape.b1, shape.b2, shape.nu, shape.x_t)
+
+
+@kernel(_sig(TUPLE2, 5))
+def _tangent(xb1: float, x2: float, b1: float, b2: float, nu: float) -> Vec2:
+    """Feedforward on the shape's numbers."""
+    ep = math.exp(0.5 * nu * xb1)
+    return (-(b1 / b2) * x2 * ep,
+            (b2 / b1) * xb1 / ep + (nu * b1 / (2.0 * b2)) * x2 * x2 * ep)
 
 
 def feedforward(xb1: float, x2: float, shape: OvalShape) -> Vec2:
@@ -146,10 +187,15 @@ def feedforward(xb1: float, x2: float, shape: OvalShape) -> Vec2:
             (b2/b1) xb1 e^{-nu xb1/2} + (nu b1/(2 b2)) x2^2 e^{nu xb1/2})
     (the paper's nu/(2 b1 b2) is a typo: f_ff . grad rho = 0 needs nu b1/(2 b2)).
     """
-    b1, b2, nu = shape.b1, shape.b2, shape.nu
-    ep = math.exp(0.5 * nu * xb1)
-    return (-(b1 / b2) * x2 * ep,
-            (b2 / b1) * xb1 / ep + (nu * b1 / (2.0 * b2)) * x2 * x2 * ep)
+    return _tangent(xb1, x2, shape.b1, shape.b2, shape.nu)
+
+
+@kernel(_sig(TUPLE2, 8))
+def _push(x1: float, x2: float, lv: float, x_t: float, alpha1: float, alpha2: float,
+          alpha2_against: float, gamma: float) -> Vec2:
+    """Feedback on the shape's numbers."""
+    a2 = alpha2_against if gamma * x2 < 0.0 else alpha2
+    return lv * alpha1 * (x1 + x_t), lv * a2 * x2
 
 
 def feedback(x1: float, x2: float, level: float, shape: OvalShape,
@@ -161,8 +207,31 @@ def feedback(x1: float, x2: float, level: float, shape: OvalShape,
     axis uses shape.alpha2_against instead: there it holds the robot where the circulation runs
     back, and with less of it the circulation carries the robot across the axis.
     """
-    alpha2 = shape.alpha2_against if gamma * x2 < 0.0 else shape.alpha2
-    return level * shape.alpha1 * (x1 - shape.x_c), level * alpha2 * x2
+    return _push(x1, x2, level, shape.x_t, shape.alpha1, shape.alpha2, shape.alpha2_against,
+                 gamma)
+
+
+@kernel(_sig(TUPLE3, 12))
+def frame_field(x1: float, x2: float, gamma: float, k_rep: float, b1: float, b2: float,
+                nu: float, x_t: float, alpha1: float, alpha2: float, alpha2_against: float,
+                boldrer: float) -> tuple[float, float, float]:
+    """field_in_frame on the shape's numbers (OvalShape.args); boldrer 1.0: that scaling."""
+    lv = level(x1, x2, b1, b2, nu)
+    if lv <= 0.0:
+        return 0.0, 0.0, lv
+    _, d = _nested(x1, x2, b1, b2, nu, x_t)
+    xb1 = x1 - d
+    ff1, ff2 = _tangent(xb1, x2, b1, b2, nu)
+    fb1, fb2 = _push(x1, x2, lv, x_t, alpha1, alpha2, alpha2_against, gamma)
+    f1, f2 = gamma * ff1 + fb1, gamma * ff2 + fb2
+    if boldrer != 0.0:
+        norm = math.hypot(f1, f2)
+        if norm < 1e-12:
+            return 0.0, 0.0, lv
+        scale = k_rep * min(max(level(xb1, x2, b1, b2, nu), 0.0), 1.0) / norm
+    else:
+        scale = k_rep
+    return scale * f1, scale * f2, lv
 
 
 def field_in_frame(x1: float, x2: float, gamma: float, k_rep: float,
@@ -174,22 +243,19 @@ def field_in_frame(x1: float, x2: float, gamma: float, k_rep: float,
     magnitude is k_rep (1 - D), D = 1 - rho(x_bar1, x2): zero on the limit cycle (no heading jump
     on entry), k_rep at the human.
     """
-    level = rho(x1, x2, shape)
-    if level <= 0.0:
-        return 0.0, 0.0, level
-    r, d = nested_oval(x1, x2, shape)
-    xb1 = x1 - d
-    ff1, ff2 = feedforward(xb1, x2, shape)
-    fb1, fb2 = feedback(x1, x2, level, shape, gamma)
-    f1, f2 = gamma * ff1 + fb1, gamma * ff2 + fb2
-    if shape.scaling == 'boldrer':
-        norm = math.hypot(f1, f2)
-        if norm < 1e-12:
-            return 0.0, 0.0, level
-        scale = k_rep * min(max(rho(xb1, x2, shape), 0.0), 1.0) / norm
-    else:
-        scale = k_rep
-    return scale * f1, scale * f2, level
+    return frame_field(x1, x2, gamma, k_rep, *shape.args)
+
+
+@kernel(_sig(TUPLE3, 16))
+def world_field(px: float, py: float, human_x: float, human_y: float, ex: float, ey: float,
+                gamma: float, k_rep: float, b1: float, b2: float, nu: float, x_t: float,
+                alpha1: float, alpha2: float, alpha2_against: float,
+                boldrer: float) -> tuple[float, float, float]:
+    """vortex_field_along on the shape's numbers (OvalShape.args)."""
+    x1, x2 = to_frame(px, py, human_x, human_y, ex, ey, x_t)
+    f1, f2, lv = frame_field(x1, x2, gamma, k_rep, b1, b2, nu, x_t, alpha1, alpha2,
+                             alpha2_against, boldrer)
+    return ex * f1 - ey * f2, ey * f1 + ex * f2, lv
 
 
 def vortex_field_along(px: float, py: float, human_x: float, human_y: float, ex: float,
@@ -202,11 +268,10 @@ def vortex_field_along(px: float, py: float, human_x: float, human_y: float, ex:
     (which the authors' code forgot); also returns rho at p. gamma = -1 makes the robot circle
     the human clockwise seen from above, i.e. move to its own left when approaching (z >= 0).
     """
-    x1, x2 = to_frame(px, py, human_x, human_y, ex, ey, shape.x_t)
-    f1, f2, level = field_in_frame(x1, x2, gamma, k_rep, shape)
-    return ex * f1 - ey * f2, ey * f1 + ex * f2, level
+    return world_field(px, py, human_x, human_y, ex, ey, gamma, k_rep, *shape.args)
 
 
+@kernel(_sig(TUPLE2, 3))
 def bounded(fx: float, fy: float, limit: float) -> Vec2:
     """Scale (fx, fy) down to norm `limit` when it is longer (limit <= 0: unchanged)."""
     if limit <= 0.0:

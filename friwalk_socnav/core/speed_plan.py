@@ -24,21 +24,103 @@ standing still (cap 0: creeping at v_min often meets the very stream it waits fo
 wait that keeps the clearance is driven before any vortex is tried. A wait bets on each human
 walking past as predicted: the plan waits only while every human in reach has kept to its
 constant-velocity prediction (error rate, core/prediction.py, at most plan_wait_error_rate).
-Plain floats (numpy for the distances to more than NUMPY_FROM humans): a rollout of 20 steps
-against a few humans takes about a hundred microseconds.
+A rollout is one compiled kernel (core/jit.py, the oval field's kernels inside): about a
+microsecond for 20 steps against a few humans, where the same loop in Python took ~30 us.
 """
 import math
 
 import numpy as np
 
 from .guard import reach_slack
+from .jit import kernel
 from .opinion import wrap
-from .oval import bounded, vortex_field_along
+from .oval import bounded, world_field
 
 CAPS = 5            # speed caps tried, from v_max down to v_min
 STEP = 0.2          # rollout time step [s]
 ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
-NUMPY_FROM = 40     # more humans than this: their distances in numpy (same values to 1 ulp)
+VORTEX_COLUMNS = 13  # a vortex row: index, ex, ey, gamma, k_rep, then OvalShape.args (8)
+
+
+@kernel('f8(f8, f8, f8, f8, f8, f8, f8[:, ::1], f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8, '
+        'f8, f8, i8, f8)')
+def least_distance(x, y, yaw, v, goal_x, goal_y, humans, vortices, cap, k_att, limit, v_max,
+                   v_min, slowdown, omega_max, turn_per_speed, k_theta, goal_tolerance, steps,
+                   stop_at):
+    """
+    Least distance [m] to any human along the path predicted from (x, y, yaw, v) at cap [m/s].
+
+    humans: (N, 4) rows (x, y, vx, vy) [m, m/s]; vortices: (V, VORTEX_COLUMNS) rows; the rest
+    the controller's numbers of `rollout` (limit: the vortex bound [m/s], turn_per_speed
+    [rad/m], inf: none); steps of STEP [s]; stops early as `rollout` does.
+    """
+    least = math.inf
+    for k in range(1, steps + 1):
+        t = (k - 1) * STEP
+        gx, gy = goal_x - x, goal_y - y
+        d = math.hypot(gx, gy)
+        if d < goal_tolerance:
+            break
+        fx, fy = 0.0, 0.0
+        for j in range(vortices.shape[0]):
+            i = int(vortices[j, 0])
+            f1, f2, _ = world_field(
+                x, y, humans[i, 0] + humans[i, 2] * t, humans[i, 1] + humans[i, 3] * t,
+                vortices[j, 1], vortices[j, 2], vortices[j, 3], vortices[j, 4], vortices[j, 5],
+                vortices[j, 6], vortices[j, 7], vortices[j, 8], vortices[j, 9],
+                vortices[j, 10], vortices[j, 11], vortices[j, 12])
+            fx += f1
+            fy += f2
+        fx, fy = bounded(fx, fy, limit)
+        err = wrap(math.atan2(k_att * gy / d + fy, k_att * gx / d + fx) - yaw)
+        # a cap of 0 stands (the controller's yield stop); any other is at least v_min
+        target = max(min(v_max * max(math.cos(err), 0.0) ** slowdown, cap),
+                     v_min) if cap > 0.0 else 0.0
+        v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
+        omega = max(-omega_max, min(omega_max, k_theta * err))
+        if turn_per_speed < math.inf:
+            omega = max(-v * turn_per_speed, min(v * turn_per_speed, omega))
+        yaw += omega * STEP
+        x += v * STEP * math.cos(yaw)
+        y += v * STEP * math.sin(yaw)
+        t += STEP
+        for i in range(humans.shape[0]):
+            dd = math.hypot(x - humans[i, 0] - humans[i, 2] * t,
+                            y - humans[i, 1] - humans[i, 3] * t)
+            if dd < least:
+                least = dd
+        if least < stop_at:
+            break
+    return least
+
+
+def human_rows(humans):
+    """Rows (x, y, vx, vy) [m, m/s] as the kernel's C-contiguous (N, 4) float array."""
+    return np.ascontiguousarray(np.asarray(humans, dtype=float).reshape(-1, 4))
+
+
+def vortex_rows(vortices):
+    """(index, ex, ey, gamma, k_rep, OvalShape) tuples as the kernel's (V, 13) float array."""
+    rows = [(i, ex, ey, gamma, k_rep) + shape.args
+            for i, ex, ey, gamma, k_rep, shape in vortices]
+    return np.array(rows, dtype=float).reshape(-1, VORTEX_COLUMNS)
+
+
+def rollouts(robot, goal, c):
+    """
+    Return least(humans, vortices, cap, horizon, stop_at=-inf): rollouts from this state.
+
+    The walker's pose and speed, the goal and the controller's numbers bound once for the
+    several rollouts of one plan; humans, vortices: human_rows and vortex_rows arrays.
+    """
+    pose = (robot.x, robot.y, robot.yaw, math.hypot(robot.vx, robot.vy), goal[0], goal[1])
+    numbers = (c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min, c.heading_slowdown,
+               c.omega_max, c.turn_per_speed, c.k_theta, c.goal_tolerance)
+
+    def least(humans, vortices, cap, horizon, stop_at=-math.inf):
+        return least_distance(*pose, humans, vortices, cap, *numbers,
+                              int(round(horizon / STEP)), stop_at)
+    return least
 
 
 def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
@@ -50,51 +132,8 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
     frame moving with that human; c: ControllerParams; horizon [s]. Stops early at the goal,
     and as soon as the least distance is below stop_at [m] (then it only tells that it is).
     """
-    x, y, yaw = robot.x, robot.y, robot.yaw
-    v = math.hypot(robot.vx, robot.vy)
-    turn_per_speed = c.turn_per_speed
-    limit = c.vortex_bound * c.k_att
-    least = math.inf
-    # the distances to a crowd in one numpy expression per step, to a few in plain floats
-    crowd = np.asarray(humans, dtype=float).T if len(humans) > NUMPY_FROM else None
-    for k in range(1, int(round(horizon / STEP)) + 1):
-        t = (k - 1) * STEP
-        gx, gy = goal[0] - x, goal[1] - y
-        d = math.hypot(gx, gy)
-        if d < c.goal_tolerance:
-            break
-        fx, fy = 0.0, 0.0
-        for i, ex, ey, gamma, k_rep, shape in vortices:
-            hx, hy, hvx, hvy = humans[i]
-            f1, f2, _ = vortex_field_along(x, y, hx + hvx * t, hy + hvy * t, ex, ey, gamma,
-                                           k_rep, shape)
-            fx += f1
-            fy += f2
-        fx, fy = bounded(fx, fy, limit)
-        err = wrap(math.atan2(c.k_att * gy / d + fy, c.k_att * gx / d + fx) - yaw)
-        # a cap of 0 stands (the controller's yield stop); any other is at least v_min
-        target = max(min(c.v_max * max(math.cos(err), 0.0) ** c.heading_slowdown, cap),
-                     c.v_min) if cap > 0.0 else 0.0
-        v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
-        omega = max(-c.omega_max, min(c.omega_max, c.k_theta * err))
-        omega = max(-v * turn_per_speed, min(v * turn_per_speed, omega))
-        yaw += omega * STEP
-        x += v * STEP * math.cos(yaw)
-        y += v * STEP * math.sin(yaw)
-        t += STEP
-        if crowd is not None:
-            hx, hy, hvx, hvy = crowd
-            dd = float(np.min(np.hypot(x - hx - hvx * t, y - hy - hvy * t)))
-            if dd < least:
-                least = dd
-        else:
-            for hx, hy, hvx, hvy in humans:
-                dd = math.hypot(x - hx - hvx * t, y - hy - hvy * t)
-                if dd < least:
-                    least = dd
-        if least < stop_at:
-            break
-    return least
+    return rollouts(robot, goal, c)(human_rows(humans), vortex_rows(vortices), cap, horizon,
+                                    stop_at)
 
 
 def in_reach(robot, humans, horizon, v_max, clearance):
@@ -126,33 +165,35 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
     the module docstring).
     """
     near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
-    rows = [humans[k] for k in near]
+    rows = human_rows([humans[k] for k in near])
+    none = vortex_rows([])
     caps = speed_caps(c)
-    straight = rollout(robot, goal, rows, [], caps[0], c, c.plan_horizon)
+    least = rollouts(robot, goal, c)
+    straight = least(rows, none, caps[0], c.plan_horizon)
     if straight >= c.plan_clearance:
         return False, caps[0]
     if c.plan_wait_horizon > 0.0 and rates is not None:
         reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance)
         if all(rates[k] <= c.plan_wait_error_rate for k in reach):
-            waited = [humans[k] for k in reach]
+            waited = human_rows([humans[k] for k in reach])
             for cap in caps[1:] + [0.0]:
-                if rollout(robot, goal, waited, [], cap, c, c.plan_wait_horizon,
-                           c.plan_clearance) >= c.plan_clearance:
+                if least(waited, none, cap, c.plan_wait_horizon,
+                         c.plan_clearance) >= c.plan_clearance:
                     return False, cap
     index = {k: j for j, k in enumerate(near)}
-    acting = [(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index]
+    acting = vortex_rows([(index[v[0]],) + tuple(v[1:]) for v in vortices if v[0] in index])
     safest = (round(straight, 2), False, caps[0])
     for cap in caps:
         # a vortex whose human is out of reach leaves the path as without it: not tried again
-        for use in ((False, True) if acting else (False,)):
+        for use in ((False, True) if len(acting) else (False,)):
             if cap == caps[0] and not use:
                 continue            # the straight path at v_max, rolled out above
             # a path already closer than the clearest so far (and than the clearance: the
             # clearest so far may round up to it) cannot be chosen: stop it there
-            least = rollout(robot, goal, rows, acting if use else [], cap, c, c.plan_horizon,
-                            min(safest[0] + 0.005, c.plan_clearance))
-            if least >= c.plan_clearance:
+            d = least(rows, acting if use else none, cap, c.plan_horizon,
+                      min(safest[0] + 0.005, c.plan_clearance))
+            if d >= c.plan_clearance:
                 return use, cap
-            if round(least, 2) > safest[0]:
-                safest = (round(least, 2), use, cap)
+            if round(d, 2) > safest[0]:
+                safest = (round(d, 2), use, cap)
     return safest[1:]

@@ -1,0 +1,25 @@
+"""
+The compiled kernels: numba's njit with a fixed signature, IEEE arithmetic, cached on disk.
+
+Compiled is what runs as a recurrence of scalar steps: the oval field of one human at one point
+(core/oval.py) and the speed plan's closed-loop rollout (core/speed_plan.py). numpy cannot
+batch a recurrence over time, and its ~1 us per call is more than the few dozen flops of a step,
+so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/performance.md).
+
+- `kernel(signature)` compiles at import, eagerly (a fixed signature: no stall on the first
+  control step; arguments are converted to it, e.g. an int to a float), and caches the machine
+  code beside the module (__pycache__, else numba's user cache): the first import on a machine
+  compiles for a few seconds, later ones load in milliseconds.
+- No fastmath: the arithmetic is the plain Python float arithmetic, same operations in the
+  same order; math.hypot may differ from Python's in the last bit (1 ulp).
+- Errors keep Python's semantics (error_model 'python': a division by zero raises
+  ZeroDivisionError, as the same code does in Python).
+- `NUMBA_DISABLE_JIT=1` in the environment runs the same source as plain Python (a debugger,
+  coverage); every result is the same but slower.
+"""
+import numba
+
+
+def kernel(signature):
+    """Return a decorator compiling a function of floats (and C-contiguous arrays) at import."""
+    return numba.njit(signature, cache=True, nogil=True, error_model='python')

@@ -1,0 +1,119 @@
+"""The compiled kernels (core/jit.py) compute what the same source computes as plain Python."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+from friwalk_socnav.core.opinion import wrap
+from friwalk_socnav.core.oval import bounded, OvalShape, world_field
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.speed_plan import least_distance, VORTEX_COLUMNS
+import numpy as np
+import pytest
+
+CASES = 300
+
+
+def inputs(seed=7):
+    """Deterministic inputs of every kernel: field points, angles, vectors and rollouts."""
+    rng = np.random.default_rng(seed)
+    shape = OvalShape.from_params(Params().oval)
+    against = OvalShape(shape.b1, shape.b2, shape.nu, shape.x_t, shape.alpha1, shape.alpha2,
+                        alpha2_against=0.3 * shape.alpha2)
+    fields = []
+    for k in range(CASES):
+        s = (shape, against)[k % 2]
+        e = rng.uniform(-math.pi, math.pi)
+        fields.append([*rng.uniform(-4.0, 4.0, 4), math.cos(e), math.sin(e),
+                       float(rng.choice([-1.0, 1.0])), float(rng.uniform(0.0, 2.0)), *s.args])
+    angles = list(rng.uniform(-60.0, 60.0, CASES)) + [k * math.pi for k in range(-9, 10)]
+    vectors = [list(rng.uniform(-3.0, 3.0, 2)) + [float(rng.uniform(-0.5, 2.0))]
+               for _ in range(CASES)]
+    c = Params().controller
+    rollouts = []
+    for k in range(60):
+        n = int(rng.integers(0, 12))
+        humans = np.column_stack((rng.uniform(0.5, 8.0, n), rng.uniform(-3.0, 3.0, n),
+                                  rng.uniform(-1.0, 1.0, n), rng.uniform(-1.0, 1.0, n)))
+        vortices = [[i, math.cos(a), math.sin(a), float(rng.choice([-1.0, 1.0])),
+                     float(rng.uniform(0.3, 1.5)), *shape.args]
+                    for i, a in zip(range(min(n, 2)), rng.uniform(-math.pi, math.pi, 2))]
+        cap = float(rng.choice([0.0, c.v_min, 0.5, c.v_max]))
+        rollouts.append({
+            'pose': [0.0, float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.5, 0.5)),
+                     float(rng.uniform(0.0, c.v_max)), 6.0, 0.0],
+            'humans': humans.tolist(), 'vortices': vortices,
+            'numbers': [cap, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
+                        c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
+                        c.goal_tolerance],
+            'steps': 20 + 30 * (k % 2)})
+    return {'fields': fields, 'angles': angles, 'vectors': vectors, 'rollouts': rollouts}
+
+
+def outputs(case):
+    """Every kernel's results on inputs() (world_field, wrap, bounded, least_distance)."""
+    rolled = []
+    for r in case['rollouts']:
+        humans = np.ascontiguousarray(np.array(r['humans'], dtype=float).reshape(-1, 4))
+        vortices = np.array(r['vortices'], dtype=float).reshape(-1, VORTEX_COLUMNS)
+        rolled.append(least_distance(*r['pose'], humans, vortices, *r['numbers'], r['steps'],
+                                     -math.inf))
+    return {'fields': [list(world_field(*f)) for f in case['fields']],
+            'angles': [wrap(a) for a in case['angles']],
+            'vectors': [list(bounded(*v)) for v in case['vectors']],
+            'rollouts': rolled}
+
+
+def plain_python_outputs():
+    """Compute outputs() in a process with NUMBA_DISABLE_JIT=1: the source run as Python."""
+    env = dict(os.environ, NUMBA_DISABLE_JIT='1')
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = (f'import json, sys; sys.path.insert(0, {here!r}); '
+            'from test_core_jit import inputs, outputs; json.dump(outputs(inputs()), sys.stdout)')
+    done = subprocess.run([sys.executable, '-c', code], env=env, check=True,
+                          capture_output=True, text=True, timeout=120)
+    return json.loads(done.stdout)
+
+
+@pytest.fixture(scope='module')
+def both():
+    return outputs(inputs()), plain_python_outputs()
+
+
+def test_the_plain_python_run_is_not_compiled():
+    env = dict(os.environ, NUMBA_DISABLE_JIT='1')
+    code = 'from friwalk_socnav.core.oval import world_field; print(type(world_field).__name__)'
+    done = subprocess.run([sys.executable, '-c', code], env=env, check=True,
+                          capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == 'function'
+    assert type(world_field).__name__ == 'CPUDispatcher'
+
+
+def test_the_angle_wrap_is_the_ieee_remainder_exactly(both):
+    compiled, plain = both
+    assert compiled['angles'] == plain['angles']
+    for a, w in zip(inputs()['angles'], compiled['angles']):
+        r = math.remainder(a, 2.0 * math.pi)
+        assert w == (math.pi if r == -math.pi else r)
+        assert -math.pi < w <= math.pi
+
+
+def test_the_field_and_its_bound_agree_to_the_last_bits(both):
+    compiled, plain = both
+    for key in ('fields', 'vectors'):
+        for a, b in zip(compiled[key], plain[key]):
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+    # not all trivial: some points inside an oval, some outside, some bounds acting
+    levels = [f[2] for f in compiled['fields']]
+    assert min(levels) < 0.0 < max(levels)
+    assert any(math.hypot(*v[:2]) > v[2] > 0.0 for v in inputs()['vectors'])
+
+
+def test_the_rollouts_agree(both):
+    compiled, plain = both
+    assert len(compiled['rollouts']) == 60
+    for a, b in zip(compiled['rollouts'], plain['rollouts']):
+        assert a == pytest.approx(b, rel=1e-9)
+    finite = [d for d in compiled['rollouts'] if d < math.inf]
+    assert len(finite) > 40 and min(finite) < 0.5 < max(finite)
