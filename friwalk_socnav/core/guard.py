@@ -1,5 +1,7 @@
 """
-Clearance guard: a last-resort safety filter on the motion command (no ROS, numpy only).
+Clearance guard: a last-resort safety filter on the motion command (no ROS).
+
+Numpy for the candidates, compiled kernels for their distances to the humans (core/jit.py).
 
 The vortex fields shape a smooth pass, but they are bounded below the attraction and hold
 their sense for the encounter, so a human who turns into the walker, a crowd closing from both
@@ -34,6 +36,7 @@ import math
 
 import numpy as np
 
+from .jit import FLOAT, kernel, READ_1D, READ_2D
 from .kinematics import sinc, sinc_array
 
 # candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
@@ -76,33 +79,59 @@ def _placed(x, y, yaw, half, reach):
 
 def _clearance(robot, half, reach, humans, times, margins=None):
     """Least distance [m] to any human (N, 4) of each arc given by arc_offsets: array (K,)."""
-    return _clearance_local(robot, reach * np.cos(half), reach * np.sin(half), humans, times,
-                            margins)
+    return _clearance_local(robot, np.ascontiguousarray(reach * np.cos(half)),
+                            np.ascontiguousarray(reach * np.sin(half)), humans, times, margins)
 
 
-def _local_humans(robot, humans, times):
-    """Humans' predicted positions [m] in the walker's frame at the times: hx, hy (N, S)."""
-    c, s = math.cos(robot.yaw), math.sin(robot.yaw)
-    t = times[None, :]
-    wx = humans[:, 0, None] - robot.x + humans[:, 2, None] * t     # world offsets (N, S)
-    wy = humans[:, 1, None] - robot.y + humans[:, 3, None] * t
-    return c * wx + s * wy, -s * wx + c * wy
+NO_MARGINS = np.zeros((0, 0))
+"""The kernels' margins when none are taken off (an empty (0, 0) array)."""
+NO_GROWTH = np.zeros(0)
+"""nominal_clearance's growth rates when none widen the distances (an empty array)."""
 
 
-def _clearance_local(robot, ox, oy, humans, times, margins=None):
+@kernel(FLOAT[::1](FLOAT, FLOAT, FLOAT, READ_2D, READ_2D, READ_2D, READ_1D, READ_2D))
+def local_clearance(x, y, yaw, ox, oy, humans, times, margins):
     """
     Least distance [m] to any human of each arc given in the walker's frame: array (K,).
 
-    ox, oy (K, S): the arcs' positions [m] at the times, relative to the walker's pose and
-    along its heading (x forward, y left); the humans are taken to that frame instead.
-    margins (N, S) [m] (_margins), if given, are taken off each human's distances.
+    ox, oy (K, S): the arcs' positions [m] at the times (S,) [s], relative to the walker's pose
+    (x, y, yaw) and along its heading (x forward, y left); the humans (N, 4) rows x, y, vx, vy
+    at constant velocity are taken to that frame instead. margins (N, S) [m] (_margins), if
+    not empty, are taken off each human's distances.
     """
-    hx, hy = _local_humans(robot, humans, times)
-    dx = ox[:, None, :] - hx[None]
-    dy = oy[:, None, :] - hy[None]
-    if margins is None:
-        return np.sqrt((dx * dx + dy * dy).min(axis=(1, 2)))           # (K, N, S) -> (K,)
-    return (np.sqrt(dx * dx + dy * dy) - margins[None]).min(axis=(1, 2))
+    c, s = math.cos(yaw), math.sin(yaw)
+    n_humans, n_times = humans.shape[0], times.shape[0]
+    hx = np.empty((n_humans, n_times))
+    hy = np.empty((n_humans, n_times))
+    for n in range(n_humans):
+        for j in range(n_times):
+            wx = humans[n, 0] - x + humans[n, 2] * times[j]     # world offsets
+            wy = humans[n, 1] - y + humans[n, 3] * times[j]
+            hx[n, j] = c * wx + s * wy
+            hy[n, j] = -s * wx + c * wy
+    widened = margins.shape[0] > 0
+    out = np.empty(ox.shape[0])
+    for k in range(ox.shape[0]):
+        least = math.inf        # squared distance without margins, else the distance
+        for n in range(n_humans):
+            for j in range(n_times):
+                dx = ox[k, j] - hx[n, j]
+                dy = oy[k, j] - hy[n, j]
+                d = dx * dx + dy * dy
+                if widened:
+                    d = math.sqrt(d) - margins[n, j]
+                if d < least:
+                    least = d
+        out[k] = least if widened else math.sqrt(least)
+    return out
+
+
+def _clearance_local(robot, ox, oy, humans, times, margins=None):
+    """local_clearance from the walker's BodyState; margins None: none taken off."""
+    return local_clearance(robot.x, robot.y, robot.yaw, ox, oy,
+                           np.ascontiguousarray(humans, dtype=float),
+                           np.ascontiguousarray(times, dtype=float),
+                           NO_MARGINS if margins is None else np.ascontiguousarray(margins))
 
 
 def reach_slack(robot, humans, horizon, v_max):
@@ -119,25 +148,41 @@ def reach_slack(robot, humans, horizon, v_max):
             for h in humans]
 
 
-def _nominal_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
+@kernel(FLOAT(FLOAT, FLOAT, FLOAT, FLOAT, FLOAT, READ_2D, READ_1D, READ_1D, FLOAT))
+def nominal_clearance(x, y, yaw, v, omega, humans, times, growth, cap):
     """
-    d(v, omega) [m] of one arc against rows (x, y, vx, vy), in plain floats (see module).
+    d(v, omega) [m] of one arc from (x, y, yaw) against humans (N, 4) (see the module).
 
-    growth: None, or one growth rate [m/s] per row, each distance less min(g t, cap) [m].
+    growth: empty, or one growth rate [m/s] per human, each distance less min(g t, cap) [m].
     """
+    widened = growth.shape[0] > 0
     least = math.inf            # squared distance without growth, else the distance
     for t in times:
         half = 0.5 * omega * t
         reach = v * t * sinc(half)
-        px = robot.x + reach * math.cos(robot.yaw + half)
-        py = robot.y + reach * math.sin(robot.yaw + half)
-        for k, (hx, hy, hvx, hvy) in enumerate(humans):
-            dx, dy = px - (hx + hvx * t), py - (hy + hvy * t)
-            if growth is None:
-                least = min(least, dx * dx + dy * dy)
-            else:
+        px = x + reach * math.cos(yaw + half)
+        py = y + reach * math.sin(yaw + half)
+        for k in range(humans.shape[0]):
+            dx, dy = px - (humans[k, 0] + humans[k, 2] * t), py - (humans[k, 1] + humans[k, 3] * t)
+            if widened:
                 least = min(least, math.sqrt(dx * dx + dy * dy) - min(growth[k] * t, cap))
-    return math.sqrt(least) if growth is None else least
+            else:
+                least = min(least, dx * dx + dy * dy)
+    return least if widened else math.sqrt(least)
+
+
+def _nominal_clearance(robot, v, omega, humans, times, growth=None, cap=0.0):
+    """
+    d(v, omega) [m] of one arc against rows (x, y, vx, vy) at the times [s] (nominal_clearance).
+
+    growth: None, or one growth rate [m/s] per row, each distance less min(g t, cap) [m].
+    """
+    return nominal_clearance(robot.x, robot.y, robot.yaw, v, omega,
+                             np.ascontiguousarray(humans, dtype=float).reshape(-1, 4),
+                             np.ascontiguousarray(times, dtype=float),
+                             NO_GROWTH if growth is None else
+                             np.ascontiguousarray(growth, dtype=float),
+                             cap)
 
 
 def _margins(growth, cap, times):
@@ -220,8 +265,7 @@ def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
     Sample times (S,), every candidate's speed and turn rate (K,), and its positions (K, S).
 
     The positions are in the walker's frame (ox forward, oy left, m), so that one rotation of
-    the humans places every candidate; cached and read-only. Last, the times as a tuple of
-    floats for the plain-float nominal test.
+    the humans places every candidate; cached and read-only.
     """
     times = np.linspace(horizon / samples, horizon, samples)
     speeds, turns = candidate_arcs(v_max, omega_max, turn_per_speed)
@@ -230,9 +274,10 @@ def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
     speeds, turns = np.concatenate((speeds, more[0])), np.concatenate((turns, more[1]))
     half, reach = np.vstack((half, more[2])), np.vstack((reach, more[3]))
     ox, oy = reach * np.cos(half), reach * np.sin(half)
+    ox, oy = np.ascontiguousarray(ox), np.ascontiguousarray(oy)
     for a in (times, speeds, turns, ox, oy):
         a.flags.writeable = False
-    return times, speeds, turns, ox, oy, tuple(times.tolist())
+    return times, speeds, turns, ox, oy
 
 
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
@@ -265,13 +310,12 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     rows = [rows[k] for k in near]
     if growth is not None:
         growth = [float(growth[k]) for k in near]
-    times, speeds, turns, ox, oy, floats = _grid(v_max, omega_max, turn_per_speed, horizon,
-                                                 samples)
-    nominal = _nominal_clearance(robot, v, omega, rows, floats, growth, growth_cap)
+    times, speeds, turns, ox, oy = _grid(v_max, omega_max, turn_per_speed, horizon, samples)
+    rows = np.array(rows, dtype=float)
+    nominal = _nominal_clearance(robot, v, omega, rows, times, growth, growth_cap)
     if nominal >= radius:
         return v, omega, False, nominal
-    clear = _clearance_local(robot, ox, oy, np.array(rows, dtype=float), times,
-                             _margins(growth, growth_cap, times))
+    clear = _clearance_local(robot, ox, oy, rows, times, _margins(growth, growth_cap, times))
     capped = np.minimum(clear, radius)
     top = max(float(capped.max()), min(nominal, radius)) - TIE
     best = capped >= top

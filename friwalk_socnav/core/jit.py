@@ -2,7 +2,8 @@
 The compiled kernels: numba's njit with a fixed signature, IEEE arithmetic, cached on disk.
 
 Compiled is what runs as a recurrence of scalar steps: the oval field of one human at one point
-(core/oval.py) and the speed plan's closed-loop rollout (core/speed_plan.py). numpy cannot
+(core/oval.py), the speed plan's closed-loop rollout (core/speed_plan.py) and the guard's
+distances of its arcs to the humans (core/guard.py). numpy cannot
 batch a recurrence over time, and its ~1 us per call is more than the few dozen flops of a step,
 so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/performance.md).
 
@@ -18,6 +19,14 @@ so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/perf
   coverage); every result is the same but slower.
 """
 import numba
+from numba import types
+
+FLOAT = types.float64
+"""A float argument or result of a kernel (signatures built from types, not strings)."""
+READ_1D = types.Array(types.float64, 1, 'C', readonly=True)
+"""A C-contiguous float array (N,) a kernel reads (writable arrays are accepted too)."""
+READ_2D = types.Array(types.float64, 2, 'C', readonly=True)
+"""A C-contiguous float array (N, M) a kernel reads (writable arrays are accepted too)."""
 
 
 def kernel(signature):

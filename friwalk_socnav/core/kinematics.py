@@ -10,6 +10,7 @@ from typing import Optional
 
 import numpy as np
 
+from .jit import kernel
 from .opinion import wrap
 from .types import BodyState
 
@@ -35,9 +36,10 @@ SINC_SERIES_BELOW = 1e-4
 """|x| [rad] below which sinc(x) is its series 1 - x^2/6 (truncation error < x^4/120 < 1e-18)."""
 
 
+@kernel('f8(f8)')
 def sinc(x: float) -> float:
     """
-    Return sin(x) / x, 1 at x = 0, accurate to a few ulp for every x.
+    Return sin(x) / x, 1 at x = 0, accurate to a few ulp for every x (compiled, core/jit.py).
 
     sin(x) / x itself is accurate for any x != 0 in floating point; the series below
     SINC_SERIES_BELOW only spares the division where x is 0 or denormal. What loses digits is
