@@ -5,10 +5,13 @@ import os
 import subprocess
 import sys
 
+from friwalk_socnav.core.guard import local_clearance, nominal_clearance
+from friwalk_socnav.core.kinematics import sinc
 from friwalk_socnav.core.opinion import wrap
 from friwalk_socnav.core.oval import bounded, OvalShape, world_field
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.speed_plan import least_distance, VORTEX_COLUMNS
+from friwalk_socnav.core.yielding import closest_approach
 import numpy as np
 import pytest
 
@@ -48,7 +51,22 @@ def inputs(seed=7):
                         c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
                         c.goal_tolerance],
             'steps': 20 + 30 * (k % 2)})
-    return {'fields': fields, 'angles': angles, 'vectors': vectors, 'rollouts': rollouts}
+    arcs = []
+    for k in range(40):
+        n = int(rng.integers(1, 8))
+        times = np.linspace(0.25, 2.5, 10)
+        v, omega = float(rng.uniform(0.0, 0.7)), float(rng.uniform(-1.2, 1.2))
+        arcs.append({
+            'pose': list(rng.uniform(-1.0, 1.0, 3)), 'arc': [v, omega],
+            'humans': np.column_stack((rng.uniform(-4.0, 4.0, (n, 2)),
+                                       rng.uniform(-1.2, 1.2, (n, 2)))).tolist(),
+            'times': times.tolist(), 'offsets': rng.uniform(-2.0, 2.0, (2, 6, 10)).tolist(),
+            'growth': (rng.uniform(0.0, 0.4, n) if k % 2 else np.zeros(0)).tolist(),
+            'margins': (rng.uniform(0.0, 0.5, (n, 10)) if k % 2 else np.zeros((0, 0))).tolist(),
+            'speeds': list(np.linspace(0.7, 0.0, 9))})
+    sincs = [0.0, 1e-5, -3e-5, 1e-4, 0.5, -2.0, 7.0]
+    return {'fields': fields, 'angles': angles, 'vectors': vectors, 'rollouts': rollouts,
+            'arcs': arcs, 'sincs': sincs}
 
 
 def outputs(case):
@@ -59,10 +77,24 @@ def outputs(case):
         vortices = np.array(r['vortices'], dtype=float).reshape(-1, VORTEX_COLUMNS)
         rolled.append(least_distance(*r['pose'], humans, vortices, *r['numbers'], r['steps'],
                                      -math.inf))
+    guard, approaches = [], []
+    for a in case['arcs']:
+        humans = np.array(a['humans'], dtype=float)
+        times = np.array(a['times'], dtype=float)
+        ox, oy = (np.ascontiguousarray(o) for o in np.array(a['offsets'], dtype=float))
+        margins = (np.array(a['margins'], dtype=float) if a['margins']
+                   else np.zeros((0, 0)))
+        guard.append([nominal_clearance(*a['pose'], *a['arc'], humans, times,
+                                        np.array(a['growth'], dtype=float), 0.5),
+                      *local_clearance(*a['pose'], ox, oy, humans, times, margins).tolist()])
+        c, t = closest_approach(a['pose'][0], a['pose'][1], a['pose'][2], a['speeds'], humans,
+                                4.0)
+        approaches.append(c.ravel().tolist() + t.ravel().tolist())
     return {'fields': [list(world_field(*f)) for f in case['fields']],
             'angles': [wrap(a) for a in case['angles']],
             'vectors': [list(bounded(*v)) for v in case['vectors']],
-            'rollouts': rolled}
+            'rollouts': rolled, 'guard': guard, 'approaches': approaches,
+            'sincs': [sinc(x) for x in case['sincs']]}
 
 
 def plain_python_outputs():
@@ -108,6 +140,16 @@ def test_the_field_and_its_bound_agree_to_the_last_bits(both):
     levels = [f[2] for f in compiled['fields']]
     assert min(levels) < 0.0 < max(levels)
     assert any(math.hypot(*v[:2]) > v[2] > 0.0 for v in inputs()['vectors'])
+
+
+def test_the_guard_and_conflict_kernels_agree(both):
+    compiled, plain = both
+    for key in ('guard', 'approaches', 'sincs'):
+        assert len(compiled[key]) == len(plain[key]) > 0
+        for a, b in zip(compiled[key], plain[key]):
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+    # the widened and the plain distances both occur, and some arcs come close
+    assert min(min(g) for g in compiled['guard']) < 0.3
 
 
 def test_the_rollouts_agree(both):

@@ -1,5 +1,5 @@
 """
-Conflict test and yielding by speed (no ROS, numpy only).
+Conflict test and yielding by speed (no ROS; numpy and a compiled kernel, core/jit.py).
 
 A human whose oval holds the robot is not always in the robot's way: a pedestrian crossing
 ahead is past by the time the walker gets there, and the walker can let them through by
@@ -26,8 +26,11 @@ passes it.
 import functools
 import math
 
+from numba import types
 import numpy as np
 from numpy.typing import ArrayLike
+
+from .jit import FLOAT, kernel, READ_1D, READ_2D
 
 YIELD_SPEEDS = 9        # speeds tried, from v_max down to v_min
 MOVING_SPEED = 0.2      # a human slower than this [m/s] has no walking direction to speak of
@@ -38,6 +41,28 @@ def standing(humans: np.ndarray) -> np.ndarray:
     return np.hypot(humans[:, 2], humans[:, 3]) <= MOVING_SPEED
 
 
+@kernel(types.UniTuple(FLOAT[:, ::1], 2)(FLOAT, FLOAT, FLOAT, READ_1D, READ_2D, FLOAT))
+def _approaches(x, y, heading, speeds, humans, horizon):
+    """closest_approach on C-contiguous float arrays: (c, t*), each (S, N)."""
+    n_speeds, n_humans = speeds.shape[0], humans.shape[0]
+    c = np.empty((n_speeds, n_humans))
+    when = np.empty((n_speeds, n_humans))
+    cos_h, sin_h = math.cos(heading), math.sin(heading)
+    for n in range(n_humans):
+        qx, qy = x - humans[n, 0], y - humans[n, 1]
+        # a standing human stays in the way however slowly the walker comes: no horizon
+        until = math.inf if np.hypot(humans[n, 2], humans[n, 3]) <= MOVING_SPEED else horizon
+        for k in range(n_speeds):
+            wx = speeds[k] * cos_h - humans[n, 2]
+            wy = speeds[k] * sin_h - humans[n, 3]
+            w2 = wx * wx + wy * wy
+            t = min(max(-(qx * wx + qy * wy) / (w2 if w2 > 1e-12 else 1.0), 0.0), until)
+            dx, dy = qx + wx * t, qy + wy * t
+            c[k, n] = math.sqrt(dx * dx + dy * dy)
+            when[k, n] = t
+    return c, when
+
+
 def closest_approach(x: float, y: float, heading: float, speeds: ArrayLike, humans: np.ndarray,
                      horizon: float) -> tuple[np.ndarray, np.ndarray]:
     """
@@ -45,20 +70,10 @@ def closest_approach(x: float, y: float, heading: float, speeds: ArrayLike, huma
 
     (x, y) [m], heading [rad]: where the walker is and the direction it drives; humans: rows
     x, y, vx, vy in the world frame (m, m/s); horizon T [s], none for a human not faster
-    than MOVING_SPEED (a standing human).
+    than MOVING_SPEED (a standing human). A compiled kernel (core/jit.py).
     """
-    speeds = np.asarray(speeds, dtype=float)
-    qx = (x - humans[:, 0])[None, :]
-    qy = (y - humans[:, 1])[None, :]
-    wx = speeds[:, None] * math.cos(heading) - humans[None, :, 2]
-    wy = speeds[:, None] * math.sin(heading) - humans[None, :, 3]
-    w2 = wx * wx + wy * wy
-    # a standing human stays in the way however slowly the walker comes: no horizon for it
-    until = np.where(standing(humans), np.inf, horizon)
-    t = np.minimum(np.maximum(-(qx * wx + qy * wy) / np.where(w2 > 1e-12, w2, 1.0), 0.0),
-                   until[None, :])
-    dx, dy = qx + wx * t, qy + wy * t
-    return np.sqrt(dx * dx + dy * dy), t
+    return _approaches(x, y, heading, np.ascontiguousarray(speeds, dtype=float),
+                       np.ascontiguousarray(humans, dtype=float).reshape(-1, 4), horizon)
 
 
 def turned(humans: np.ndarray, angle: float) -> np.ndarray:
