@@ -29,8 +29,8 @@ from .controller_base import bearing, closest_in_view, ControllerBase, Encounter
 from .guard import guarded
 from .kinematics import KinematicLimits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
-from .oval import (bounded, encounter_axis, line_of_sight, OvalShape, rho, robot_level,
-                   to_frame, vortex_field_along)
+from .oval import (bounded, encounter_axis, level as oval_level, line_of_sight, OvalShape,
+                   robot_level, to_frame, vortex_field_along)
 from .params import Params
 from .prediction import PredictionError
 from .safety_filter import safety_filter
@@ -67,20 +67,6 @@ def behind_sense(robot, human, goal, x2):
         if abs(lateral) > MOVING_SPEED:
             return -1 if lateral < 0.0 else 1
     return side_sense(x2)
-
-
-def stretched(shape, relative_speed, lookahead_time):
-    """
-    Return the oval lengthened to look lookahead_time [s] of relative motion ahead.
-
-    Its tip then lies at least that far ahead of the human: x_t + b1 >= T |v_i - v_r|, with b1
-    and x_t scaled alike and b2 kept [m].
-    """
-    reach = lookahead_time * relative_speed
-    if reach <= shape.reach:
-        return shape
-    s = reach / shape.reach
-    return replace(shape, b1=shape.b1 * s, x_t=shape.x_t * s)
 
 
 def urgency(robot, human, closing=None):
@@ -233,7 +219,10 @@ class ProposedController(ControllerBase):
         Held frames: an encounter starts when the robot enters the oval of the axis chosen now
         (oval.axis) while the human is closing in, and ends once the robot is outside its held
         oval while the human is no longer closing in (or is out of reach); a human who is not
-        in an encounter has level -1 or the candidate frame's level and no axis.
+        in an encounter has level -1 or the candidate frame's level and no axis. The
+        candidate oval is lengthened to look lookahead_time T [s] of relative motion ahead:
+        its tip lies at least that far ahead of the human, x_t + b1 >= T |v_i - v_r|, with b1
+        and x_t scaled alike and b2 kept [m]; an encounter holds that size.
         """
         held = self.params.oval.frame == 'held'
         lookahead = self.params.oval.lookahead_time
@@ -263,15 +252,19 @@ class ProposedController(ControllerBase):
                     axes.append(None)
                     shapes.append(shape)
                     continue
-                own = shape if reach == shape.reach else stretched(shape, relative_speed,
-                                                                   lookahead)
+                # the candidate oval's numbers; an OvalShape is made only for an encounter
+                s = 1.0 if reach == shape.reach else reach / shape.reach
+                b1, x_t = (shape.b1, shape.x_t) if s == 1.0 else (shape.b1 * s, shape.x_t * s)
                 ex, ey = encounter_axis(self.params.oval.axis, robot, h, goal)
             else:
-                ex, ey, own = enc.ex, enc.ey, enc.shape
-                reach2 = (own.reach + own.b2) ** 2
-            x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, own.x_t)
-            level = rho(x1, x2, own)
+                ex, ey = enc.ex, enc.ey
+                b1, x_t = enc.shape.b1, enc.shape.x_t
+                reach2 = (enc.shape.reach + enc.shape.b2) ** 2
+            x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, x_t)
+            level = oval_level(x1, x2, b1, shape.b2 if enc is None else enc.shape.b2,
+                               shape.nu if enc is None else enc.shape.nu)
             if enc is None and level > 0.0 and closing_i > 0.0:
+                own = shape if s == 1.0 else replace(shape, b1=b1, x_t=x_t)
                 enc = self.encounters[key] = Encounter(ex, ey, own)
             elif enc is not None and level <= 0.0:
                 if d2 >= reach2 or closing_i <= 0.0:
@@ -280,7 +273,7 @@ class ProposedController(ControllerBase):
             # no held oval, no field: a receding human's candidate level is capped at 0
             levels.append(level if enc is not None else min(level, 0.0))
             axes.append((ex, ey) if enc is not None else None)
-            shapes.append(own)
+            shapes.append(enc.shape if enc is not None else shape)
         for key in [k for k in self.encounters if k not in seen]:
             del self.encounters[key]
         return levels, axes, shapes
