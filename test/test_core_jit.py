@@ -122,6 +122,24 @@ def test_the_plain_python_run_is_not_compiled():
     assert type(world_field).__name__ == 'CPUDispatcher'
 
 
+def test_with_nowhere_to_cache_the_kernels_compile_and_warn_once():
+    # numba finds no cache directory (a read-only install, no writable home): no locator
+    code = ('import warnings; warnings.simplefilter("always"); '
+            'import numba.core.caching as c; '
+            'getattr(c, "CacheImpl", getattr(c, "_CacheImpl", None))._locator_classes = []; '
+            'from friwalk_socnav.core.oval import world_field; '
+            'print(world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0, '
+            '2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0))')
+    done = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
+                          text=True, timeout=120)
+    assert done.stderr.count('CompileEveryStartWarning') == 1, done.stderr
+    assert 'NUMBA_CACHE_DIR' in done.stderr
+    fx, fy, level = eval(done.stdout)
+    assert (fx, fy, level) == world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0,
+                                          2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
+    assert level > 0.0
+
+
 def test_the_angle_wrap_is_the_ieee_remainder_exactly(both):
     compiled, plain = both
     assert compiled['angles'] == plain['angles']
