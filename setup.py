@@ -65,7 +65,7 @@ setup(
     # what `pip install .` needs at run time (rclpy and the messages come from ROS 2 itself;
     # package.xml names the same dependencies by their rosdep keys where they have one)
     install_requires=['setuptools', 'numpy', 'numba', 'PyYAML', 'matplotlib', 'mcap', 'rosbags'],
-    zip_safe=True,
+    zip_safe=False,     # numba reads the kernels' source files (core/jit.py)
     maintainer='FriWalk socnav maintainers',
     maintainer_email='friwalk-socnav@example.com',
     description='Socially-aware opinion-based navigation with oval limit cycles for FriWalk.',

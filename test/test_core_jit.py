@@ -2,6 +2,7 @@
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -138,6 +139,60 @@ def test_with_nowhere_to_cache_the_kernels_compile_and_warn_once():
     assert (fx, fy, level) == world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0,
                                           2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
     assert level > 0.0
+
+
+ROLLOUT = """
+import math
+import numpy as np
+from friwalk_socnav.core import jit
+from friwalk_socnav.core.oval import OvalShape
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.speed_plan import least_distance, vortex_rows
+c = Params().controller
+vortex = vortex_rows([(0, 1.0, 0.0, -1.0, 1.0, OvalShape.from_params(Params().oval))])
+print(jit.CACHE_DIR)
+print(least_distance(0.0, 0.0, 0.0, 0.5, 6.0, 0.0, np.array([[3.0, 0.1, 0.0, 0.0]]), vortex,
+                     0.5, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
+                     c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
+                     c.goal_tolerance, 20, -math.inf))
+"""
+
+
+@pytest.mark.slow
+def test_an_edit_of_one_kernel_module_recompiles_the_kernels_that_inline_it(tmp_path):
+    # numba's own cache checks only the kernel's file: the rollout (speed_plan.py) would keep
+    # the old oval field after an edit of oval.py. The cache is per content of core/ instead.
+    package = tmp_path / 'friwalk_socnav'
+    shutil.copytree(os.path.dirname(os.path.dirname(jit_module_file())), package,
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    env = {k: v for k, v in os.environ.items() if k != 'NUMBA_CACHE_DIR'}
+    env['PYTHONPATH'] = str(tmp_path)
+
+    def run():
+        out = subprocess.run([sys.executable, '-c', ROLLOUT], env=env, cwd=tmp_path,
+                             check=True, capture_output=True, text=True,
+                             timeout=300).stdout.split()
+        return out[0], float(out[1])
+
+    first_dir, with_field = run()
+    assert first_dir.startswith(str(package / 'core' / '__pycache__' / 'numba-'))
+    assert run() == (first_dir, with_field)         # loaded from the cache: the same
+    oval = package / 'core' / 'oval.py'
+    text = oval.read_text()
+    rotated = '    return ex * f1 - ey * f2, ey * f1 + ex * f2, lv\n'
+    assert text.count(rotated) == 1
+    oval.write_text(text.replace(rotated, '    return 0.0 * f1, 0.0 * f2, lv\n'))
+    second_dir, without_field = run()
+    assert second_dir != first_dir and not os.path.exists(first_dir)
+    # the rollout sees the edited field: no swerve, straight 2 m at 0.5 m/s past the human
+    assert with_field > 1.05
+    assert without_field == pytest.approx(math.hypot(1.0, 0.1), abs=1e-9)
+
+
+def jit_module_file():
+    """Path of friwalk_socnav/core/jit.py as imported here."""
+    from friwalk_socnav.core import jit
+    return jit.__file__
 
 
 def test_the_angle_wrap_is_the_ieee_remainder_exactly(both):

@@ -9,10 +9,13 @@ so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/perf
 
 - `kernel(signature)` compiles at import, eagerly (a fixed signature: no stall on the first
   control step; arguments are converted to it, e.g. an int to a float), and caches the machine
-  code beside the module (__pycache__, else numba's user cache, NUMBA_CACHE_DIR): the first
-  import on a machine compiles for a few seconds, later ones load in milliseconds. Where no
-  cache can be written (a read-only install and no writable home), it compiles at every start
-  instead and warns once (CompileEveryStartWarning).
+  code: the first import on a machine compiles for a few seconds, later ones load in
+  milliseconds. The cache is one directory per content of core/*.py (CACHE_DIR, named by
+  their hash): numba checks only a kernel's own file, so a kernel compiled with another
+  module's kernel inlined (the rollout with the oval field) would keep the old code after an
+  edit of that module. It lies in core/__pycache__, else under $XDG_CACHE_HOME (~/.cache), or
+  under NUMBA_CACHE_DIR when that is set. Where none can be written (a read-only install and no
+  writable home), the kernels compile at every start and warn once (CompileEveryStartWarning).
 - No fastmath: the arithmetic is the plain Python float arithmetic, same operations in the
   same order; math.hypot may differ from Python's in the last bit (1 ulp).
 - Errors keep Python's semantics (error_model 'python': a division by zero raises
@@ -20,6 +23,9 @@ so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/perf
 - `NUMBA_DISABLE_JIT=1` in the environment runs the same source as plain Python (a debugger,
   coverage); every result is the same but slower.
 """
+import hashlib
+import os
+import shutil
 import warnings
 
 import numba
@@ -33,26 +39,80 @@ READ_2D = types.Array(types.float64, 2, 'C', readonly=True)
 """A C-contiguous float array (N, M) a kernel reads (writable arrays are accepted too)."""
 
 
+CORE = os.path.dirname(os.path.abspath(__file__))
+
+
 class CompileEveryStartWarning(UserWarning):
     """No directory to cache the compiled kernels in: they are compiled at every start."""
 
 
+def sources_digest(directory=CORE):
+    """Hash [hex] of the names and contents of the .py files in `directory` (core/)."""
+    digest = hashlib.sha1()
+    for name in sorted(os.listdir(directory)):
+        if name.endswith('.py'):
+            with open(os.path.join(directory, name), 'rb') as source:
+                digest.update(name.encode() + b'\0' + source.read() + b'\0')
+    return digest.hexdigest()[:16]
+
+
+def cache_dir(directory=CORE):
+    """
+    Return the writable directory that caches the kernels of this content of core/, or None.
+
+    numba-<hash> under NUMBA_CACHE_DIR if set, else under core/__pycache__, else under
+    $XDG_CACHE_HOME/friwalk_socnav (~/.cache); the other numba-* directories beside it, left by
+    earlier contents, are removed (best effort).
+    """
+    try:
+        name = 'numba-' + sources_digest(directory)
+    except OSError:
+        return None         # sources not in a directory (a zipped install): nothing to key on
+    user = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    bases = ([os.environ['NUMBA_CACHE_DIR']] if os.environ.get('NUMBA_CACHE_DIR') else
+             [os.path.join(directory, '__pycache__'), os.path.join(user, 'friwalk_socnav')])
+    for base in bases:
+        path = os.path.join(base, name)
+        try:
+            os.makedirs(path, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(path, os.W_OK | os.X_OK):
+            for old in os.listdir(base):
+                if old.startswith('numba-') and old != name:
+                    shutil.rmtree(os.path.join(base, old), ignore_errors=True)
+            return path
+    return None
+
+
+CACHE_DIR = cache_dir()
 _warned: list = []      # one warning per process
+
+
+def _compile_every_start(reason):
+    """Warn (once per process) that the kernels are compiled at every start, and why."""
+    if not _warned:
+        _warned.append(True)
+        warnings.warn(
+            f'friwalk_socnav: {reason}; the kernels are compiled at every start (a few '
+            'seconds). Set NUMBA_CACHE_DIR to a writable directory to cache them.',
+            CompileEveryStartWarning, stacklevel=3)
 
 
 def kernel(signature):
     """Return a decorator compiling a function of floats (and C-contiguous arrays) at import."""
     def compiled(function):
+        if CACHE_DIR is None:
+            _compile_every_start('no writable cache directory')
+            return numba.njit(signature, cache=False, nogil=True, error_model='python')(function)
+        numba_dir, numba.config.CACHE_DIR = numba.config.CACHE_DIR, CACHE_DIR
         try:
             return numba.njit(signature, cache=True, nogil=True, error_model='python')(function)
         except RuntimeError as exc:
             if 'cannot cache' not in str(exc):
                 raise
-            if not _warned:
-                _warned.append(True)
-                warnings.warn(
-                    f'friwalk_socnav: {exc}; the kernels are compiled at every start (a few '
-                    'seconds). Set NUMBA_CACHE_DIR to a writable directory to cache them.',
-                    CompileEveryStartWarning, stacklevel=2)
+            _compile_every_start(str(exc))
             return numba.njit(signature, cache=False, nogil=True, error_model='python')(function)
+        finally:
+            numba.config.CACHE_DIR = numba_dir
     return compiled
