@@ -50,7 +50,7 @@ def inputs(seed=7):
             'humans': humans.tolist(), 'vortices': vortices,
             'numbers': [cap, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
                         c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
-                        c.goal_tolerance],
+                        c.goal_tolerance, 1.0],
             'steps': 20 + 30 * (k % 2)})
     arcs = []
     for k in range(40):
@@ -154,7 +154,7 @@ print(jit.CACHE_DIR)
 print(least_distance(0.0, 0.0, 0.0, 0.5, 6.0, 0.0, np.array([[3.0, 0.1, 0.0, 0.0]]), vortex,
                      0.5, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
                      c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
-                     c.goal_tolerance, 20, -math.inf))
+                     c.goal_tolerance, 1.0, 20, -math.inf))
 """
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from .baselines import OpinionOnlyController, OvalsOnlyController
 from .controller_base import bearing, closest_in_view, ControllerBase, Encounter, goal_attraction
 from .guard import guarded
-from .kinematics import KinematicLimits, steering_angle
+from .kinematics import controller_limits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
 from .oval import (bounded, encounter_axis, level as oval_level, line_of_sight, OvalShape,
                    robot_level, to_frame, vortex_field_along)
@@ -171,10 +171,7 @@ class ProposedController(ControllerBase):
         self.encounters = {}
         self._velocity = {}
         c = self.params.controller
-        self.limits = KinematicLimits(v_max=c.v_max, v_min=0.0, accel_max=1.0,
-                                      omega_max=c.omega_max, steering_max=c.steering_max,
-                                      wheelbase=c.wheelbase,
-                                      steering_limited=c.steering_turn_limit)
+        self.limits = controller_limits(c)
         self.prediction_error = PredictionError(c.prediction_error_lag,
                                                 c.prediction_error_window)
 

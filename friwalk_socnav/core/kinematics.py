@@ -32,6 +32,21 @@ class KinematicLimits:
 # at most v tan(steering_max) / L and never on the spot. The one place to change the walker.
 FRIWALK_LIMITS = KinematicLimits(steering_limited=True)
 
+
+def controller_limits(c) -> KinematicLimits:
+    """
+    Return the walker as the controller's predictions model it, from ControllerParams `c`.
+
+    Its speed, turn-rate and steering limits are the controller's parameters (v_max, omega_max,
+    steering_max, wheelbase, steering_turn_limit), it does not reverse (v_min 0), and it changes
+    speed at the FriWalk's accel_max [m/s^2]: the safety filter steps it, the speed plan rolls
+    it out (core/speed_plan.py).
+    """
+    return KinematicLimits(v_max=c.v_max, v_min=0.0, accel_max=FRIWALK_LIMITS.accel_max,
+                           omega_max=c.omega_max, steering_max=c.steering_max,
+                           wheelbase=c.wheelbase, steering_limited=c.steering_turn_limit)
+
+
 SINC_SERIES_BELOW = 1e-4
 """|x| [rad] below which sinc(x) is its series 1 - x^2/6 (truncation error < x^4/120 < 1e-18)."""
 

@@ -8,7 +8,8 @@ into the vortex, across the others' paths. The plan instead predicts the closed 
 from the walker's pose, the desired heading of the cone attraction plus the vortex of the
 conflicting human (held axis and sense, its frame moving with the human), turn rate
 sat(k_theta err) within omega_max and v tan(delta_max) / L, speed min(cap, v_max
-max(cos err, 0)^p) but at least v_min, reached at ACCEL [m/s^2], integrated at STEP [s] for the
+max(cos err, 0)^p) but at least v_min, reached at the walker's accel_max [m/s^2]
+(core/kinematics.controller_limits, as the safety filter steps it), integrated at STEP [s] for the
 horizon T [s], each human walking at constant velocity. For each speed cap from v_max down to
 v_min (CAPS of them), the walker's path without the vortex and with it:
 
@@ -33,26 +34,26 @@ import numpy as np
 
 from .guard import reach_slack
 from .jit import kernel
+from .kinematics import controller_limits
 from .opinion import wrap
 from .oval import bounded, world_field
 
 CAPS = 5            # speed caps tried, from v_max down to v_min
 STEP = 0.2          # rollout time step [s]
-ACCEL = 1.0         # the walker's speed change per second in the rollout [m/s^2]
 VORTEX_COLUMNS = 13  # a vortex row: index, ex, ey, gamma, k_rep, then OvalShape.args (8)
 
 
 @kernel('f8(f8, f8, f8, f8, f8, f8, f8[:, ::1], f8[:, ::1], f8, f8, f8, f8, f8, f8, f8, f8, '
-        'f8, f8, i8, f8)')
+        'f8, f8, f8, i8, f8)')
 def least_distance(x, y, yaw, v, goal_x, goal_y, humans, vortices, cap, k_att, limit, v_max,
-                   v_min, slowdown, omega_max, turn_per_speed, k_theta, goal_tolerance, steps,
-                   stop_at):
+                   v_min, slowdown, omega_max, turn_per_speed, k_theta, goal_tolerance, accel,
+                   steps, stop_at):
     """
     Least distance [m] to any human along the path predicted from (x, y, yaw, v) at cap [m/s].
 
     humans: (N, 4) rows (x, y, vx, vy) [m, m/s]; vortices: (V, VORTEX_COLUMNS) rows; the rest
     the controller's numbers of `rollout` (limit: the vortex bound [m/s], turn_per_speed
-    [rad/m], inf: none); steps of STEP [s]; stops early as `rollout` does.
+    [rad/m], inf: none; accel [m/s^2]); steps of STEP [s]; stops early as `rollout` does.
     """
     least = math.inf
     for k in range(1, steps + 1):
@@ -76,7 +77,7 @@ def least_distance(x, y, yaw, v, goal_x, goal_y, humans, vortices, cap, k_att, l
         # a cap of 0 stands (the controller's yield stop); any other is at least v_min
         target = max(min(v_max * max(math.cos(err), 0.0) ** slowdown, cap),
                      v_min) if cap > 0.0 else 0.0
-        v = min(target, v + ACCEL * STEP) if target > v else max(target, v - ACCEL * STEP)
+        v = min(target, v + accel * STEP) if target > v else max(target, v - accel * STEP)
         omega = max(-omega_max, min(omega_max, k_theta * err))
         if turn_per_speed < math.inf:
             omega = max(-v * turn_per_speed, min(v * turn_per_speed, omega))
@@ -115,7 +116,8 @@ def rollouts(robot, goal, c):
     """
     pose = (robot.x, robot.y, robot.yaw, math.hypot(robot.vx, robot.vy), goal[0], goal[1])
     numbers = (c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min, c.heading_slowdown,
-               c.omega_max, c.turn_per_speed, c.k_theta, c.goal_tolerance)
+               c.omega_max, c.turn_per_speed, c.k_theta, c.goal_tolerance,
+               controller_limits(c).accel_max)
 
     def least(humans, vortices, cap, horizon, stop_at=-math.inf):
         return least_distance(*pose, humans, vortices, cap, *numbers,
