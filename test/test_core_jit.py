@@ -31,7 +31,11 @@ def inputs(seed=7):
         e = rng.uniform(-math.pi, math.pi)
         fields.append([*rng.uniform(-4.0, 4.0, 4), math.cos(e), math.sin(e),
                        float(rng.choice([-1.0, 1.0])), float(rng.uniform(0.0, 2.0)), *s.args])
+    # unknown values (a person's position or velocity not a number): NaN in, as in Python
+    fields += [[math.nan] + fields[0][1:], fields[1][:2] + [math.nan] + fields[1][3:],
+               fields[2][:6] + [math.nan] + fields[2][7:]]
     angles = list(rng.uniform(-60.0, 60.0, CASES)) + [k * math.pi for k in range(-9, 10)]
+    angles += [math.nan, math.inf, -math.inf]
     vectors = [list(rng.uniform(-3.0, 3.0, 2)) + [float(rng.uniform(-0.5, 2.0))]
                for _ in range(CASES)]
     c = Params().controller
@@ -52,6 +56,11 @@ def inputs(seed=7):
                         c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
                         c.goal_tolerance, 1.0],
             'steps': 20 + 30 * (k % 2)})
+    for k, column in enumerate((0, 1, 2)):      # a person with a NaN position or velocity
+        nan_row = dict(rollouts[k + 1], humans=[list(h) for h in rollouts[k + 1]['humans']])
+        if nan_row['humans']:
+            nan_row['humans'][0][column] = math.nan
+        rollouts.append(nan_row)
     arcs = []
     for k in range(40):
         n = int(rng.integers(1, 8))
@@ -197,8 +206,9 @@ def jit_module_file():
 
 def test_the_angle_wrap_is_the_ieee_remainder_exactly(both):
     compiled, plain = both
-    assert compiled['angles'] == plain['angles']
-    for a, w in zip(inputs()['angles'], compiled['angles']):
+    assert [str(w) for w in compiled['angles']] == [str(w) for w in plain['angles']]
+    assert [math.isnan(w) for w in compiled['angles'][-3:]] == [True, True, True]
+    for a, w in zip(inputs()['angles'][:-3], compiled['angles']):
         r = math.remainder(a, 2.0 * math.pi)
         assert w == (math.pi if r == -math.pi else r)
         assert -math.pi < w <= math.pi
@@ -208,7 +218,8 @@ def test_the_field_and_its_bound_agree_to_the_last_bits(both):
     compiled, plain = both
     for key in ('fields', 'vectors'):
         for a, b in zip(compiled[key], plain[key]):
-            assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+            assert a == pytest.approx(b, rel=1e-12, abs=1e-15, nan_ok=True)
+    assert any(math.isnan(f[0]) for f in compiled['fields'])      # the NaN cases stay NaN
     # not all trivial: some points inside an oval, some outside, some bounds acting
     levels = [f[2] for f in compiled['fields']]
     assert min(levels) < 0.0 < max(levels)
@@ -227,8 +238,8 @@ def test_the_guard_and_conflict_kernels_agree(both):
 
 def test_the_rollouts_agree(both):
     compiled, plain = both
-    assert len(compiled['rollouts']) == 60
+    assert len(compiled['rollouts']) == 63
     for a, b in zip(compiled['rollouts'], plain['rollouts']):
-        assert a == pytest.approx(b, rel=1e-9)
+        assert a == pytest.approx(b, rel=1e-9, nan_ok=True)
     finite = [d for d in compiled['rollouts'] if d < math.inf]
     assert len(finite) > 40 and min(finite) < 0.5 < max(finite)
