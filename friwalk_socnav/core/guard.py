@@ -38,6 +38,7 @@ import numpy as np
 
 from .jit import FLOAT, kernel, READ_1D, READ_2D
 from .kinematics import sinc, sinc_array
+from .scene import reach_slack as slack_of
 
 # candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
 SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
@@ -138,13 +139,12 @@ def reach_slack(robot, humans, horizon, v_max):
     """
     For each human (x, y, vx, vy), how far [m] beyond any radius it stays within horizon [s].
 
-    slack = |p_h - p_r| - horizon (v_max + |v_h|): the human may come within a radius r in
-    that time only if slack <= r (each walking straight at its speed, the walker at v_max).
-    humans: rows in the world frame (m, m/s), a list of plain floats (plain floats are faster
-    than numpy for the few humans near a walker).
+    core/scene.reach_slack of each row: |p_h - p_r| - horizon (v_max + |v_h|). humans: rows in
+    the world frame (m, m/s), a list of plain floats (faster than numpy for the few humans near
+    a walker).
     """
     x, y = robot.x, robot.y
-    return [math.hypot(h[0] - x, h[1] - y) - horizon * (v_max + math.hypot(h[2], h[3]))
+    return [slack_of(math.hypot(h[0] - x, h[1] - y), math.hypot(h[2], h[3]), horizon, v_max)
             for h in humans]
 
 
