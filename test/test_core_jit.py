@@ -192,7 +192,10 @@ def test_an_edit_of_one_kernel_module_recompiles_the_kernels_that_inline_it(tmp_
     assert text.count(rotated) == 1
     oval.write_text(text.replace(rotated, '    return 0.0 * f1, 0.0 * f2, lv\n'))
     second_dir, without_field = run()
-    assert second_dir != first_dir and not os.path.exists(first_dir)
+    assert second_dir != first_dir and os.path.exists(first_dir)    # recent: kept
+    os.utime(first_dir, (0, 0))                                     # long untouched
+    assert run() == (second_dir, without_field)
+    assert not os.path.exists(first_dir)                            # removed
     # the rollout sees the edited field: no swerve, straight 2 m at 0.5 m/s past the human
     assert with_field > 1.05
     assert without_field == pytest.approx(math.hypot(1.0, 0.1), abs=1e-9)

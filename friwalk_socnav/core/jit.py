@@ -26,6 +26,7 @@ so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/perf
 import hashlib
 import os
 import shutil
+import time
 import warnings
 
 import numba
@@ -40,6 +41,8 @@ READ_2D = types.Array(types.float64, 2, 'C', readonly=True)
 
 
 CORE = os.path.dirname(os.path.abspath(__file__))
+STALE_AFTER = 600.0
+"""Age [s] after which another content's cache directory is removed."""
 
 
 class CompileEveryStartWarning(UserWarning):
@@ -62,7 +65,7 @@ def cache_dir(directory=CORE):
 
     numba-<hash> under NUMBA_CACHE_DIR if set, else under core/__pycache__, else under
     $XDG_CACHE_HOME/friwalk_socnav (~/.cache); the other numba-* directories beside it, left by
-    earlier contents, are removed (best effort).
+    earlier contents and untouched for STALE_AFTER, are removed (best effort).
     """
     try:
         name = 'numba-' + sources_digest(directory)
@@ -78,9 +81,13 @@ def cache_dir(directory=CORE):
         except OSError:
             continue
         if os.access(path, os.W_OK | os.X_OK):
+            now = time.time()
             for old in os.listdir(base):
-                if old.startswith('numba-') and old != name:
-                    shutil.rmtree(os.path.join(base, old), ignore_errors=True)
+                stale = os.path.join(base, old)
+                # not one another process may still be writing (the sources edited meanwhile)
+                if old.startswith('numba-') and old != name and \
+                        now - os.path.getmtime(stale) > STALE_AFTER:
+                    shutil.rmtree(stale, ignore_errors=True)
             return path
     return None
 
