@@ -55,6 +55,8 @@ def test_json_has_the_documented_keys_with_positive_numbers(result):
     assert math.isclose(compare['extrapolated_1000_scenarios_s'],
                         min(serial_estimate, parallel_estimate))
     assert result['quick'] is True
+    assert positive(result['startup']['import_cached_s'])
+    assert result['startup']['import_compiling_s'] is None        # not measured when quick
 
 
 def test_more_humans_put_some_inside_ovals(result):

@@ -22,6 +22,10 @@
    `replay` open loop (friwalk_socnav.bagio.benchmark; JSON key `replay`): reading and
    replaying, plus writing metrics.json and the recomputed bag, and the plot separately.
 
+6. Start-up: a new Python process importing the controller with its compiled kernels loaded
+   from the cache, and (not with --quick) the same into an empty cache, which compiles them
+   as a first start on a machine does (core/jit.py; JSON key `startup`).
+
 `--json FILE` writes the same numbers: `controller_step_us` {"1", "10", "100", "1000"} for the
 proposed method, `controller_step_us_by_method`, `sim_robot_steps_per_s` (proposed),
 `sim_robot_steps_per_s_by_method`, `compare`. Timings vary from run to run; nothing else here
@@ -33,7 +37,9 @@ import multiprocessing
 import os
 import platform
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 from friwalk_socnav import jsonio
@@ -205,6 +211,7 @@ def run(quick=False, jobs=None, compare_scenarios=None, out=None):
         'steps_per_count': {str(k): v for k, v in steps.items()},
         'peers_step_us': _peers_step_us(quick, out),
         'replay': _replay_benchmark(quick, out),
+        'startup': _startup(quick, out),
         'quick': quick,
         'machine': {'cpu_count': os.cpu_count(), 'python': platform.python_version(),
                     'platform': platform.platform()},
@@ -241,6 +248,30 @@ def _replay_benchmark(quick, out):
               f"{doc['replay_s']:.2f} s, {doc['replay_and_outputs_s']:.2f} s with metrics.json "
               f"and the recomputed bag, plot {doc['plot_s']:.2f} s\n")
     return doc
+
+
+def _import_seconds(env):
+    """Wall time [s] of a new Python process that imports the controller, and nothing else."""
+    code = 'import friwalk_socnav.core.controller'
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, '-c', code], env=env, check=True, timeout=600,
+                   stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def _startup(quick, out):
+    """Import time of the controller with the kernels cached, and (not quick) compiling them."""
+    env = dict(os.environ)
+    _import_seconds(env)                        # fills the cache if this content is new
+    cached = min(_import_seconds(env) for _ in range(1 if quick else 3))
+    compiled = None
+    if not quick:
+        with tempfile.TemporaryDirectory() as empty:
+            compiled = _import_seconds(dict(env, NUMBA_CACHE_DIR=empty))
+    out.write(f'start-up: importing the controller takes {cached:.2f} s with the compiled '
+              'kernels cached' + ('' if compiled is None else
+                                  f', {compiled:.2f} s compiling them (a first start)') + '\n')
+    return {'import_cached_s': cached, 'import_compiling_s': compiled}
 
 
 # The ROS 2 planner process -------------------------------------------------------------------
