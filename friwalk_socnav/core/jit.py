@@ -1,19 +1,22 @@
 """
 The compiled kernels: numba's njit with a fixed signature, IEEE arithmetic, cached on disk.
 
-Compiled is what runs as a recurrence of scalar steps: the oval field of one human at one point
-(core/oval.py), the speed plan's closed-loop rollout (core/speed_plan.py) and the guard's
-distances of its arcs to the humans (core/guard.py). numpy cannot
-batch a recurrence over time, and its ~1 us per call is more than the few dozen flops of a step,
-so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us (doc/performance.md).
+Compiled is what runs as a recurrence of scalar steps or as small loops over few humans: the
+oval field of one human at one point (core/oval.py, with `wrap` and `sinc`), the speed plan's
+closed-loop rollout (core/speed_plan.py), the guard's distances of its arcs to the humans
+(core/guard.py) and the conflict test's closest approaches (core/yielding.py). numpy cannot
+batch a recurrence over time, and its ~1 us per call is more than the few dozen flops of a
+step, so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us
+(doc/performance.md).
 
 - `kernel(signature)` compiles at import, eagerly (a fixed signature: no stall on the first
   control step; arguments are converted to it, e.g. an int to a float), and caches the machine
-  code: the first import on a machine compiles for a few seconds, later ones load in
-  milliseconds. The cache is one directory per content of core/*.py (CACHE_DIR, named by
-  their hash): numba checks only a kernel's own file, so a kernel compiled with another
-  module's kernel inlined (the rollout with the oval field) would keep the old code after an
-  edit of that module. It lies in core/__pycache__, else under $XDG_CACHE_HOME (~/.cache), or
+  code: the first import on a machine compiles for about 2 s, later ones load the code (a new
+  process importing the controller: 0.5 s, `benchmark`'s start-up). The cache is one
+  directory per content of core/*.py (CACHE_DIR, named by their hash): numba checks only a
+  kernel's own file, so a kernel compiled with another module's kernel inlined (the rollout
+  with the oval field) would keep the old code after an edit of that module. It lies in
+  core/__pycache__, else under $XDG_CACHE_HOME (~/.cache), or
   under NUMBA_CACHE_DIR when that is set. Where none can be written (a read-only install and no
   writable home), the kernels compile at every start and warn once (CompileEveryStartWarning).
 - No fastmath: the arithmetic is the plain Python float arithmetic, same operations in the
@@ -84,7 +87,8 @@ def cache_dir(directory=CORE):
             now = time.time()
             for old in os.listdir(base):
                 stale = os.path.join(base, old)
-                # not one another process may still be writing (the sources edited meanwhile)
+                # only when untouched for a while: a process of the earlier content (the
+                # sources edited while it ran) may still be writing to it
                 if old.startswith('numba-') and old != name and \
                         now - os.path.getmtime(stale) > STALE_AFTER:
                     shutil.rmtree(stale, ignore_errors=True)
