@@ -7,11 +7,14 @@ import subprocess
 import sys
 
 from friwalk_socnav.core.guard import local_clearance, nominal_clearance
-from friwalk_socnav.core.kinematics import sinc
+from friwalk_socnav.core.kinematics import (FRIWALK_LIMITS, heading_rollout, sinc,
+                                            unicycle_advance)
 from friwalk_socnav.core.opinion import wrap
 from friwalk_socnav.core.oval import bounded, OvalShape, world_field
 from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.safety_filter import field_rollout
 from friwalk_socnav.core.speed_plan import least_distance, VORTEX_COLUMNS
+from friwalk_socnav.core.types import BodyState
 from friwalk_socnav.core.yielding import closest_approach
 import numpy as np
 import pytest
@@ -75,8 +78,22 @@ def inputs(seed=7):
             'margins': (rng.uniform(0.0, 0.5, (n, 10)) if k % 2 else np.zeros((0, 0))).tolist(),
             'speeds': list(np.linspace(0.7, 0.0, 9))})
     sincs = [0.0, 1e-5, -3e-5, 1e-4, 0.5, -2.0, 7.0]
+    walks = []
+    for k in range(30):
+        plans = int(rng.integers(1, 12))
+        heading = rng.uniform(-3.0, 3.0, plans)
+        heading[rng.random(plans) < 0.3] = math.nan            # arcs
+        walks.append({
+            'pose': list(rng.uniform(-1.0, 1.0, 3)), 'v0': float(rng.uniform(0.0, 0.7)),
+            'v': rng.uniform(0.0, 0.7, plans).tolist(), 'heading': heading.tolist(),
+            'omega': rng.uniform(-1.2, 1.2, plans).tolist(),
+            'cap': (np.where(rng.random(plans) < 0.5, math.inf,
+                             rng.uniform(0.1, 1.0, plans)) if k % 2 else None),
+            'command': [float(rng.uniform(0.0, 0.7)), float(rng.uniform(-1.5, 1.5))]})
+        if walks[-1]['cap'] is not None:
+            walks[-1]['cap'] = walks[-1]['cap'].tolist()
     return {'fields': fields, 'angles': angles, 'vectors': vectors, 'rollouts': rollouts,
-            'arcs': arcs, 'sincs': sincs}
+            'arcs': arcs, 'sincs': sincs, 'walks': walks}
 
 
 def outputs(case):
@@ -100,11 +117,23 @@ def outputs(case):
         c, t = closest_approach(a['pose'][0], a['pose'][1], a['pose'][2], a['speeds'], humans,
                                 4.0)
         approaches.append(c.ravel().tolist() + t.ravel().tolist())
+    walked = []
+    for w in case['walks']:
+        px, py = heading_rollout(*w['pose'], w['v0'], w['v'], w['heading'], 5.0, 0.2, 25,
+                                 FRIWALK_LIMITS, w['omega'], w['cap'])
+        robot = BodyState(*w['pose'])
+        fx, fy = field_rollout(robot, w['v0'], w['v'][0], w['heading'][0] if not
+                               math.isnan(w['heading'][0]) else 0.0, 5.0, 0.2, 25,
+                               FRIWALK_LIMITS)
+        step = unicycle_advance(*w['pose'], w['v0'], *w['command'], 0.02, 0.0, 0.7, 1.0, 1.2,
+                                1.2, 0.6, True)
+        walked.append(px.ravel().tolist() + py.ravel().tolist() + fx.ravel().tolist() +
+                      fy.ravel().tolist() + list(step))
     return {'fields': [list(world_field(*f)) for f in case['fields']],
             'angles': [wrap(a) for a in case['angles']],
             'vectors': [list(bounded(*v)) for v in case['vectors']],
             'rollouts': rolled, 'guard': guard, 'approaches': approaches,
-            'sincs': [sinc(x) for x in case['sincs']]}
+            'sincs': [sinc(x) for x in case['sincs']], 'walks': walked}
 
 
 def plain_python_outputs():
@@ -229,9 +258,9 @@ def test_the_field_and_its_bound_agree_to_the_last_bits(both):
     assert any(math.hypot(*v[:2]) > v[2] > 0.0 for v in inputs()['vectors'])
 
 
-def test_the_guard_and_conflict_kernels_agree(both):
+def test_the_guard_conflict_and_kinematics_kernels_agree(both):
     compiled, plain = both
-    for key in ('guard', 'approaches', 'sincs'):
+    for key in ('guard', 'approaches', 'sincs', 'walks'):
         assert len(compiled[key]) == len(plain[key]) > 0
         for a, b in zip(compiled[key], plain[key]):
             assert a == pytest.approx(b, rel=1e-12, abs=1e-15)

@@ -4,9 +4,10 @@ The compiled kernels: numba's njit with a fixed signature, IEEE arithmetic, cach
 Compiled is what runs as a recurrence of scalar steps or as small loops over few humans: the
 oval field of one human at one point (core/oval.py, with `wrap` and `sinc`), the speed plan's
 closed-loop rollout (core/speed_plan.py), the guard's distances of its arcs to the humans
-(core/guard.py) and the conflict test's closest approaches (core/yielding.py). numpy cannot
-batch a recurrence over time, and its ~1 us per call is more than the few dozen flops of a
-step, so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us
+(core/guard.py), the conflict test's closest approaches (core/yielding.py), and the walker's
+step and the safety filter's rollouts of it (core/kinematics.py, core/safety_filter.py).
+numpy cannot batch a recurrence over time, and its ~1 us per call is more than the few dozen
+flops of a step, so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us
 (doc/performance.md).
 
 - `kernel(signature)` compiles at import, eagerly (a fixed signature: no stall on the first

@@ -74,6 +74,26 @@ def sinc_array(x):
     return np.where(small, 1.0 - x * x / 6.0, np.sin(safe) / safe)
 
 
+@kernel('UniTuple(f8, 4)(f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, b1)')
+def unicycle_advance(x, y, yaw0, v0, v_cmd, omega_cmd, dt, v_min, v_max, accel_max,
+                     omega_max, steering_max, wheelbase, steering_limited):
+    """
+    unicycle_step on plain numbers: the new (x [m], y [m], yaw [rad], v [m/s]).
+
+    v0 [m/s] the current speed; the limits as KinematicLimits' fields (compiled, core/jit.py).
+    """
+    dv = max(-accel_max * dt, min(accel_max * dt, v_cmd - v0))
+    v = max(v_min, min(v_max, v0 + dv))
+    w_max = omega_max
+    if steering_limited:
+        w_max = min(w_max, v * math.tan(steering_max) / wheelbase)
+    w = max(-w_max, min(w_max, omega_cmd))
+    half = 0.5 * w * dt
+    chord = v * dt * sinc(half)
+    return (x + chord * math.cos(yaw0 + half), y + chord * math.sin(yaw0 + half),
+            wrap(yaw0 + w * dt), v)
+
+
 def unicycle_step(state: BodyState, v_cmd: float, omega_cmd: float, dt: float,
                   limits: KinematicLimits = KinematicLimits(),
                   v_prev: Optional[float] = None) -> BodyState:
@@ -88,18 +108,10 @@ def unicycle_step(state: BodyState, v_cmd: float, omega_cmd: float, dt: float,
     in, stamp + dt).
     """
     v0 = state.speed if v_prev is None else v_prev
-    dv = max(-limits.accel_max * dt, min(limits.accel_max * dt, v_cmd - v0))
-    v = max(limits.v_min, min(limits.v_max, v0 + dv))
-    w_max = limits.omega_max
-    if limits.steering_limited:
-        w_max = min(w_max, v * math.tan(limits.steering_max) / limits.wheelbase)
-    w = max(-w_max, min(w_max, omega_cmd))
-    yaw0 = state.yaw
-    half = 0.5 * w * dt
-    chord = v * dt * sinc(half)
-    x = state.x + chord * math.cos(yaw0 + half)
-    y = state.y + chord * math.sin(yaw0 + half)
-    yaw = wrap(yaw0 + w * dt)
+    x, y, yaw, v = unicycle_advance(state.x, state.y, state.yaw, v0, v_cmd, omega_cmd, dt,
+                                    limits.v_min, limits.v_max, limits.accel_max,
+                                    limits.omega_max, limits.steering_max, limits.wheelbase,
+                                    limits.steering_limited)
     return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw), state.stamp + dt)
 
 
@@ -130,39 +142,55 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     law is stepped, each step an exact arc. turn_cap: None or (K,) a held heading's own
     turn-rate limit [rad/s] (inf: none), within the walker's.
     """
-    v_cmd = np.asarray(v_cmd, dtype=float)[:, None]
-    heading = np.asarray(heading, dtype=float)
-    n = np.arange(1, steps + 1, dtype=float)[None, :]
-    gap = v_cmd - v0
-    v = np.minimum(np.maximum(v0 + np.sign(gap) * np.minimum(limits.accel_max * dt * n,
-                                                             np.abs(gap)), limits.v_min),
-                   limits.v_max)                                          # (K, S)
-    w_max = np.full_like(v, limits.omega_max)
-    if limits.steering_limited:
-        w_max = np.minimum(w_max, v * (math.tan(limits.steering_max) / limits.wheelbase))
-    arc = np.isnan(heading)
-    w = np.empty_like(v)
-    if arc.any():
-        fixed = np.asarray(omega, dtype=float)[arc, None]
-        w[arc] = np.minimum(np.maximum(fixed, -w_max[arc]), w_max[arc])
-    held = ~arc
-    if held.any():
-        target, limit = heading[held], w_max[held]
-        if turn_cap is not None:
-            limit = np.minimum(limit, np.asarray(turn_cap, dtype=float)[held, None])
-        cur = np.full(len(target), float(yaw))
-        turn = np.empty_like(limit)
+    v_cmd = np.ascontiguousarray(v_cmd, dtype=float).reshape(-1)
+    heading = np.ascontiguousarray(heading, dtype=float).reshape(-1)
+    omega = np.zeros(len(v_cmd)) if omega is None else \
+        np.ascontiguousarray(omega, dtype=float).reshape(-1)
+    turn_cap = np.full(len(v_cmd), math.inf) if turn_cap is None else \
+        np.ascontiguousarray(turn_cap, dtype=float).reshape(-1)
+    return _heading_paths(x, y, yaw, v0, v_cmd, heading, omega, turn_cap, k_theta, dt,
+                          int(steps), limits.v_min, limits.v_max, limits.accel_max,
+                          limits.omega_max, limits.steering_max, limits.wheelbase,
+                          limits.steering_limited)
+
+
+@kernel('UniTuple(f8[:, ::1], 2)(f8, f8, f8, f8, f8[::1], f8[::1], f8[::1], f8[::1], f8, f8, '
+        'i8, f8, f8, f8, f8, f8, f8, b1)')
+def _heading_paths(x, y, yaw, v0, v_cmd, heading, omega, turn_cap, k_theta, dt, steps, v_min,
+                   v_max, accel_max, omega_max, steering_max, wheelbase, steering_limited):
+    """heading_rollout on plain numbers and arrays (K,); returns px, py (K, steps)."""
+    plans = v_cmd.shape[0]
+    px, py = np.empty((plans, steps)), np.empty((plans, steps))
+    ramp = accel_max * dt
+    turn_per_speed = math.tan(steering_max) / wheelbase
+    for k in range(plans):
+        gap = v_cmd[k] - v0
+        sign = 1.0 if gap > 0.0 else (-1.0 if gap < 0.0 else 0.0)
+        cur = yaw               # the heading the law steers from
+        turned = 0.0            # the sum of the turns, and of the chords' offsets, so far
+        sx, sy = 0.0, 0.0
         for j in range(steps):
-            err = np.mod(target - cur + math.pi, 2.0 * math.pi) - math.pi
-            turn[:, j] = np.minimum(np.maximum(k_theta * err, -limit[:, j]), limit[:, j])
-            cur = cur + turn[:, j] * dt
-        w[held] = turn
-    step_turn = w * dt
-    before = yaw + np.cumsum(step_turn, axis=1) - step_turn              # yaw before each step
-    half = 0.5 * step_turn
-    chord = v * dt * sinc_array(half)
-    return (x + np.cumsum(chord * np.cos(before + half), axis=1),
-            y + np.cumsum(chord * np.sin(before + half), axis=1))
+            # the speed ramp in closed form, v_n = clip(v0 + sign min(a dt n, |gap|))
+            v = min(max(v0 + sign * min(ramp * (j + 1.0), abs(gap)), v_min), v_max)
+            w_max = omega_max
+            if steering_limited:
+                w_max = min(w_max, v * turn_per_speed)
+            if math.isnan(heading[k]):
+                w = min(max(omega[k], -w_max), w_max)
+            else:
+                limit = min(w_max, turn_cap[k])
+                err = np.mod(heading[k] - cur + math.pi, 2.0 * math.pi) - math.pi
+                w = min(max(k_theta * err, -limit), limit)
+                cur = cur + w * dt
+            step_turn = w * dt
+            turned += step_turn
+            before = yaw + turned - step_turn       # yaw before the step (as numpy's cumsum)
+            half = 0.5 * step_turn
+            chord = v * dt * sinc(half)
+            sx += chord * math.cos(before + half)
+            sy += chord * math.sin(before + half)
+            px[k, j], py[k, j] = x + sx, y + sy
+    return px, py
 
 
 def command_path(state: BodyState, v_cmd: float, omega_cmd: float, horizon: float, dt: float,

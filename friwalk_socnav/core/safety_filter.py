@@ -31,9 +31,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import heading_rollout, KinematicLimits, unicycle_step
+from .jit import kernel
+from .kinematics import heading_rollout, KinematicLimits, unicycle_advance
+from .opinion import wrap
 from .scene import reach_slack
-from .types import BodyState
 from .yielding import turned
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
@@ -88,21 +89,33 @@ def candidates(v_f, heading_f, yaw, limits, around=None):
     return v, psi, omega
 
 
+@kernel('UniTuple(f8[:, ::1], 2)(f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, f8, f8, f8, f8, '
+        'b1)')
+def _field_path(x, y, yaw, v, v_f, heading_f, k_theta, dt, steps, v_min, v_max, accel_max,
+                omega_max, steering_max, wheelbase, steering_limited):
+    """field_rollout on plain numbers (the limits as KinematicLimits' fields)."""
+    px, py = np.empty((1, steps)), np.empty((1, steps))
+    for n in range(steps):
+        x, y, yaw, v_new = unicycle_advance(x, y, yaw, v, v_f, k_theta * wrap(heading_f - yaw),
+                                            dt, v_min, v_max, accel_max, omega_max,
+                                            steering_max, wheelbase, steering_limited)
+        # the speed as the next unicycle_step reads it from the state: |(v cos, v sin)|
+        v = math.hypot(v_new * math.cos(yaw), v_new * math.sin(yaw))
+        px[0, n], py[0, n] = x, y
+    return px, py
+
+
 def field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits):
     """
-    Positions [m] of the field's plan, (1, steps) each: unicycle_step repeated in plain floats.
+    Positions [m] of the field's plan, (1, steps) each: unicycle_step repeated (compiled).
 
     The plan commands v_f [m/s] and omega = k_theta wrap(heading_f - yaw) every dt [s]: the
     same as heading_rollout for one plan, without numpy's per-call cost.
     """
-    state, v = BodyState(robot.x, robot.y, robot.yaw), v0
-    px, py = np.empty((1, steps)), np.empty((1, steps))
-    for n in range(steps):
-        err = math.remainder(heading_f - state.yaw, 2.0 * math.pi)
-        state = unicycle_step(state, v_f, k_theta * err, dt, limits, v)
-        v = state.speed
-        px[0, n], py[0, n] = state.x, state.y
-    return px, py
+    return _field_path(robot.x, robot.y, robot.yaw, v0, v_f, heading_f, k_theta, dt,
+                       int(steps), limits.v_min, limits.v_max, limits.accel_max,
+                       limits.omega_max, limits.steering_max, limits.wheelbase,
+                       limits.steering_limited)
 
 
 def first_turn(v, psi, arc_omega, omega_f, yaw, k_theta, limits):
