@@ -12,7 +12,7 @@ from friwalk_socnav.core.kinematics import (FRIWALK_LIMITS, heading_rollout, sin
 from friwalk_socnav.core.opinion import wrap
 from friwalk_socnav.core.oval import bounded, OvalShape, world_field
 from friwalk_socnav.core.params import Params
-from friwalk_socnav.core.safety_filter import field_rollout
+from friwalk_socnav.core.safety_filter import clearances, field_rollout
 from friwalk_socnav.core.speed_plan import least_distance, VORTEX_COLUMNS
 from friwalk_socnav.core.types import BodyState
 from friwalk_socnav.core.yielding import closest_approach
@@ -127,8 +127,12 @@ def outputs(case):
                                FRIWALK_LIMITS)
         step = unicycle_advance(*w['pose'], w['v0'], *w['command'], 0.02, 0.0, 0.7, 1.0, 1.2,
                                 1.2, 0.6, True)
+        humans = np.array(case['arcs'][len(walked)]['humans'], dtype=float)
+        times = 0.2 * np.arange(1, 26)
+        rates = np.linspace(0.0, 0.3, len(humans)) if len(walked) % 2 else None
+        clear = clearances(px, py, humans, times, rates, 0.5)
         walked.append(px.ravel().tolist() + py.ravel().tolist() + fx.ravel().tolist() +
-                      fy.ravel().tolist() + list(step))
+                      fy.ravel().tolist() + list(step) + clear.tolist())
     return {'fields': [list(world_field(*f)) for f in case['fields']],
             'angles': [wrap(a) for a in case['angles']],
             'vectors': [list(bounded(*v)) for v in case['vectors']],

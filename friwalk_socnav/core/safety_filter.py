@@ -133,20 +133,46 @@ def first_turn(v, psi, arc_omega, omega_f, yaw, k_theta, limits):
     return np.minimum(np.maximum(first, -limit), limit)
 
 
+@kernel('f8[::1](f8[:, ::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1], f8)')
+def _path_clearances(px, py, humans, times, margin_rate, margin_cap):
+    """Clearances on C-contiguous float arrays; margin_rate empty: no widening."""
+    plans, n_times, n_humans = px.shape[0], times.shape[0], humans.shape[0]
+    widened = margin_rate.shape[0] > 0
+    out = np.empty(plans)
+    for k in range(plans):
+        least = math.inf
+        for n in range(n_humans):
+            for j in range(n_times):
+                dx = px[k, j] - (humans[n, 0] + humans[n, 2] * times[j])
+                dy = py[k, j] - (humans[n, 1] + humans[n, 3] * times[j])
+                d = math.sqrt(dx * dx + dy * dy)
+                if widened:
+                    d = d - min(margin_rate[n] * times[j], margin_cap)
+                if d < least:
+                    least = d
+        out[k] = least
+    return out
+
+
+NO_RATES = np.zeros(0)
+
+
 def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
     """
     d_k [m] of each rollout (K, S) against humans (N, 4) at constant velocity: array (K,).
 
     margin_rate: None or (N,) widening rates g r [m/s], each distance less min(g r t, cap).
+    A compiled kernel (core/jit.py); +inf with no human.
     """
-    hx = humans[:, 0, None] + humans[:, 2, None] * times             # (N, S)
-    hy = humans[:, 1, None] + humans[:, 3, None] * times
-    dx = px[:, None, :] - hx[None]
-    dy = py[:, None, :] - hy[None]
-    d = np.sqrt(dx * dx + dy * dy)                                    # (K, N, S)
-    if margin_rate is not None and np.any(margin_rate > 0.0):
-        d = d - np.minimum(margin_rate[:, None] * times[None, :], margin_cap)[None]
-    return d.min(axis=(1, 2))
+    rates = margin_rate
+    if rates is None or not np.any(np.asarray(rates) > 0.0):
+        rates = NO_RATES
+    return _path_clearances(np.ascontiguousarray(px, dtype=float),
+                            np.ascontiguousarray(py, dtype=float),
+                            np.ascontiguousarray(humans, dtype=float).reshape(-1, 4),
+                            np.ascontiguousarray(times, dtype=float).reshape(-1),
+                            np.ascontiguousarray(rates, dtype=float).reshape(-1),
+                            float(margin_cap))
 
 
 def _steps(horizon, v0, limits):
