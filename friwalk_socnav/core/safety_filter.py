@@ -1,5 +1,5 @@
 """
-Safety filter: one sampling-based predictive filter on the field's command (numpy only).
+Safety filter: one sampling-based predictive filter on the field's command (no ROS).
 
 Every candidate is a plan (v [m/s], psi [rad]): command the speed v and follow the heading psi
 with the controller's heading law omega = sat(k_theta wrap(psi - theta)), for the horizon T
@@ -25,6 +25,9 @@ With safety 'filter_line' (line_filter) the filter also takes over the conflict 
 speed plan: the goal line's plans (the field without the vortices, yielding by speed down to
 standing) come before every other plan in the cost, judged over one longer horizon
 (doc/tuning.md, "The filter alone").
+
+The rollouts (field_rollout, kinematics.heading_rollout) and the clearances are compiled
+kernels (core/jit.py); choosing among the plans is numpy.
 """
 import math
 from typing import NamedTuple
@@ -223,8 +226,8 @@ def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
     if len(humans) == 0:
         return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
     steps, dt, times, v0 = _steps(horizon, v0, limits)
-    # the field's own plan first, in plain floats through the simulation's own step: most
-    # steps it keeps R, and nothing else is rolled out
+    # the field's own plan first, through the simulation's own step (a kernel): most steps
+    # it keeps R, and nothing else is rolled out
     px, py = field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits)
     field = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
     if field >= clearance:
