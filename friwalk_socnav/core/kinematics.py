@@ -140,7 +140,8 @@ def heading_rollout(x: float, y: float, yaw: float, v0: float, v_cmd, heading, k
     rates [rad/s] commanded instead where heading is NaN (an arc). The speed ramp is in closed
     form, v_n = clip(v0 + sign(v_cmd - v0) min(accel_max dt n, |v_cmd - v0|)), the heading
     law is stepped, each step an exact arc. turn_cap: None or (K,) a held heading's own
-    turn-rate limit [rad/s] (inf: none), within the walker's.
+    turn-rate limit [rad/s] (inf: none), within the walker's. A compiled kernel
+    (_heading_paths, core/jit.py), in the order of operations of numpy's cumulative sums.
     """
     v_cmd = np.ascontiguousarray(v_cmd, dtype=float).reshape(-1)
     heading = np.ascontiguousarray(heading, dtype=float).reshape(-1)
