@@ -249,17 +249,16 @@ class ProposedController(ControllerBase):
                     axes.append(None)
                     shapes.append(shape)
                     continue
-                # the candidate oval's numbers; an OvalShape is made only for an encounter
-                s = 1.0 if reach == shape.reach else reach / shape.reach
-                b1, x_t = (shape.b1, shape.x_t) if s == 1.0 else (shape.b1 * s, shape.x_t * s)
+                # the candidate oval's numbers (b1 and x_t scaled by s, b2 and nu kept); an
+                # OvalShape is made only for an encounter
+                base, s = shape, reach / shape.reach
                 ex, ey = encounter_axis(self.params.oval.axis, robot, h, goal)
             else:
-                ex, ey = enc.ex, enc.ey
-                b1, x_t = enc.shape.b1, enc.shape.x_t
-                reach2 = (enc.shape.reach + enc.shape.b2) ** 2
+                base, s, ex, ey = enc.shape, 1.0, enc.ex, enc.ey
+                reach2 = (base.reach + base.b2) ** 2
+            b1, x_t = base.b1 * s, base.x_t * s
             x1, x2 = to_frame(robot.x, robot.y, h.x, h.y, ex, ey, x_t)
-            level = oval_level(x1, x2, b1, shape.b2 if enc is None else enc.shape.b2,
-                               shape.nu if enc is None else enc.shape.nu)
+            level = oval_level(x1, x2, b1, base.b2, base.nu)
             if enc is None and level > 0.0 and closing_i > 0.0:
                 own = shape if s == 1.0 else replace(shape, b1=b1, x_t=x_t)
                 enc = self.encounters[key] = Encounter(ex, ey, own)
@@ -512,7 +511,7 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])
             gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
-        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates)
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates, self.limits)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):

@@ -112,8 +112,9 @@ def field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits):
     """
     Positions [m] of the field's plan, (1, steps) each: unicycle_step repeated (compiled).
 
-    The plan commands v_f [m/s] and omega = k_theta wrap(heading_f - yaw) every dt [s]: the
-    same as heading_rollout for one plan, without numpy's per-call cost.
+    The plan commands v_f [m/s] and omega = k_theta wrap(heading_f - yaw) every dt [s],
+    stepped by unicycle_advance as the simulation steps the walker (heading_rollout, for the
+    other plans, has the speed ramp in closed form).
     """
     return _field_path(robot.x, robot.y, robot.yaw, v0, v_f, heading_f, k_theta, dt,
                        int(steps), limits.v_min, limits.v_max, limits.accel_max,

@@ -107,17 +107,18 @@ def vortex_rows(vortices):
     return np.array(rows, dtype=float).reshape(-1, VORTEX_COLUMNS)
 
 
-def rollouts(robot, goal, c):
+def rollouts(robot, goal, c, limits=None):
     """
     Return least(humans, vortices, cap, horizon, stop_at=-inf): rollouts from this state.
 
     The walker's pose and speed, the goal and the controller's numbers bound once for the
-    several rollouts of one plan; humans, vortices: human_rows and vortex_rows arrays.
+    several rollouts of one plan; humans, vortices: human_rows and vortex_rows arrays;
+    limits: the walker's (KinematicLimits; None: controller_limits(c)), for its acceleration.
     """
+    limits = controller_limits(c) if limits is None else limits
     pose = (robot.x, robot.y, robot.yaw, math.hypot(robot.vx, robot.vy), goal[0], goal[1])
     numbers = (c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min, c.heading_slowdown,
-               c.omega_max, c.turn_per_speed, c.k_theta, c.goal_tolerance,
-               controller_limits(c).accel_max)
+               c.omega_max, c.turn_per_speed, c.k_theta, c.goal_tolerance, limits.accel_max)
 
     def least(humans, vortices, cap, horizon, stop_at=-math.inf):
         return least_distance(*pose, humans, vortices, cap, *numbers,
@@ -153,7 +154,7 @@ def speed_caps(c):
     return [c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1) for n in range(CAPS)]
 
 
-def planned_speed(robot, goal, humans, vortices, c, rates=None):
+def planned_speed(robot, goal, humans, vortices, c, rates=None, limits=None):
     """
     Return (vortex acts, speed cap [m/s], 0: stand) of the plan.
 
@@ -164,13 +165,14 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None):
     each cap the path without the vortices, then with them (when there are any); the first
     whose rollout keeps c.plan_clearance from every human within reach (over c.plan_horizon
     but for the waits) is the plan, else the one that keeps the most over c.plan_horizon (see
-    the module docstring).
+    the module docstring). limits: the walker's as the controller holds them (None:
+    controller_limits(c)).
     """
     near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
     rows = human_rows([humans[k] for k in near])
     none = vortex_rows([])
     caps = speed_caps(c)
-    least = rollouts(robot, goal, c)
+    least = rollouts(robot, goal, c, limits)
     straight = least(rows, none, caps[0], c.plan_horizon)
     if straight >= c.plan_clearance:
         return False, caps[0]
