@@ -410,7 +410,9 @@ class ProposedController(ControllerBase):
             internals = internals._replace(reason='filter:stop' if command.v <= 0.0
                                            else 'filter:slow')
         if filtering and measured:
-            command, reason = self._filter(robot, command, heading, measured, growth,
+            # one velocity estimator: the filter predicts each human from the low-passed
+            # velocity the field uses (a swaying gait is no course change)
+            command, reason = self._filter(robot, command, heading, humans, growth,
                                            previous_steering, line)
             if reason == 'line':
                 internals = internals._replace(reason='field')
