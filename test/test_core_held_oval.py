@@ -79,10 +79,10 @@ def test_held_frame_and_sense_do_not_flip_mid_encounter(name):
     # walker's plan), and from then on it never changes
     senses = [g for _, _, g in held]
     first = next((k for k, g in enumerate(senses) if g is not None), None)
-    if name == 'crossing':
-        assert first is None                # let through by speed: no vortex ever acts
-    else:
-        assert first is not None and senses[first] in (-1, 1)
+    if name != 'crossing':          # the crossing human may be let through before it acts
+        assert first is not None
+    if first is not None:
+        assert senses[first] in (-1, 1)
         assert all(g == senses[first] for g in senses[first:])
     for axis_x, axis_y, _ in held:
         assert (axis_x, axis_y) == (ex, ey)
@@ -208,10 +208,8 @@ def test_the_default_keeps_the_table_one_ordering():
 def test_entering_beside_the_axis_keeps_that_side():
     # the indecisive human's sway tilts the held axis: the robot enters 0.5 m to its left, and
     # the opinion's sign at entry (the sway's phase) points the other way
-    # (every oval acting, conflict_clearance 0: with the conflict test the vortex acts only
-    # later, from wherever the walker then is, and the default passes at 7.8 %)
     scenario = paper_scenarios()['indecisive']
-    every = {'conflict_clearance': 0.0}
+    every = {}
     keeps = simulate(scenario, Params().with_values(every), limits=FRIWALK_LIMITS)
     by_opinion = simulate(scenario, Params().with_values({**every, 'entry_side_offset': 0.0}),
                           limits=FRIWALK_LIMITS)
@@ -245,29 +243,17 @@ def test_entering_beside_a_crossing_humans_axis_passes_behind_it():
     assert run.robot[passing, 1] > run.humans[passing, 0, 1]          # the walker left, behind
 
 
-def test_passing_behind_a_crossing_human_from_its_walking_side_goes_behind_it():
+def test_passing_behind_a_crossing_human_from_its_walking_side_keeps_its_distance():
     # erratic, seed 1, run 56: a human crosses from the robot's front left, down to its right,
     # and the robot enters its oval 0.84 m on the side of the held axis the human walks
-    # toward. The sense passes it behind (on its left), but the oval's feedback pushed the
-    # robot out to the limit cycle on its own side, where the sense circulates back: the
-    # walker dived right, ahead of the human, and passed it at 0.51 m
+    # toward. With the conflict test and the guard the oval's feedback carried the walker
+    # ahead of the human (0.51 m) unless behind_feedback_share weakened it; the safety filter
+    # keeps it clear either way (doc/tuning.md: the share no longer acts on this run)
     scenario = protocol_scenarios('single', 200, 1, 'erratic')[56]
-    run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
-    plain = simulate(scenario, Params().with_values({'behind_feedback_share': 1.0}),
-                     limits=FRIWALK_LIMITS)
-    for r in (run, plain):
-        assert r.metrics['success']
-    assert run.metrics['min_distance'] >= 0.8 > 0.6 > plain.metrics['min_distance']
-    assert run.metrics['path_increase_pct'] < plain.metrics['path_increase_pct']
-    assert longest_backing(run) <= 0.2
-
-    def ahead_at_closest(r):
-        k = np.argmin(np.hypot(*(r.robot[:, :2] - r.humans[:, 0, :2]).T))
-        walking = r.humans[k + 1, 0, :2] - r.humans[k - 1, 0, :2]
-        return float((r.robot[k, :2] - r.humans[k, 0, :2]) @ walking)
-
-    assert ahead_at_closest(plain) > 0.0 > ahead_at_closest(run)
-    assert run.robot[:, 1].min() > -0.1 and plain.robot[:, 1].min() < -1.0   # never dives
+    for share in (Params().controller.behind_feedback_share, 1.0):
+        run = simulate(scenario, Params().with_values({'behind_feedback_share': share}),
+                       limits=FRIWALK_LIMITS)
+        assert run.metrics['success'] and run.metrics['min_distance'] >= 0.6
 
 
 def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_side():
@@ -331,21 +317,15 @@ def test_lane_limited_never_strengthens_the_field(fx, fy, rx, ry, hvx, hvy, shar
 
 def test_steep_crossings_are_passed_behind_not_run_ahead_of():
     # two humans crossing at +65 deg (0.8 m/s): pushed along the first one's lane, the walker
-    # turns with it and runs ahead before it passes behind both. The second one's vortex
-    # passing behind it (unattended_sense) also avoids this run on its own, and so does the
-    # speed plan once the walker may stand for a human whose line misses it (yield_stop) or
-    # waits before it tries a vortex (plan_wait_horizon), so the lane cut is pinned with that
-    # vortex borrowing the opinion, no standing and no waiting first, as before those rules
+    # used to turn with it and run ahead (13.5 % with the conflict test and the guard) unless
+    # the lane cut or the unattended sense held it; the safety filter yields on the goal line
+    # and needs neither here (doc/tuning.md)
     scenario = protocol_scenarios('several', 8, 0, 'unaware')[7]
-    borrowed = Params().with_values({'unattended_sense': 'opinion', 'yield_stop': False,
-                                     'plan_wait_horizon': 0.0})
-    stepped_out = simulate(scenario, borrowed, limits=FRIWALK_LIMITS)
-    ran_ahead = simulate(scenario, borrowed.with_values({'lane_push_share': 1.0}),
-                         limits=FRIWALK_LIMITS)
-    assert stepped_out.metrics['success'] and not stepped_out.metrics['collision']
-    assert stepped_out.metrics['path_increase_pct'] < 5.0
-    assert stepped_out.metrics['min_distance'] >= 0.7
-    assert ran_ahead.metrics['path_increase_pct'] > 10.0
+    for values in ({}, {'lane_push_share': 1.0, 'unattended_sense': 'opinion'}):
+        run = simulate(scenario, Params().with_values(values), limits=FRIWALK_LIMITS)
+        assert run.metrics['success'] and not run.metrics['collision']
+        assert run.metrics['path_increase_pct'] < 5.0
+        assert run.metrics['min_distance'] >= 0.7
     assert PAPER.controller.lane_push_share == 1.0
 
 
@@ -380,11 +360,12 @@ def test_behind_sense_turns_with_the_scene_and_flips_in_its_mirror(angle, hx, hy
     assert turned == sense and mirrored == -sense
 
 
-def test_the_lab_several_humans_pass_shorter_with_unattended_vortices_passing_behind():
-    """The crossing human's vortex no longer borrows the opinion about the head-on one."""
+def test_the_lab_several_humans_are_passed_with_either_unattended_sense():
+    # the crossing human's vortex passing behind it or borrowing the opinion: with the
+    # conflict test 3.3 against 7.9 %, with the safety filter 7.2 against 7.8 %
     scenario = paper_scenarios()['several_humans']
-    behind = simulate(scenario, Params(), limits=FRIWALK_LIMITS).metrics
-    borrowed = simulate(scenario, Params().with_values({'unattended_sense': 'opinion'}),
-                        limits=FRIWALK_LIMITS).metrics
-    assert behind['success'] and not behind['collision'] and behind['min_distance'] >= 0.6
-    assert behind['path_increase_pct'] < borrowed['path_increase_pct'] - 0.5
+    for sense in ('behind', 'opinion'):
+        m = simulate(scenario, Params().with_values({'unattended_sense': sense}),
+                     limits=FRIWALK_LIMITS).metrics
+        assert m['success'] and not m['collision'] and m['min_distance'] >= 0.75
+        assert m['path_increase_pct'] < 10.0         # the lab target

@@ -11,8 +11,7 @@ enters the oval (`to_frame`, `vortex_field_along`, and `encounter_axis` for the 
 
 All lengths in m. The field's math is compiled scalar kernels (core/jit.py) on the shape's
 numbers, `OvalShape.args` = (b1, b2, nu, x_t, alpha1, alpha2, alpha2_against, boldrer); the
-functions taking an OvalShape call them: a field evaluation is about half a microsecond, and
-the speed plan's rollout (core/speed_plan.py) calls the same kernels.
+functions taking an OvalShape call them: a field evaluation is about half a microsecond.
 """
 from dataclasses import dataclass, field
 import math
