@@ -5,8 +5,8 @@ from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.kinematics import heading_rollout, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import (
-    blocks_the_line, candidates, CAP_SHARES, clearances, field_rollout, safety_filter, STEP,
-    TIE)
+    _with_turned, blocks_the_line, candidates, CAP_SHARES, clearances, field_rollout,
+    safety_filter, STEP, TIE, turned)
 from friwalk_socnav.core.scene import reach_slack
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
@@ -213,6 +213,14 @@ def test_the_controller_reports_the_filters_reason():
     far = BodyState(30.0, 0.0, math.pi, -1.0, 0.0)
     _, internals = ProposedController(Params()).step(robot, [far], (5.0, 0.0), 0.02)
     assert internals.reason == 'field' and not internals.guarded
+
+
+@settings(max_examples=100)
+@given(humans_st, st.floats(0.0, 1.5))
+def test_the_compiled_hypotheses_are_the_turned_rows_to_the_last_bit(humans, spread):
+    rows = np.array(humans, dtype=float)
+    expected = np.vstack((rows, turned(rows, spread), turned(rows, -spread)))
+    assert np.array_equal(_with_turned(rows, spread), expected)
 
 
 def test_cap_shares_end_at_standstill():

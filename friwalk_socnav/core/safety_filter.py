@@ -33,6 +33,7 @@ rolled out; else the winner's reason is 'line', 'field' (the field's own plan), 
 The rollouts (field_rollout, kinematics.heading_rollout) and the clearances are compiled
 kernels (core/jit.py); choosing among the plans is numpy.
 """
+import functools
 import math
 from typing import NamedTuple
 
@@ -217,11 +218,28 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
                             float(margin_cap))
 
 
-def _steps(horizon, v0, limits):
-    """Return (steps, dt [s], times (steps,) [s], v0 clipped to the limits [m/s]) of a horizon."""
+@functools.lru_cache(maxsize=8)
+def _grid(horizon):
+    """Return (steps, dt [s], times (steps,) [s]) of a horizon [s] (shared: never written)."""
     steps = max(1, int(round(horizon / STEP)))
     dt = horizon / steps
-    return steps, dt, dt * np.arange(1, steps + 1), min(max(v0, limits.v_min), limits.v_max)
+    return steps, dt, dt * np.arange(1, steps + 1)
+
+
+@kernel('f8[:, ::1](f8[:, ::1], f8)')
+def _with_turned(humans, spread):
+    """Return the rows (N, 4), then turned(rows, spread), then turned(rows, -spread): (3N, 4)."""
+    n = humans.shape[0]
+    out = np.empty((3 * n, 4))
+    for k, angle in enumerate((spread, -spread)):
+        c, s = math.cos(angle), math.sin(angle)
+        for i in range(n):
+            out[i, :] = humans[i, :]
+            j = (k + 1) * n + i
+            out[j, 0], out[j, 1] = humans[i, 0], humans[i, 1]
+            out[j, 2] = c * humans[i, 2] - s * humans[i, 3]
+            out[j, 3] = s * humans[i, 2] + c * humans[i, 3]
+    return out
 
 
 def _rolled_out(robot, v0, plans, k_theta, grid, limits, first_clear, people, clearance):
@@ -262,18 +280,20 @@ def safety_filter(robot, v0, goal, field, line, humans, margin_rate, limits: Kin
     v_g, omega_g, psi_g = line
     if len(humans) == 0:
         return Filtered(v_g, omega_g, 'line', math.inf, psi_g)
-    blocked = blocks_the_line(robot, goal, humans, clearance)
+    nominal = humans
     if spread > 0.0:
         # each human also walking with its heading turned by +-spread: a wait bets on the
         # human keeping its course, and so does every other plan
-        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
+        humans = _with_turned(np.ascontiguousarray(humans, dtype=float).reshape(-1, 4), spread)
         if margin_rate is not None:
             margin_rate = np.tile(margin_rate, 3)
-    steps, dt, times, v0 = _steps(horizon, v0, limits)
+    steps, dt, times = _grid(horizon)
+    v0 = min(max(v0, limits.v_min), limits.v_max)
     px, py = field_rollout(robot, v0, v_g, psi_g, k_theta, dt, steps, limits)
     first_line = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
     if first_line >= clearance:
         return Filtered(v_g, omega_g, 'line', first_line, psi_g)
+    blocked = blocks_the_line(robot, goal, nominal, clearance)
     v_f, omega_f, heading_f = field
     n_line = len(CAP_SHARES)
     v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits, psi_g, side)
