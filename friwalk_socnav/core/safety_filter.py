@@ -115,20 +115,46 @@ def candidates(v_f, heading_f, yaw, limits, around=None, side=-1):
     the cost, the first is driven.
     """
     around = yaw if around is None else around
-    headings, turns = -side * SWERVE_HEADINGS, -side * ARC_TURNS
+    v_rest, headings, omega = _fixed_plans(limits, side)
+    v = np.concatenate((CAP_SHARES * v_f, v_rest))
+    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f), around + headings,
+                          np.full(len(omega) - len(CAP_SHARES) - len(headings), np.nan)))
+    return v, psi, omega.copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _line_plans(limits, side):
+    """
+    Return the fixed parts of the filter's plans: (v, psi offsets, omega, turn cap, arc turns).
+
+    v (K - 2 CAP): the swerves' and arcs' speeds [m/s]; psi offsets: the swerves' headings
+    about psi_g [rad]; omega (K,) and turn cap (K,) [rad/s], the arcs' omega and |omega|,
+    inf for the others; arc turns: (left, right) masks over the arcs. Shared: never written.
+    """
+    v_rest, headings, omega = _fixed_plans(limits, side)
+    n_line = len(CAP_SHARES)
+    arc_omega = np.concatenate((np.zeros(n_line), omega))
+    n_arcs = len(omega) - n_line - len(headings)
+    cap = np.full(len(arc_omega), np.inf)
+    cap[-n_arcs:] = np.abs(arc_omega[-n_arcs:])
+    turning = (arc_omega[-n_arcs:] > 0.0, arc_omega[-n_arcs:] < 0.0)
+    return v_rest, headings, arc_omega, cap, turning
+
+
+@functools.lru_cache(maxsize=16)
+def _fixed_plans(limits, side):
+    """Return the parts of candidates() that depend on the walker and the side only (shared)."""
     n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
+    headings, turns = -side * SWERVE_HEADINGS, -side * ARC_TURNS
     speeds = SWERVE_SPEEDS * limits.v_max
     arc_v = np.repeat(speeds, m)
     limit = np.full_like(arc_v, limits.omega_max)
     if limits.steering_limited:
         limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
-    v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
-    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
-                          around + np.tile(headings, len(speeds)),
-                          np.full(len(arc_v), np.nan)))
+    v_rest = np.concatenate((np.repeat(speeds, n), arc_v))
     omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
                             np.tile(turns, len(speeds)) * limit))
-    return v, psi, omega
+    return v_rest, np.tile(headings, len(speeds)), omega
 
 
 @kernel('UniTuple(f8[:, ::1], 2)(f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, f8, f8, f8, f8, '
@@ -296,18 +322,16 @@ def safety_filter(robot, v0, goal, field, line, humans, margin_rate, limits: Kin
     blocked = blocks_the_line(robot, goal, nominal, clearance)
     v_f, omega_f, heading_f = field
     n_line = len(CAP_SHARES)
-    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits, psi_g, side)
-    v = np.concatenate((CAP_SHARES * v_g, v))
-    psi = np.concatenate((np.full(n_line, psi_g), psi))
-    arc_omega = np.concatenate((np.zeros(n_line), arc_omega))
+    v_rest, headings, arc_omega, cap, turning = _line_plans(limits, side)
+    v = np.concatenate((CAP_SHARES * v_g, CAP_SHARES * v_f, v_rest))
     # an arc turns at its rate only until it heads across the goal line (psi_g +- 90 deg),
     # then holds that heading: over a long horizon a constant turn curls back toward where
     # the walker came from, and re-planned every step it spins the walker round
-    cap = np.full(len(v), np.inf)
-    arc = np.isnan(psi)
-    cap[arc] = np.abs(arc_omega[arc])
-    psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
-                        np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
+    left_turn, right_turn = turning
+    arcs = np.where(left_turn, psi_g + 0.5 * math.pi,
+                    np.where(right_turn, psi_g - 0.5 * math.pi, robot.yaw))
+    psi = np.concatenate((np.full(n_line, psi_g), np.full(n_line, heading_f), psi_g + headings,
+                          arcs))
     clear, px_end, py_end, best = _rolled_out(
         robot, v0, (v, psi, arc_omega, cap), k_theta, (dt, steps, times), limits, first_line,
         (humans, margin_rate, margin_cap), clearance)
