@@ -95,7 +95,6 @@ planner:
     prediction_error_lag: 2.0  # age of the constant-velocity prediction checked against... [s]
     prediction_error_window: 3.0  # how long a human's largest prediction error is remembered [s]
     entry_side_offset: 0.2  # entering the attended oval this far to one side, its held... [m]
-    behind_feedback_share: 0.5  # share of the alpha2 feedback kept while passing a crossing...
     unattended_sense: behind  # rotation sense of a vortex the opinion is not about: 'behind'...
     v_max: 0.5  # cruise speed (FriWalk walking speed) [m/s]
     v_min: 0.1  # least forward speed while not at the goal (the front-steered walker... [m/s]

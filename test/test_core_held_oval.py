@@ -1,5 +1,4 @@
 """The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
-import copy
 import math
 
 from friwalk_socnav.core.controller import (behind_sense, compensated, Encounter,
@@ -247,46 +246,36 @@ def test_passing_behind_a_crossing_human_from_its_walking_side_keeps_its_distanc
     # erratic, seed 1, run 56: a human crosses from the robot's front left, down to its right,
     # and the robot enters its oval 0.84 m on the side of the held axis the human walks
     # toward. With the conflict test and the guard the oval's feedback carried the walker
-    # ahead of the human (0.51 m) unless behind_feedback_share weakened it; the safety filter
-    # keeps it clear either way (doc/tuning.md: the share no longer acts on this run)
+    # ahead of the human (0.51 m) until a rule weakened it on that side
+    # (behind_feedback_share); the safety filter keeps it clear without (doc/tuning.md)
     scenario = protocol_scenarios('single', 200, 1, 'erratic')[56]
-    for share in (Params().controller.behind_feedback_share, 1.0):
-        run = simulate(scenario, Params().with_values({'behind_feedback_share': share}),
-                       limits=FRIWALK_LIMITS)
-        assert run.metrics['success'] and run.metrics['min_distance'] >= 0.6
+    run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
+    assert run.metrics['success'] and run.metrics['min_distance'] >= 0.6
 
 
-def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_side():
+def test_the_behind_rule_holds_only_for_a_crossing_human_entered_beside_its_axis():
     params = Params()
     goal = (3.0, 0.0)
     robot = BodyState(-2.0, 0.0, 0.0, 0.5, 0.0)
     cases = {
         # human, held axis (ex, ey): crossing down toward the robot's right, robot entered
-        # to the right of the axis (where the human walks) -> the rule; to the left -> not
-        'crossing, walking side': (BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35),
-                                   True),
-        'crossing, other side': (BodyState(2.5, 0.5, -2.6, -0.84, -0.5), (-0.94, -0.35),
-                                 False),
-        # head-on human, robot off its axis: kept on its side, no rule
-        'head-on': (BodyState(2.0, 0.6, math.pi, -1.0, 0.0), (-1.0, 0.0), False),
+        # to either side of the axis: passed behind, on the side it comes from (its left)
+        'crossing, walking side': (BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35)),
+        'crossing, other side': (BodyState(2.5, 0.5, -2.6, -0.84, -0.5), (-0.94, -0.35)),
+        # head-on human, robot off its axis: kept on its side
+        'head-on': (BodyState(2.0, 0.6, math.pi, -1.0, 0.0), (-1.0, 0.0)),
     }
-    for name, (human, (ex, ey), expected) in cases.items():
+    for name, (human, (ex, ey)) in cases.items():
         controller = make_controller(params)
         shape = OvalShape.from_params(params.oval)
         enc = Encounter(ex, ey, shape)
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, ex, ey, shape.x_t)
         assert abs(x2) > params.controller.entry_side_offset, name
         controller._hold_sense(robot, human, goal, enc, True, -1)
-        assert enc.gamma == behind_sense(robot, human, goal, x2), name
-        weak = copy.deepcopy(enc).shape           # what controller.copy() keeps
-        assert (weak.alpha2_against < weak.alpha2) is expected, name
-        if expected:
-            assert weak.alpha2_against == 0.5 * weak.alpha2
-    # the plain field: the rule off
-    controller = make_controller(params.with_values({'behind_feedback_share': 1.0}))
-    enc = Encounter(-0.94, -0.35, OvalShape.from_params(params.oval))
-    controller._hold_sense(robot, cases['crossing, walking side'][0], goal, enc, True, -1)
-    assert enc.gamma == -1 and enc.shape.alpha2_against == enc.shape.alpha2
+        assert enc.gamma == behind_sense(robot, human, goal, x2) and enc.by == 'rule', name
+        assert enc.shape == shape, name                 # the oval itself is never changed
+    assert behind_sense(robot, cases['crossing, walking side'][0], goal, 1.0) == -1
+    assert behind_sense(robot, cases['head-on'][0], goal, 0.5) == side_sense(0.5)
 
 
 def test_lane_limited_cuts_only_the_push_ahead_along_a_moving_humans_lane():

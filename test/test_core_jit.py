@@ -23,11 +23,11 @@ def inputs(seed=7):
     """Deterministic inputs of every kernel: field points, angles, vectors and rollouts."""
     rng = np.random.default_rng(seed)
     shape = OvalShape.from_params(Params().oval)
-    against = OvalShape(shape.b1, shape.b2, shape.nu, shape.x_t, shape.alpha1, shape.alpha2,
-                        alpha2_against=0.3 * shape.alpha2)
+    unscaled = OvalShape(shape.b1, shape.b2, shape.nu, shape.x_t, shape.alpha1, shape.alpha2,
+                         scaling='unscaled')
     fields = []
     for k in range(CASES):
-        s = (shape, against)[k % 2]
+        s = (shape, unscaled)[k % 2]
         e = rng.uniform(-math.pi, math.pi)
         fields.append([*rng.uniform(-4.0, 4.0, 4), math.cos(e), math.sin(e),
                        float(rng.choice([-1.0, 1.0])), float(rng.uniform(0.0, 2.0)), *s.args])
@@ -126,14 +126,14 @@ def test_with_nowhere_to_cache_the_kernels_compile_and_warn_once():
             'getattr(c, "CacheImpl", getattr(c, "_CacheImpl", None))._locator_classes = []; '
             'from friwalk_socnav.core.oval import world_field; '
             'print(world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0, '
-            '2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0))')
+            '2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0))')
     done = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
                           text=True, timeout=120)
     assert done.stderr.count('CompileEveryStartWarning') == 1, done.stderr
     assert 'NUMBA_CACHE_DIR' in done.stderr
     fx, fy, level = eval(done.stdout)
     assert (fx, fy, level) == world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0,
-                                          2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
+                                          2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0)
     assert level > 0.0
 
 

@@ -424,13 +424,6 @@ class ProposedController(ControllerBase):
         it, and keeps the side it is on for one walking along the line (behind_sense). For
         any other human the opinion says nothing: with unattended_sense 'behind',
         behind_sense.
-
-        When the attended human crosses the goal line and the robot entered on the side of
-        the axis the human walks toward, the oval's feedback, pushing away from the axis
-        toward the limit cycle on the robot's side, where this sense circulates back, carried
-        the walker ahead of the human. Only behind_feedback_share of the alpha2 feedback then
-        acts on that side (enc.shape): the circulation brings the walker across the axis,
-        behind the human.
         """
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
@@ -438,10 +431,6 @@ class ProposedController(ControllerBase):
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
-            if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:
-                # only a crossing human's sense can be against the side: behind it
-                enc.shape = replace(enc.shape,
-                                    alpha2_against=enc.shape.alpha2 * c.behind_feedback_share)
         else:
             enc.gamma = sense
 

@@ -209,9 +209,6 @@ class ControllerParams(_Validated):
                                         'is remembered', 's', 0.0)
     entry_side_offset: float = _p(0.2, 'entering the attended oval this far to one side, its '
                                        'held sense follows the crossing rule', 'm', 0.0)
-    behind_feedback_share: float = _p(
-        0.5, 'share of the alpha2 feedback kept while passing a crossing human behind '
-        '(entry_side_offset)', '-', 0.0, 1.0)
     unattended_sense: str = _p('behind', 'rotation sense of a vortex the opinion is not about: '
                                          "'behind' (crossing rule) or 'opinion'", '',
                                choices=('behind', 'opinion'))
@@ -297,7 +294,7 @@ PRESETS = {
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
         'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'filter_clearance': 0.0,
-        'lane_push_share': 1.0, 'unattended_sense': 'opinion', 'behind_feedback_share': 1.0,
+        'lane_push_share': 1.0, 'unattended_sense': 'opinion',
     },
 }
 
@@ -322,6 +319,8 @@ RETIRED = {
     'plan_wait_horizon': 'the speed plan is gone: ' + _FILTER,
     'plan_wait_error_rate': 'the speed plan is gone: ' + _FILTER,
     'plan_min_humans': 'the speed plan is gone: ' + _FILTER,
+    'behind_feedback_share': 'removed: with the safety filter it no longer changed the run it '
+                             'was added for (doc/tuning.md, stop 34)',
 }
 
 
