@@ -3,7 +3,7 @@
 #   make test    lint + unit/node/packaging tests in .venv (creates .venv on first use)
 #   make test-fast  the same without the tests marked slow (the long property-based hunts)
 #   make demo    one scenario with the proposed method, results in out/demo
-#   make results doc/results.md (compare, crowd, peers, frontier at N=100, seed 0; ~7 min)
+#   make results doc/results.md (compare, crowd, peers, frontier at N=100, seed 0; ~5 min)
 #   make readme  regenerate the README's parameter tables from what the nodes declare
 #   make build   colcon build of the ament_python package into ./build ./install ./log
 #   make venv    (internal) create/refresh .venv; done by test and demo as needed

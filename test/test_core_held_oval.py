@@ -1,4 +1,5 @@
 """The default method: held oval frames, bounded vortex, velocity compensation, paper preset."""
+import copy
 import math
 
 from friwalk_socnav.core.controller import (behind_sense, compensated, Encounter,
@@ -78,10 +79,10 @@ def test_held_frame_and_sense_do_not_flip_mid_encounter(name):
     # walker's plan), and from then on it never changes
     senses = [g for _, _, g in held]
     first = next((k for k, g in enumerate(senses) if g is not None), None)
-    if name != 'crossing':          # the crossing human may be let through before it acts
-        assert first is not None
-    if first is not None:
-        assert senses[first] in (-1, 1)
+    if name == 'crossing':
+        assert first is None                # let through by speed: no vortex ever acts
+    else:
+        assert first is not None and senses[first] in (-1, 1)
         assert all(g == senses[first] for g in senses[first:])
     for axis_x, axis_y, _ in held:
         assert (axis_x, axis_y) == (ex, ey)
@@ -207,8 +208,10 @@ def test_the_default_keeps_the_table_one_ordering():
 def test_entering_beside_the_axis_keeps_that_side():
     # the indecisive human's sway tilts the held axis: the robot enters 0.5 m to its left, and
     # the opinion's sign at entry (the sway's phase) points the other way
+    # (every oval acting, conflict_clearance 0: with the conflict test the vortex acts only
+    # later, from wherever the walker then is, and the default passes at 7.8 %)
     scenario = paper_scenarios()['indecisive']
-    every = {}
+    every = {'conflict_clearance': 0.0}
     keeps = simulate(scenario, Params().with_values(every), limits=FRIWALK_LIMITS)
     by_opinion = simulate(scenario, Params().with_values({**every, 'entry_side_offset': 0.0}),
                           limits=FRIWALK_LIMITS)
@@ -242,40 +245,62 @@ def test_entering_beside_a_crossing_humans_axis_passes_behind_it():
     assert run.robot[passing, 1] > run.humans[passing, 0, 1]          # the walker left, behind
 
 
-def test_passing_behind_a_crossing_human_from_its_walking_side_keeps_its_distance():
+def test_passing_behind_a_crossing_human_from_its_walking_side_goes_behind_it():
     # erratic, seed 1, run 56: a human crosses from the robot's front left, down to its right,
     # and the robot enters its oval 0.84 m on the side of the held axis the human walks
-    # toward. With the conflict test and the guard the oval's feedback carried the walker
-    # ahead of the human (0.51 m) until a rule weakened it on that side
-    # (behind_feedback_share); the safety filter keeps it clear without (doc/tuning.md)
+    # toward. The sense passes it behind (on its left), but the oval's feedback pushed the
+    # robot out to the limit cycle on its own side, where the sense circulates back: the
+    # walker dived right, ahead of the human, and passed it at 0.51 m
     scenario = protocol_scenarios('single', 200, 1, 'erratic')[56]
     run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
-    assert run.metrics['success'] and run.metrics['min_distance'] >= 0.6
+    plain = simulate(scenario, Params().with_values({'behind_feedback_share': 1.0}),
+                     limits=FRIWALK_LIMITS)
+    for r in (run, plain):
+        assert r.metrics['success']
+    assert run.metrics['min_distance'] >= 0.8 > 0.6 > plain.metrics['min_distance']
+    assert run.metrics['path_increase_pct'] < plain.metrics['path_increase_pct']
+    assert longest_backing(run) <= 0.2
+
+    def ahead_at_closest(r):
+        k = np.argmin(np.hypot(*(r.robot[:, :2] - r.humans[:, 0, :2]).T))
+        walking = r.humans[k + 1, 0, :2] - r.humans[k - 1, 0, :2]
+        return float((r.robot[k, :2] - r.humans[k, 0, :2]) @ walking)
+
+    assert ahead_at_closest(plain) > 0.0 > ahead_at_closest(run)
+    assert run.robot[:, 1].min() > -0.1 and plain.robot[:, 1].min() < -1.0   # never dives
 
 
-def test_the_behind_rule_holds_only_for_a_crossing_human_entered_beside_its_axis():
+def test_the_behind_rule_holds_only_for_a_crossing_human_entered_on_its_walking_side():
     params = Params()
     goal = (3.0, 0.0)
     robot = BodyState(-2.0, 0.0, 0.0, 0.5, 0.0)
     cases = {
         # human, held axis (ex, ey): crossing down toward the robot's right, robot entered
-        # to either side of the axis: passed behind, on the side it comes from (its left)
-        'crossing, walking side': (BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35)),
-        'crossing, other side': (BodyState(2.5, 0.5, -2.6, -0.84, -0.5), (-0.94, -0.35)),
-        # head-on human, robot off its axis: kept on its side
-        'head-on': (BodyState(2.0, 0.6, math.pi, -1.0, 0.0), (-1.0, 0.0)),
+        # to the right of the axis (where the human walks) -> the rule; to the left -> not
+        'crossing, walking side': (BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35),
+                                   True),
+        'crossing, other side': (BodyState(2.5, 0.5, -2.6, -0.84, -0.5), (-0.94, -0.35),
+                                 False),
+        # head-on human, robot off its axis: kept on its side, no rule
+        'head-on': (BodyState(2.0, 0.6, math.pi, -1.0, 0.0), (-1.0, 0.0), False),
     }
-    for name, (human, (ex, ey)) in cases.items():
+    for name, (human, (ex, ey), expected) in cases.items():
         controller = make_controller(params)
         shape = OvalShape.from_params(params.oval)
         enc = Encounter(ex, ey, shape)
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, ex, ey, shape.x_t)
         assert abs(x2) > params.controller.entry_side_offset, name
         controller._hold_sense(robot, human, goal, enc, True, -1)
-        assert enc.gamma == behind_sense(robot, human, goal, x2) and enc.by == 'rule', name
-        assert enc.shape == shape, name                 # the oval itself is never changed
-    assert behind_sense(robot, cases['crossing, walking side'][0], goal, 1.0) == -1
-    assert behind_sense(robot, cases['head-on'][0], goal, 0.5) == side_sense(0.5)
+        assert enc.gamma == behind_sense(robot, human, goal, x2), name
+        weak = copy.deepcopy(enc).shape           # what controller.copy() keeps
+        assert (weak.alpha2_against < weak.alpha2) is expected, name
+        if expected:
+            assert weak.alpha2_against == 0.5 * weak.alpha2
+    # the plain field: the rule off
+    controller = make_controller(params.with_values({'behind_feedback_share': 1.0}))
+    enc = Encounter(-0.94, -0.35, OvalShape.from_params(params.oval))
+    controller._hold_sense(robot, cases['crossing, walking side'][0], goal, enc, True, -1)
+    assert enc.gamma == -1 and enc.shape.alpha2_against == enc.shape.alpha2
 
 
 def test_lane_limited_cuts_only_the_push_ahead_along_a_moving_humans_lane():
@@ -306,15 +331,21 @@ def test_lane_limited_never_strengthens_the_field(fx, fy, rx, ry, hvx, hvy, shar
 
 def test_steep_crossings_are_passed_behind_not_run_ahead_of():
     # two humans crossing at +65 deg (0.8 m/s): pushed along the first one's lane, the walker
-    # used to turn with it and run ahead (13.5 % with the conflict test and the guard) unless
-    # the lane cut or the unattended sense held it; the safety filter yields on the goal line
-    # and needs neither here (doc/tuning.md)
+    # turns with it and runs ahead before it passes behind both. The second one's vortex
+    # passing behind it (unattended_sense) also avoids this run on its own, and so does the
+    # speed plan once the walker may stand for a human whose line misses it (yield_stop) or
+    # waits before it tries a vortex (plan_wait_horizon), so the lane cut is pinned with that
+    # vortex borrowing the opinion, no standing and no waiting first, as before those rules
     scenario = protocol_scenarios('several', 8, 0, 'unaware')[7]
-    for values in ({}, {'lane_push_share': 1.0, 'unattended_sense': 'opinion'}):
-        run = simulate(scenario, Params().with_values(values), limits=FRIWALK_LIMITS)
-        assert run.metrics['success'] and not run.metrics['collision']
-        assert run.metrics['path_increase_pct'] < 5.0
-        assert run.metrics['min_distance'] >= 0.7
+    borrowed = Params().with_values({'unattended_sense': 'opinion', 'yield_stop': False,
+                                     'plan_wait_horizon': 0.0})
+    stepped_out = simulate(scenario, borrowed, limits=FRIWALK_LIMITS)
+    ran_ahead = simulate(scenario, borrowed.with_values({'lane_push_share': 1.0}),
+                         limits=FRIWALK_LIMITS)
+    assert stepped_out.metrics['success'] and not stepped_out.metrics['collision']
+    assert stepped_out.metrics['path_increase_pct'] < 5.0
+    assert stepped_out.metrics['min_distance'] >= 0.7
+    assert ran_ahead.metrics['path_increase_pct'] > 10.0
     assert PAPER.controller.lane_push_share == 1.0
 
 
@@ -349,12 +380,11 @@ def test_behind_sense_turns_with_the_scene_and_flips_in_its_mirror(angle, hx, hy
     assert turned == sense and mirrored == -sense
 
 
-def test_the_lab_several_humans_are_passed_with_either_unattended_sense():
-    # the crossing human's vortex passing behind it or borrowing the opinion: with the
-    # conflict test 3.3 against 7.9 %, with the safety filter 7.2 against 7.8 %
+def test_the_lab_several_humans_pass_shorter_with_unattended_vortices_passing_behind():
+    """The crossing human's vortex no longer borrows the opinion about the head-on one."""
     scenario = paper_scenarios()['several_humans']
-    for sense in ('behind', 'opinion'):
-        m = simulate(scenario, Params().with_values({'unattended_sense': sense}),
-                     limits=FRIWALK_LIMITS).metrics
-        assert m['success'] and not m['collision'] and m['min_distance'] >= 0.75
-        assert m['path_increase_pct'] < 10.0         # the lab target
+    behind = simulate(scenario, Params(), limits=FRIWALK_LIMITS).metrics
+    borrowed = simulate(scenario, Params().with_values({'unattended_sense': 'opinion'}),
+                        limits=FRIWALK_LIMITS).metrics
+    assert behind['success'] and not behind['collision'] and behind['min_distance'] >= 0.6
+    assert behind['path_increase_pct'] < borrowed['path_increase_pct'] - 0.5

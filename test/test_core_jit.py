@@ -6,13 +6,16 @@ import shutil
 import subprocess
 import sys
 
+from friwalk_socnav.core.guard import local_clearance, nominal_clearance
 from friwalk_socnav.core.kinematics import (FRIWALK_LIMITS, heading_rollout, sinc,
                                             unicycle_advance)
 from friwalk_socnav.core.opinion import wrap
 from friwalk_socnav.core.oval import bounded, OvalShape, world_field
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import clearances, field_rollout
+from friwalk_socnav.core.speed_plan import least_distance, VORTEX_COLUMNS
 from friwalk_socnav.core.types import BodyState
+from friwalk_socnav.core.yielding import closest_approach
 import numpy as np
 import pytest
 
@@ -23,11 +26,11 @@ def inputs(seed=7):
     """Deterministic inputs of every kernel: field points, angles, vectors and rollouts."""
     rng = np.random.default_rng(seed)
     shape = OvalShape.from_params(Params().oval)
-    unscaled = OvalShape(shape.b1, shape.b2, shape.nu, shape.x_t, shape.alpha1, shape.alpha2,
-                         scaling='unscaled')
+    against = OvalShape(shape.b1, shape.b2, shape.nu, shape.x_t, shape.alpha1, shape.alpha2,
+                        alpha2_against=0.3 * shape.alpha2)
     fields = []
     for k in range(CASES):
-        s = (shape, unscaled)[k % 2]
+        s = (shape, against)[k % 2]
         e = rng.uniform(-math.pi, math.pi)
         fields.append([*rng.uniform(-4.0, 4.0, 4), math.cos(e), math.sin(e),
                        float(rng.choice([-1.0, 1.0])), float(rng.uniform(0.0, 2.0)), *s.args])
@@ -38,6 +41,29 @@ def inputs(seed=7):
     angles += [math.nan, math.inf, -math.inf]
     vectors = [list(rng.uniform(-3.0, 3.0, 2)) + [float(rng.uniform(-0.5, 2.0))]
                for _ in range(CASES)]
+    c = Params().controller
+    rollouts = []
+    for k in range(60):
+        n = int(rng.integers(0, 12))
+        humans = np.column_stack((rng.uniform(0.5, 8.0, n), rng.uniform(-3.0, 3.0, n),
+                                  rng.uniform(-1.0, 1.0, n), rng.uniform(-1.0, 1.0, n)))
+        vortices = [[i, math.cos(a), math.sin(a), float(rng.choice([-1.0, 1.0])),
+                     float(rng.uniform(0.3, 1.5)), *shape.args]
+                    for i, a in zip(range(min(n, 2)), rng.uniform(-math.pi, math.pi, 2))]
+        cap = float(rng.choice([0.0, c.v_min, 0.5, c.v_max]))
+        rollouts.append({
+            'pose': [0.0, float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-0.5, 0.5)),
+                     float(rng.uniform(0.0, c.v_max)), 6.0, 0.0],
+            'humans': humans.tolist(), 'vortices': vortices,
+            'numbers': [cap, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
+                        c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
+                        c.goal_tolerance, 1.0],
+            'steps': 20 + 30 * (k % 2)})
+    for k, column in enumerate((0, 1, 2)):      # a person with a NaN position or velocity
+        nan_row = dict(rollouts[k + 1], humans=[list(h) for h in rollouts[k + 1]['humans']])
+        if nan_row['humans']:
+            nan_row['humans'][0][column] = math.nan
+        rollouts.append(nan_row)
     arcs = []
     for k in range(40):
         n = int(rng.integers(1, 8))
@@ -66,12 +92,31 @@ def inputs(seed=7):
             'command': [float(rng.uniform(0.0, 0.7)), float(rng.uniform(-1.5, 1.5))]})
         if walks[-1]['cap'] is not None:
             walks[-1]['cap'] = walks[-1]['cap'].tolist()
-    return {'fields': fields, 'angles': angles, 'vectors': vectors, 'arcs': arcs,
-            'sincs': sincs, 'walks': walks}
+    return {'fields': fields, 'angles': angles, 'vectors': vectors, 'rollouts': rollouts,
+            'arcs': arcs, 'sincs': sincs, 'walks': walks}
 
 
 def outputs(case):
-    """Every kernel's results on inputs() (world_field, wrap, bounded, the walker's step)."""
+    """Every kernel's results on inputs() (world_field, wrap, bounded, least_distance)."""
+    rolled = []
+    for r in case['rollouts']:
+        humans = np.ascontiguousarray(np.array(r['humans'], dtype=float).reshape(-1, 4))
+        vortices = np.array(r['vortices'], dtype=float).reshape(-1, VORTEX_COLUMNS)
+        rolled.append(least_distance(*r['pose'], humans, vortices, *r['numbers'], r['steps'],
+                                     -math.inf))
+    guard, approaches = [], []
+    for a in case['arcs']:
+        humans = np.array(a['humans'], dtype=float)
+        times = np.array(a['times'], dtype=float)
+        ox, oy = (np.ascontiguousarray(o) for o in np.array(a['offsets'], dtype=float))
+        margins = (np.array(a['margins'], dtype=float) if a['margins']
+                   else np.zeros((0, 0)))
+        guard.append([nominal_clearance(*a['pose'], *a['arc'], humans, times,
+                                        np.array(a['growth'], dtype=float), 0.5),
+                      *local_clearance(*a['pose'], ox, oy, humans, times, margins).tolist()])
+        c, t = closest_approach(a['pose'][0], a['pose'][1], a['pose'][2], a['speeds'], humans,
+                                4.0)
+        approaches.append(c.ravel().tolist() + t.ravel().tolist())
     walked = []
     for w in case['walks']:
         px, py = heading_rollout(*w['pose'], w['v0'], w['v'], w['heading'], 5.0, 0.2, 25,
@@ -91,6 +136,7 @@ def outputs(case):
     return {'fields': [list(world_field(*f)) for f in case['fields']],
             'angles': [wrap(a) for a in case['angles']],
             'vectors': [list(bounded(*v)) for v in case['vectors']],
+            'rollouts': rolled, 'guard': guard, 'approaches': approaches,
             'sincs': [sinc(x) for x in case['sincs']], 'walks': walked}
 
 
@@ -126,33 +172,38 @@ def test_with_nowhere_to_cache_the_kernels_compile_and_warn_once():
             'getattr(c, "CacheImpl", getattr(c, "_CacheImpl", None))._locator_classes = []; '
             'from friwalk_socnav.core.oval import world_field; '
             'print(world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0, '
-            '2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0))')
+            '2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0))')
     done = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
                           text=True, timeout=120)
     assert done.stderr.count('CompileEveryStartWarning') == 1, done.stderr
     assert 'NUMBA_CACHE_DIR' in done.stderr
     fx, fy, level = eval(done.stdout)
     assert (fx, fy, level) == world_field(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 1.0,
-                                          2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0)
+                                          2.5, 1.25, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0)
     assert level > 0.0
 
 
 ROLLOUT = """
+import math
+import numpy as np
 from friwalk_socnav.core import jit
-from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
-from friwalk_socnav.core.safety_filter import field_rollout
-from friwalk_socnav.core.types import BodyState
+from friwalk_socnav.core.oval import OvalShape
+from friwalk_socnav.core.params import Params
+from friwalk_socnav.core.speed_plan import least_distance, vortex_rows
+c = Params().controller
+vortex = vortex_rows([(0, 1.0, 0.0, -1.0, 1.0, OvalShape.from_params(Params().oval))])
 print(jit.CACHE_DIR)
-px, py = field_rollout(BodyState(0.0, 0.0, 0.0), 0.5, 0.5, 0.0, 5.0, 0.2, 10, FRIWALK_LIMITS)
-print(float(px[0, -1]))
+print(least_distance(0.0, 0.0, 0.0, 0.5, 6.0, 0.0, np.array([[3.0, 0.1, 0.0, 0.0]]), vortex,
+                     0.5, c.k_att, c.vortex_bound * c.k_att, c.v_max, c.v_min,
+                     c.heading_slowdown, c.omega_max, c.turn_per_speed, c.k_theta,
+                     c.goal_tolerance, 1.0, 20, -math.inf))
 """
 
 
 @pytest.mark.slow
 def test_an_edit_of_one_kernel_module_recompiles_the_kernels_that_inline_it(tmp_path):
-    # numba's own cache checks only the kernel's file: the filter's rollout (safety_filter.py)
-    # would keep the old walker's step after an edit of kinematics.py. The cache is per
-    # content of core/ instead.
+    # numba's own cache checks only the kernel's file: the rollout (speed_plan.py) would keep
+    # the old oval field after an edit of oval.py. The cache is per content of core/ instead.
     package = tmp_path / 'friwalk_socnav'
     shutil.copytree(os.path.dirname(os.path.dirname(jit_module_file())), package,
                     ignore=shutil.ignore_patterns('__pycache__'))
@@ -165,22 +216,22 @@ def test_an_edit_of_one_kernel_module_recompiles_the_kernels_that_inline_it(tmp_
                              timeout=300).stdout.split()
         return out[0], float(out[1])
 
-    first_dir, walked = run()
+    first_dir, with_field = run()
     assert first_dir.startswith(str(package / 'core' / '__pycache__' / 'numba-'))
-    assert run() == (first_dir, walked)             # loaded from the cache: the same
-    kinematics = package / 'core' / 'kinematics.py'
-    text = kinematics.read_text()
-    chord = '    chord = v * dt * sinc(half)\n    return (x + chord'
-    assert text.count(chord) == 1           # unicycle_advance's
-    kinematics.write_text(text.replace(chord, chord.replace('v * dt', '2.0 * v * dt')))
-    second_dir, walked_twice = run()
+    assert run() == (first_dir, with_field)         # loaded from the cache: the same
+    oval = package / 'core' / 'oval.py'
+    text = oval.read_text()
+    rotated = '    return ex * f1 - ey * f2, ey * f1 + ex * f2, lv\n'
+    assert text.count(rotated) == 1
+    oval.write_text(text.replace(rotated, '    return 0.0 * f1, 0.0 * f2, lv\n'))
+    second_dir, without_field = run()
     assert second_dir != first_dir and os.path.exists(first_dir)    # recent: kept
     os.utime(first_dir, (0, 0))                                     # long untouched
-    assert run() == (second_dir, walked_twice)
+    assert run() == (second_dir, without_field)
     assert not os.path.exists(first_dir)                            # removed
-    # the rollout sees the edited step: straight ahead at 0.5 m/s for 2 s, twice as far
-    assert walked == pytest.approx(1.0, abs=1e-9)
-    assert walked_twice == pytest.approx(2.0, abs=1e-9)
+    # the rollout sees the edited field: no swerve, straight 2 m at 0.5 m/s past the human
+    assert with_field > 1.05
+    assert without_field == pytest.approx(math.hypot(1.0, 0.1), abs=1e-9)
 
 
 def jit_module_file():
@@ -211,9 +262,20 @@ def test_the_field_and_its_bound_agree_to_the_last_bits(both):
     assert any(math.hypot(*v[:2]) > v[2] > 0.0 for v in inputs()['vectors'])
 
 
-def test_the_kinematics_and_filter_kernels_agree(both):
+def test_the_guard_conflict_and_kinematics_kernels_agree(both):
     compiled, plain = both
-    for key in ('sincs', 'walks'):
+    for key in ('guard', 'approaches', 'sincs', 'walks'):
         assert len(compiled[key]) == len(plain[key]) > 0
         for a, b in zip(compiled[key], plain[key]):
             assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+    # the widened and the plain distances both occur, and some arcs come close
+    assert min(min(g) for g in compiled['guard']) < 0.3
+
+
+def test_the_rollouts_agree(both):
+    compiled, plain = both
+    assert len(compiled['rollouts']) == 63
+    for a, b in zip(compiled['rollouts'], plain['rollouts']):
+        assert a == pytest.approx(b, rel=1e-9, nan_ok=True)
+    finite = [d for d in compiled['rollouts'] if d < math.inf]
+    assert len(finite) > 40 and min(finite) < 0.5 < max(finite)

@@ -1,4 +1,5 @@
 """Oval limit cycle, nested ovals and vortex field (the paper, Sec. II-B)."""
+from dataclasses import replace
 import math
 
 from friwalk_socnav.core.oval import (
@@ -116,8 +117,28 @@ def test_boundary_points_lie_on_limit_cycle():
         assert rho(c * dx + s * dy, -s * dx + c * dy, SHAPE) == pytest.approx(0.0, abs=1e-9)
 
 
-def test_feedback_is_the_radial_push_of_the_papers_gains():
+def test_feedback_against_the_sense_uses_its_own_gain():
+    # the push away from the axis, alpha2 x2, is alpha2_against on the side the rotation
+    # sense does not pass on (gamma x2 < 0), alpha2 elsewhere; the plain shape has them equal
+    assert SHAPE.alpha2_against == SHAPE.alpha2
+    weak = replace(SHAPE, alpha2_against=0.25 * SHAPE.alpha2)
     level = 0.4
-    for x2 in (0.3, -0.3):
-        assert feedback(0.5, x2, level, SHAPE) == pytest.approx(
-            (level * SHAPE.alpha1 * (0.5 + SHAPE.x_t), level * SHAPE.alpha2 * x2))
+    for gamma, x2, alpha2 in ((1, 0.3, SHAPE.alpha2), (-1, -0.3, SHAPE.alpha2),
+                              (-1, 0.3, weak.alpha2_against), (1, -0.3, weak.alpha2_against)):
+        fb1, fb2 = feedback(0.5, x2, level, weak, gamma)
+        assert fb2 == pytest.approx(level * alpha2 * x2)
+        assert fb1 == feedback(0.5, x2, level, SHAPE, gamma)[0]
+        assert feedback(0.5, x2, level, SHAPE, gamma) == feedback(0.5, x2, level, SHAPE)
+
+
+def test_weaker_feedback_against_the_sense_turns_the_field_toward_the_axis():
+    # beside the tip on the side against gamma = +1 (x2 < 0), the full feedback pushes out to
+    # the limit cycle on that side; with less of it the circulation (toward +x2) takes over
+    x1, x2 = 1.0, -0.4
+    full = field_in_frame(x1, x2, 1, 2.0, SHAPE)
+    weak = field_in_frame(x1, x2, 1, 2.0, replace(SHAPE, alpha2_against=0.0))
+    assert full[1] < 0.0 < weak[1]
+    assert math.hypot(*full[:2]) == pytest.approx(math.hypot(*weak[:2]))   # same magnitude
+    # on the sense's own side nothing changes
+    assert (field_in_frame(x1, -x2, 1, 2.0, SHAPE)
+            == field_in_frame(x1, -x2, 1, 2.0, replace(SHAPE, alpha2_against=0.0)))

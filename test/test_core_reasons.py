@@ -6,11 +6,12 @@ from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.scenarios import paper_scenarios
 from friwalk_socnav.core.simulation import simulate
 from friwalk_socnav.core.types import BodyState
+import pytest
 
 REASONS = {'field', 'side:opinion', 'side:rule', 'filter:slow', 'filter:stop', 'filter:swerve'}
 
 
-def reasons(name, monkeypatch):
+def reasons(name, values, monkeypatch):
     """Return the Counter of reasons over the ticks of a lab scenario."""
     seen = Counter()
     step = ProposedController.step
@@ -21,25 +22,28 @@ def reasons(name, monkeypatch):
         return command, internals
 
     monkeypatch.setattr(ProposedController, 'step', counted)
-    simulate(paper_scenarios()[name], Params())
+    simulate(paper_scenarios()[name], Params().with_values(values))
     return seen
 
 
-def test_the_opinion_sets_the_side_of_a_head_on_human(monkeypatch):
-    seen = reasons('head_on', monkeypatch)
+@pytest.mark.parametrize('safety', ['legacy', 'filter'])
+def test_the_opinion_sets_the_side_of_a_head_on_human(safety, monkeypatch):
+    seen = reasons('head_on', {'safety': safety}, monkeypatch)
     assert set(seen) <= REASONS
     assert seen['side:opinion'] > 0 and seen['side:rule'] == 0
     assert seen['field'] > 0            # before and after the encounter: the field alone
 
 
-def test_a_crossing_human_is_let_through_by_speed(monkeypatch):
-    seen = reasons('crossing', monkeypatch)
+@pytest.mark.parametrize('safety', ['legacy', 'filter'])
+def test_a_crossing_human_is_let_through_by_speed(safety, monkeypatch):
+    seen = reasons('crossing', {'safety': safety}, monkeypatch)
     assert seen['filter:slow'] + seen['filter:stop'] > 0
     assert seen['filter:swerve'] == 0 and seen['side:opinion'] == 0
 
 
-def test_the_side_rule_sets_the_side_of_humans_the_opinion_is_not_about(monkeypatch):
-    seen = reasons('several_humans', monkeypatch)
+@pytest.mark.parametrize('safety', ['legacy', 'filter'])
+def test_the_side_rule_sets_the_side_of_humans_the_opinion_is_not_about(safety, monkeypatch):
+    seen = reasons('several_humans', {'safety': safety}, monkeypatch)
     assert set(seen) <= REASONS and seen['side:rule'] > 0
 
 

@@ -5,15 +5,13 @@ from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.kinematics import heading_rollout, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import (
-    _with_turned, blocks_the_line, candidates, CAP_SHARES, clearances, field_rollout,
-    safety_filter, STEP, TIE, turned)
-from friwalk_socnav.core.scene import reach_slack
+    candidates, CAP_SHARES, clearances, field_rollout, in_reach, safety_filter, STEP, TIE)
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-C = Params().controller
+C = Params().with_values({'safety': 'filter'}).controller
 LIMITS = KinematicLimits(v_max=C.v_max, v_min=0.0, accel_max=1.0, omega_max=C.omega_max,
                          steering_max=C.steering_max, wheelbase=C.wheelbase,
                          steering_limited=True)
@@ -29,23 +27,17 @@ def walker(yaw=0.0, v=0.0, x=0.0, y=0.0):
     return BodyState(x, y, yaw, v * math.cos(yaw), v * math.sin(yaw))
 
 
-def run(robot, v_f, omega_f, heading_f, humans, rate=None, cap=0.5, line=None, spread=0.0):
-    """
-    Run the filter with the shipped clearance, horizon and limits.
-
-    line: the goal line's (v, omega, psi); by default the field's own command, so that the
-    goal line's plans are the field's at its speed caps.
-    """
-    field = (v_f, omega_f, heading_f)
-    return safety_filter(robot, robot.speed, GOAL, field, field if line is None else line,
+def run(robot, v_f, omega_f, heading_f, humans, rate=None, cap=0.5):
+    """Run the filter with the shipped clearance, horizon and limits."""
+    return safety_filter(robot, robot.speed, GOAL, v_f, omega_f, heading_f,
                          np.asarray(humans, dtype=float).reshape(-1, 4),
                          None if rate is None else np.asarray(rate, dtype=float), LIMITS,
-                         C.k_theta, R, T, cap, spread)
+                         C.k_theta, R, T, cap)
 
 
 def every_clearance(robot, v_f, heading_f, humans, rate=None, cap=0.5):
     """(v, psi, omega, d) of every candidate plan: the filter's own sets, rolled out."""
-    v, psi, omega = candidates(v_f, heading_f, robot.yaw, LIMITS, heading_f)
+    v, psi, omega = candidates(v_f, heading_f, robot.yaw, LIMITS)
     px, py = heading_rollout(robot.x, robot.y, robot.yaw, robot.speed, v, psi, C.k_theta,
                              T / STEPS, STEPS, LIMITS, omega)
     rows = np.asarray(humans, dtype=float).reshape(-1, 4)
@@ -100,11 +92,11 @@ def test_with_nobody_in_reach_the_fields_command_passes_unchanged(yaw, v, omega,
     """Humans out of reach cannot come within R in T: the filter never sees them."""
     robot = walker(yaw, v)
     rows = np.array(humans, dtype=float).reshape(-1, 4)
-    near = reach_slack(np.hypot(rows[:, 0], rows[:, 1]), np.hypot(rows[:, 2], rows[:, 3]), T,
-                       C.v_max) <= R
+    near = in_reach(np.hypot(rows[:, 0], rows[:, 1]), np.hypot(rows[:, 2], rows[:, 3]), T,
+                    C.v_max, R)
     out = run(robot, v, omega, yaw, rows[near])
     if not near.any():
-        assert (out.v, out.omega, out.reason) == (v, omega, 'line')
+        assert (out.v, out.omega, out.reason) == (v, omega, 'field')
     # and the humans left out really stay R away from every plan the walker can drive
     for h in rows[~near]:
         assert every_clearance(robot, v, yaw, [h])[3].min() >= R
@@ -113,8 +105,8 @@ def test_with_nobody_in_reach_the_fields_command_passes_unchanged(yaw, v, omega,
 def test_a_command_that_keeps_its_distance_passes_unchanged():
     robot = walker(0.0, 0.5)
     beside = [(3.0, 2.0, -1.0, 0.0)]           # walks past 2 m to the left
-    assert run(robot, 0.5, 0.0, 0.0, beside)[:3] == (0.5, 0.0, 'line')
-    assert run(robot, 0.5, 0.0, 0.0, [])[:3] == (0.5, 0.0, 'line')
+    assert run(robot, 0.5, 0.0, 0.0, beside)[:3] == (0.5, 0.0, 'field')
+    assert run(robot, 0.5, 0.0, 0.0, [])[:3] == (0.5, 0.0, 'field')
 
 
 @settings(max_examples=200)
@@ -152,18 +144,22 @@ def test_the_plan_chosen_keeps_the_most_clearance_and_the_walkers_limits(
     heading = yaw + turn
     out = run(robot, v, omega, heading, humans)
     cv, psi, arc, d = every_clearance(robot, v, heading, humans)
-    held = ~np.isnan(psi)           # the caps and the swerves, rolled out as the filter does
-    assert min(out.clearance, R) >= min(d[held].max(), R) - TIE - 1e-9
-    tied = held & (np.minimum(d, R) >= min(d.max(), R) - TIE)
-    rows = np.asarray(humans, dtype=float).reshape(-1, 4)
-    if tied[:len(CAP_SHARES)].any() and not blocks_the_line(robot, GOAL, rows, R):
-        # second in the cost: the goal line (here the field's own heading), the fastest first
-        assert out.reason in ('line', 'filter:slow', 'filter:stop')
-        assert out.v == pytest.approx(cv[:len(CAP_SHARES)][tied[:len(CAP_SHARES)]].max())
+    assert min(out.clearance, R) >= min(d.max(), R) - TIE - 1e-9
+    if out.reason != 'field' or d[0] < R:
+        # second in the cost: of the plans tied on clearance, the closest to the field's
+        # command (v, omega), omega being what each plan commands now
+        now = [omega if n < len(CAP_SHARES) else arc[n] if math.isnan(psi[n]) else
+               C.k_theta * math.remainder(psi[n] - yaw, 2 * math.pi) for n in range(len(cv))]
+        limit = np.minimum(C.omega_max, cv * TURN_PER_SPEED)
+        now = np.clip(now, -limit, limit)
+        close = ((cv - v) / C.v_max) ** 2 + ((now - omega) / C.omega_max) ** 2
+        tied = np.minimum(d, R) >= min(d.max(), R) - TIE
+        chosen = ((out.v - v) / C.v_max) ** 2 + ((out.omega - omega) / C.omega_max) ** 2
+        assert chosen <= close[tied].min() + 1e-5
     assert 0.0 <= out.v <= C.v_max
     assert abs(out.omega) <= min(C.omega_max, out.v * TURN_PER_SPEED) + 1e-9 \
-        or (out.reason in ('field', 'line') and out.omega == omega)
-    if out.reason in ('field', 'line'):
+        or (out.reason == 'field' and out.omega == omega)
+    if out.reason == 'field':
         assert (out.v, out.omega) == (v, omega)
     if out.reason in ('filter:slow', 'filter:stop'):
         assert out.heading == heading and out.v < v
@@ -187,6 +183,17 @@ def test_a_human_walking_into_a_standing_walker_makes_it_move_aside():
     assert out.clearance > 0.3
 
 
+def test_between_two_closing_humans_a_held_heading_keeps_more_than_any_arc():
+    """Turning to a new heading, then walking straight, beats every constant arc here."""
+    robot = walker(0.0, 0.5)
+    pincer = [(1.06, -1.94, -0.39, 1.08), (1.64, 1.74, -0.44, -1.14)]
+    v, psi, omega, d = every_clearance(robot, 0.5, 0.0, pincer)
+    arcs = np.isnan(psi)
+    out = run(robot, 0.5, 0.0, 0.0, pincer)
+    assert out.reason == 'filter:swerve'
+    assert out.clearance > d[arcs].max() + 0.05
+
+
 @settings(max_examples=100)
 @given(st.floats(-3.2, 3.2), st.floats(0.0, 0.5), st.floats(-1.0, 1.0), humans_st)
 def test_zero_widening_is_the_constant_velocity_filter(yaw, v, omega, humans):
@@ -198,7 +205,7 @@ def test_zero_widening_is_the_constant_velocity_filter(yaw, v, omega, humans):
 def test_a_human_whose_prediction_was_wrong_gets_a_wider_berth():
     robot = walker(0.0, 0.5)
     passing = [(3.0, 0.9, -1.0, 0.0)]           # walks past 0.9 m to the left, head-on
-    assert run(robot, 0.5, 0.0, 0.0, passing).reason == 'line'
+    assert run(robot, 0.5, 0.0, 0.0, passing).reason == 'field'
     out = run(robot, 0.5, 0.0, 0.0, passing, rate=[0.3])
     assert out.reason == 'filter:swerve' and out.omega < 0.0     # steps away to the right
     assert out.clearance > every_clearance(robot, 0.5, 0.0, passing, [0.3])[3][0]
@@ -206,21 +213,14 @@ def test_a_human_whose_prediction_was_wrong_gets_a_wider_berth():
 
 def test_the_controller_reports_the_filters_reason():
     robot = walker(0.0, 0.5)
-    human = BodyState(1.0, -1.0, math.pi / 2, 0.0, 1.0)     # crosses 1 m ahead in 1 s
-    ctrl = ProposedController(Params())
+    human = BodyState(1.5, 0.0, math.pi, -1.0, 0.0)
+    ctrl = ProposedController(Params().with_values({'safety': 'filter'}))
     command, internals = ctrl.step(robot, [human], (5.0, 0.0), 0.02)
     assert internals.reason.startswith('filter:') and internals.guarded
     far = BodyState(30.0, 0.0, math.pi, -1.0, 0.0)
-    _, internals = ProposedController(Params()).step(robot, [far], (5.0, 0.0), 0.02)
+    _, internals = ProposedController(Params().with_values({'safety': 'filter'})).step(
+        robot, [far], (5.0, 0.0), 0.02)
     assert internals.reason == 'field' and not internals.guarded
-
-
-@settings(max_examples=100)
-@given(humans_st, st.floats(0.0, 1.5))
-def test_the_compiled_hypotheses_are_the_turned_rows_to_the_last_bit(humans, spread):
-    rows = np.array(humans, dtype=float)
-    expected = np.vstack((rows, turned(rows, spread), turned(rows, -spread)))
-    assert np.array_equal(_with_turned(rows, spread), expected)
 
 
 def test_cap_shares_end_at_standstill():
@@ -228,22 +228,23 @@ def test_cap_shares_end_at_standstill():
     assert np.all(np.diff(CAP_SHARES) < 0.0)
 
 
-# the goal line's plans first --------------------------------------------------------------
+# safety: filter_line, the filter taking over the conflict test and the speed plan -----------
+
+LINE = Params().with_values({'preset': 'filter_line'}).controller
 
 
 def run_line(robot, field, line, humans, rate=None, cap=0.5):
-    """Run the filter with a goal line distinct from the field's command."""
-    return safety_filter(robot, robot.speed, GOAL, field, line,
+    """Run the filter with the goal line's plans, at the filter_line preset's values."""
+    return safety_filter(robot, robot.speed, GOAL, *field,
                          np.asarray(humans, dtype=float).reshape(-1, 4),
                          None if rate is None else np.asarray(rate, dtype=float), LIMITS,
-                         C.k_theta, R, T, cap, C.filter_heading_spread)
+                         C.k_theta, LINE.filter_clearance, LINE.filter_horizon, cap,
+                         line=line, spread=LINE.yield_heading_spread)
 
 
-def test_retired_safety_parameters_say_what_took_their_place():
-    for name, hint in (('guard_radius', 'filter_clearance'), ('plan_clearance', 'speed plan'),
-                       ('conflict_clearance', 'conflict test'), ('safety', 'filter')):
-        with pytest.raises(ValueError, match=f"'{name}'.*unknown parameter: .*{hint}"):
-            Params().with_values({name: 1.0})
+def test_the_filter_line_preset_switches_the_conflict_test_and_the_speed_plan_off():
+    assert (LINE.safety, LINE.conflict_clearance, LINE.plan_clearance) == (
+        'filter_line', 0.0, 0.0)
 
 
 def test_with_nobody_in_reach_the_goal_line_is_driven_not_the_vortex():
@@ -263,7 +264,7 @@ def test_a_human_crossing_ahead_is_let_through_by_speed_on_the_goal_line():
     out = run_line(walker(v=0.5), (0.4, 1.0, math.radians(35.0)), (0.5, 0.0, 0.0), [human])
     assert out.reason in ('filter:slow', 'filter:stop')
     assert out.heading == 0.0 and out.v < 0.5
-    assert out.clearance >= R
+    assert out.clearance >= LINE.filter_clearance
 
 
 def test_a_head_on_human_is_not_waited_for():
@@ -289,35 +290,22 @@ def test_a_bounded_arc_turns_at_its_rate_until_its_heading_then_holds_it():
     assert state.yaw == pytest.approx(target, abs=1e-3)     # never past it: no curl back
 
 
-def test_a_human_standing_on_the_goal_line_is_passed_not_waited_for():
-    """Standing keeps a standing person clear, and for ever: the field's plan takes over."""
-    human = [2.0, 0.1, 0.0, 0.0]
-    field = (0.45, 0.6, math.radians(30.0))
-    rows = np.array([human])
-    assert blocks_the_line(walker(v=0.5), GOAL, rows, R)
-    assert not blocks_the_line(walker(v=0.5), GOAL, rows + [0.0, R, 0.0, 0.0], R)
-    assert not blocks_the_line(walker(v=0.5), GOAL, rows + [0.0, 0.0, 0.5, 0.0], R)  # away
-    # a human walking at the walker: waiting for it ends in its way
-    assert blocks_the_line(walker(v=0.5), GOAL, np.array([[4.0, 0.3, -0.6, 0.0]]), R)
-    assert not blocks_the_line(walker(v=0.5), GOAL, np.array([[4.0, 1.5, -0.6, 0.0]]), R)
-    # one crossing the line ahead walks out of the way: the walker may wait for it
-    assert not blocks_the_line(walker(v=0.5), GOAL, np.array([[2.0, -2.0, 0.0, 0.6]]), R)
-    out = run_line(walker(v=0.5), field, (0.5, 0.0, 0.0), [human])
-    assert out.reason in ('field', 'filter:swerve') and out.v > 0.0
-
-
-def test_lab_crossing_yields_by_speed_on_the_goal_line():
+def test_lab_crossing_the_filter_alone_yields_by_speed_where_it_used_to_swerve():
     """
-    The lab crossing is let through on the goal line.
+    The lab crossing with the conflict test and the speed plan off.
 
-    Every oval's vortex acts in the field, yet the goal line's plans come first: the walker
-    keeps the line and slows down (no path increase, no swerve) and passes the human at the
-    filter's clearance.
+    The plain filter lets every oval's vortex act and swerves (path up several %); with the
+    goal line's plans first it keeps the line and slows down: no path increase, no swerve,
+    the human passed at the filter's clearance.
     """
     from friwalk_socnav.core.scenarios import paper_scenarios
     from friwalk_socnav.core.simulation import simulate
-    line = simulate(paper_scenarios()['crossing'], Params())
+    scenario = paper_scenarios()['crossing']
+    plain = simulate(scenario, Params().with_values({'preset': 'filter_line',
+                                                     'safety': 'filter'}))
+    line = simulate(scenario, Params().with_values({'preset': 'filter_line'}))
+    assert plain.metrics['path_increase_pct'] > 3.0
     assert line.metrics['path_increase_pct'] < 0.1
-    assert not line.metrics['collision'] and line.metrics['min_distance'] >= R
+    assert not line.metrics['collision'] and line.metrics['min_distance'] >= 0.8
     assert 'filter:swerve' not in line.reasons
     assert line.metrics['reason_shares']['filter:slow'] > 0.2

@@ -18,16 +18,16 @@ def beyond_every_bound(reach, speed):
     return max(r + t * (reach.v_max + speed) for t, r in reach.bounds)
 
 
-def test_the_reach_is_the_union_of_the_ovals_the_safety_filter_and_attention():
+def test_the_reach_is_the_union_of_the_ovals_the_predictive_stages_and_attention():
     c, o = P.controller, P.oval
     (t_oval, r_oval), (t_pred, r_pred), (t_att, r_att) = REACH.bounds
     assert t_oval == o.lookahead_time and r_oval == o.x_t + o.b1 + o.epsilon * o.b1
-    assert (t_pred, r_pred) == (c.filter_horizon, c.filter_clearance + c.widening_cap)
+    assert t_pred == max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon,
+                         c.guard_horizon, c.filter_horizon)
+    assert r_pred >= max(c.conflict_clearance, c.plan_clearance, c.guard_radius)
     assert (t_att, r_att) == (0.0, c.attention_range)
     out_of_view = replace(P, controller=replace(c, attend='in_oval'))
     assert len(reach_of(out_of_view).bounds) == 2
-    no_filter = replace(P, controller=replace(c, filter_clearance=0.0))
-    assert reach_of(no_filter).bounds == ((t_oval, r_oval), (t_att, r_att))
 
 
 def test_each_bound_keeps_its_humans_and_only_beyond_all_of_them_is_a_human_dropped():

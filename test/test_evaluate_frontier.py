@@ -55,7 +55,7 @@ def test_frontier_writes_the_interface_the_checks_read(tiny):
     assert {'methods', 'seed', 'n', 'humans', 'protocol', 'knobs'} <= set(doc)
     assert (doc['seed'], doc['n'], doc['humans'], doc['protocol']) == (5, 2, 'unaware', 'single')
     assert sorted(doc['methods']) == sorted(methods)
-    assert doc['knobs']['proposed'] == 'filter_clearance'
+    assert doc['knobs']['proposed'] == 'b1'
     for m in methods:
         entries = doc['methods'][m]
         assert len(entries) == 5
@@ -66,10 +66,10 @@ def test_frontier_writes_the_interface_the_checks_read(tiny):
         assert sum(e['default'] for e in entries) == 1
     proposed = {e['knob']: e for e in doc['methods']['proposed']}
     assert sorted(proposed) == list(frontier.KNOBS['proposed'].values)
-    assert proposed[Params().controller.filter_clearance]['default']
+    assert proposed[Params().oval.b1]['default']
     assert (out / 'frontier.png').read_bytes()[:8] == PNG_MAGIC
     table = (out / 'frontier.md').read_text()
-    assert 'front-steered' in table and f'| **{Params().controller.filter_clearance}** |' in table
+    assert 'front-steered' in table and f'| **{Params().oval.b1}** |' in table
 
 
 @pytest.mark.slow
@@ -103,19 +103,20 @@ def test_orca_margin_buys_clearance(tiny):
     assert by_margin[0.8]['min_distance_min'] > by_margin[0.0]['min_distance_min'] + 0.5
 
 
-def test_proposed_knob_is_the_filters_clearance_alone():
+def test_proposed_knob_keeps_the_oval_shape():
     base = Params()
-    params, options = frontier.KNOBS['proposed'].apply(base, 0.9)
+    params, options = frontier.KNOBS['proposed'].apply(base, 3.5)
     assert options == {}
-    assert params.controller == base.controller.replace(filter_clearance=0.9)
-    assert params.oval == base.oval and params.opinion == base.opinion
+    assert params.oval.b1 == 3.5
+    assert params.oval.x_t / params.oval.b1 == pytest.approx(base.oval.x_t / base.oval.b1)
+    assert params.controller == base.controller and params.opinion == base.opinion
     _, options = frontier.KNOBS['orca'].apply(base, 0.4)
     assert options == {'safety_margin': 0.4}
 
 
 def test_the_shipped_value_is_swept_even_off_the_grid():
-    params = Params().with_values({'filter_clearance': 0.75})
-    assert 0.75 in frontier.knob_values('proposed', params)
+    params = Params().with_values({'b1': 2.2, 'x_t': 1.1})
+    assert 2.2 in frontier.knob_values('proposed', params)
     assert frontier.knob_values('proposed', Params()) == list(frontier.KNOBS['proposed'].values)
 
 

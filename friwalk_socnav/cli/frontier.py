@@ -8,9 +8,8 @@
 A planner that keeps more distance from people pays with a longer path; one setting says
 little, the curve of (mean minimum distance, path increase) through a method's knob values
 says which method is better at any clearance. `KNOBS` lists each method's knob: the proposed
-method over its safety filter's clearance `filter_clearance` (with the goal line first the
-walker passes every human at about that distance), navground's ORCA, HL and HRVO over their
-`safety_margin`. Every (scenario, method, knob value) run uses the same
+method over the oval size b1 (x_t scaled with it, so the shape is kept), navground's ORCA, HL
+and HRVO over their `safety_margin`. Every (scenario, method, knob value) run uses the same
 closed loop as `evaluate peers` (core.simulation.simulate with the front-steered
 FRIWALK_LIMITS), on the scenarios of `evaluate compare` (--protocol, --humans) or, with
 --crowd FILE --runs M, on the windows of `evaluate crowd FILE --runs M --seed S`.
@@ -84,7 +83,7 @@ def margin_knob(values=(0.0, 0.2, 0.4, 0.6, 0.8)):
 
 # method -> its knob; the order is the order of the tables and the plot.
 KNOBS = {
-    'proposed': parameter_knob('filter_clearance', 'm', (0.6, 0.7, 0.8, 0.9, 1.0)),
+    'proposed': parameter_knob('b1', 'm', (2.5, 3.0, 3.5, 4.0, 4.5), scaled=('x_t',)),
     'orca': margin_knob(),
     'hl': margin_knob(),
     'hrvo': margin_knob(),

@@ -1,20 +1,19 @@
 """
 The combined controller of the paper's Algorithm 1 (Sec. III), and make_controller.
 
-One control step has three stages, each with its reason (Internals.reason):
-
-- the scene: the humans within reach (core/scene.py, once);
-- side: attended human -> attention u, opinion z -> rotation sense gamma of the attended
-  human's vortex ('side:opinion'), or one documented rule for a vortex the opinion's sign does
-  not decide ('side:rule', _hold_sense);
-- field: cone attraction + the held, bounded oval vortices of the humans whose oval holds the
-  robot -> desired heading -> turn rate, speed and the FriWalk's front steering angle
-  ('field');
-- safety filter (core/safety_filter.py): the goal line's plans (yielding by speed, down to
-  standing), the field's plan and swerves, rolled out through the walker's kinematics against
-  every human within reach predicted at constant velocity, widened by how wrong that
-  prediction has been (core/prediction.py): 'field', 'filter:slow', 'filter:stop',
-  'filter:swerve'. Off in the paper preset (filter_clearance 0).
+One control step: the humans within reach (core/scene.py, once) -> attended human ->
+attention u, opinion z -> rotation sense gamma and
+repulsion k_rep -> conflict test (core/yielding.py: of the humans whose oval holds the robot,
+only one in conflict with the plan straight at the goal keeps its vortex, and the walker yields
+by speed to the others, standing for one it cannot creep behind; with several humans the speed
+and whether that vortex acts come from rollouts of the field instead, core/speed_plan.py; off
+in the paper preset) -> cone attraction + the vortices -> desired heading -> turn rate, speed
+and the FriWalk's front steering angle -> clearance guard (core/guard.py: the plan that keeps
+the most clearance when the command would come within guard_radius of a human within
+guard_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
+core/prediction.py; off in the paper preset). With safety 'filter_line' the last stage is
+instead the predictive filter with the goal line's plans first (core/safety_filter.py), meant
+with the conflict test and the speed plan off (preset 'filter_line').
 
 State (z, u, the steering angle held at standstill, the baselines' frozen sides) lives in the
 controller object: `reset()` and `copy()` serve the planner node, replay and batch simulation.
@@ -27,6 +26,7 @@ import numpy as np
 
 from .baselines import OpinionOnlyController, OvalsOnlyController
 from .controller_base import bearing, closest_in_view, ControllerBase, Encounter, goal_attraction
+from .guard import guarded
 from .kinematics import controller_limits, steering_angle
 from .opinion import closing_speed, OpinionState, wrap
 from .oval import (bounded, encounter_axis, level as oval_level, line_of_sight, OvalShape,
@@ -35,10 +35,9 @@ from .params import Params
 from .prediction import PredictionError
 from .safety_filter import safety_filter
 from .scene import in_reach, reach_of, reach_slack
+from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
-
-
-MOVING_SPEED = 0.2      # a human slower than this [m/s] has no walking direction to speak of
+from .yielding import conflicts, MOVING_SPEED
 
 
 def rotation_sense(z):
@@ -156,9 +155,9 @@ class ProposedController(ControllerBase):
     With oval.frame 'held' (default) each human's oval is oriented once, when the robot enters
     it (oval.axis), and keeps that orientation and its rotation sense for the encounter; the
     summed vortex is bounded below the attraction (vortex_bound), so the desired heading stays
-    within 90 deg of the goal; the safety filter then chooses between the goal line, the
-    field's plan and swerves (_filter). 'per_step' is the paper's reading: the oval
-    re-oriented along the human-robot line every step, the sense following z every step.
+    within 90 deg of the goal; with conflict_clearance > 0 a vortex acts only for a human in
+    conflict with the walker's plan (_in_conflict). 'per_step' is the paper's reading: the
+    oval re-oriented along the human-robot line every step, the sense following z every step.
     """
 
     method = 'proposed'
@@ -323,11 +322,13 @@ class ProposedController(ControllerBase):
         self._goal = goal
         shape = self.shape()
         measured = humans
-        filtering = c.filter_clearance > 0.0
-        growth = None
-        if filtering and c.widening_gain > 0.0:
+        growth, rates = None, None
+        filtering = c.safety in ('filter', 'filter_line')
+        guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
+        if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
-            growth = [c.widening_gain * r for r in rates]
+        if guard_grows:
+            growth = [c.guard_growth_gain * r for r in rates]
         humans = self._filtered(humans, keys, dt)
         closing = [closing_speed(robot, h) for h in humans]
         levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
@@ -347,6 +348,10 @@ class ProposedController(ControllerBase):
         k_rep = c.k_0 + c.k_u * u
         sense = rotation_sense(z)
         speed_cap = math.inf
+        if c.conflict_clearance > 0.0 and inside:
+            inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
+                                                  (keys, axes, shapes, k_rep, sense, rates))
+        yield_cap = speed_cap
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
         side, strongest = 'field', 0.0      # the reason: who set the strongest vortex's side
@@ -389,29 +394,38 @@ class ProposedController(ControllerBase):
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         previous_steering = self.steering
-        err = wrap(heading - robot.yaw)
-        command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
-        if filtering and measured:
-            # the field without the vortices: the plan straight at the goal, whose speed
-            # (yielding, down to standing) is the filter's to choose
+        line = None
+        if c.safety == 'filter_line':
+            # the field without the vortices: the plan straight at the goal (its yield speed
+            # is the filter's to choose, core/safety_filter.line_filter)
             psi_g = math.atan2(ay, ax)
             err_g = wrap(psi_g - robot.yaw)
-            field_steering = self.steering
-            self.steering = previous_steering
             straight = self._drive(robot, goal, c.k_theta * err_g, err_g, measured)
-            self.steering = field_steering
             line = (straight.v, straight.omega, psi_g)
+            self.steering = previous_steering
+        err = wrap(heading - robot.yaw)
+        command = self._drive(robot, goal, c.k_theta * err, err, measured, speed_cap=speed_cap)
+        if yield_cap < c.v_max and command.v <= yield_cap:
+            # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
+            internals = internals._replace(reason='filter:stop' if command.v <= 0.0
+                                           else 'filter:slow')
+        if filtering and measured:
             # one velocity estimator: the filter predicts each human from the low-passed
             # velocity the field uses (a swaying gait is no course change)
-            # the side stage's choice (gamma -1: the walker moves left) breaks the filter's
-            # ties between mirror plans
-            side = -(gamma_out or sense)
             command, reason = self._filter(robot, command, heading, humans, growth,
-                                           previous_steering, line, side)
+                                           previous_steering, line)
             if reason == 'line':
                 internals = internals._replace(reason='field')
             elif reason != 'field':
                 internals = internals._replace(guarded=True, reason=reason)
+        elif c.guard_radius > 0.0 and measured:
+            field = command
+            command, active = self._guard(robot, command, measured, growth, previous_steering)
+            if active and command != field:
+                reason = ('filter:stop' if command.v <= 0.0 else
+                          'filter:slow' if command.omega == field.omega else 'filter:swerve')
+                internals = internals._replace(reason=reason)
+            internals = internals._replace(guarded=active)
         return command, internals
 
     def _hold_sense(self, robot, human, goal, enc, is_attended, sense):
@@ -424,6 +438,13 @@ class ProposedController(ControllerBase):
         it, and keeps the side it is on for one walking along the line (behind_sense). For
         any other human the opinion says nothing: with unattended_sense 'behind',
         behind_sense.
+
+        When the attended human crosses the goal line and the robot entered on the side of
+        the axis the human walks toward, the oval's feedback, pushing away from the axis
+        toward the limit cycle on the robot's side, where this sense circulates back, carried
+        the walker ahead of the human. Only behind_feedback_share of the alpha2 feedback then
+        acts on that side (enc.shape): the circulation brings the walker across the axis,
+        behind the human.
         """
         c = self.params.controller
         _, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
@@ -431,40 +452,101 @@ class ProposedController(ControllerBase):
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
         elif is_attended and 0.0 < c.entry_side_offset < abs(x2):
             enc.gamma, enc.by = behind_sense(robot, human, goal, x2), 'rule'
+            if enc.gamma != side_sense(x2) and c.behind_feedback_share < 1.0:
+                # only a crossing human's sense can be against the side: behind it
+                enc.shape = replace(enc.shape,
+                                    alpha2_against=enc.shape.alpha2 * c.behind_feedback_share)
         else:
             enc.gamma = sense
 
-    def _filter(self, robot, command, heading, humans, growth, previous_steering, line, side):
+    def _in_conflict(self, robot, humans, goal, inside, attended, fields):
+        """
+        Humans whose vortex acts, and the speed cap [m/s] (core/yielding.py, core/speed_plan.py).
+
+        Of the humans whose oval holds the robot, only those in conflict with the plan straight
+        at the goal at the yield speed keep a vortex; with vortex_for 'attended' only one of
+        them: the attended human, else the one whose closest approach comes first. When the
+        test takes a vortex away, the walker drives at most at the yield speed (0 with
+        yield_stop: it stands): it lets the human through instead of swerving. With
+        plan_clearance > 0 and at least
+        plan_min_humans humans tracked, the speed and whether the vortex acts come from the
+        rollout plan instead (core/speed_plan.py).
+        fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None) of
+        this step, for the plan's vortex and whether it may wait.
+        """
+        c = self.params.controller
+        rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
+        if c.plan_clearance > 0.0 and len(humans) >= c.plan_min_humans:
+            return self._planned(robot, humans, goal, inside, attended, rows, fields)
+        speed, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_min, rows,
+                                          c.conflict_clearance, c.conflict_horizon,
+                                          c.yield_heading_spread, c.yield_stop)
+        acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
+        return acting, (speed if len(acting) < len(inside) else math.inf)
+
+    def _one_vortex(self, acting, attended, when):
+        """With vortex_for 'attended': the attended human if acting, else the earliest [-]."""
+        if self.params.controller.vortex_for == 'attended' and len(acting) > 1:
+            return [attended if attended in acting else min(acting, key=lambda i: when[i])]
+        return acting
+
+    def _planned(self, robot, humans, goal, inside, attended, rows, fields):
+        """
+        Return (acting, speed cap [m/s]) from the rollout plan of core/speed_plan.py.
+
+        The vortex planned with is that of the humans in conflict with the straight line at
+        v_max (one of them with vortex_for 'attended'), with its held sense, else the
+        opinion's. With yield_stop, when the walker could stand and let every human pass at
+        conflict_clearance (their whole lines miss it; only moving humans in the way), none
+        is in conflict: the plan then chooses a speed, without a vortex; a cap of v_max is
+        no cap. It waits (slower caps, then standing, before any vortex) only while every
+        human in reach has kept to its constant-velocity prediction (plan_wait_error_rate).
+        """
+        c = self.params.controller
+        keys, axes, shapes, k_rep, sense, rates = fields
+        _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
+                                      c.conflict_clearance, c.conflict_horizon,
+                                      stop=c.yield_stop)
+        acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
+        vortices = []
+        for i in acting:
+            enc = self.encounters.get(keys[i])
+            gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
+            vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates, self.limits)
+        return (acting if use else []), (math.inf if cap >= c.v_max else cap)
+
+    def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):
         """
         Apply the safety filter (core/safety_filter.py): (command, reason).
 
-        heading: the field's desired heading [rad]; humans: their low-passed velocities;
-        growth: None or per human the widening rate [m/s] of its clearance; line: (v [m/s],
-        omega [rad/s], psi [rad]) of the goal line, the field without the vortices; side: +1
-        (the walker moves left) or -1, the side stage's choice, which the filter keeps between
-        mirror plans equal in its cost. The
-        widening and the turned predictions apply while at most widening_max_humans humans
-        are within reach (in a denser crowd widening every pedestrian leaves no plan but
-        standing).
+        heading: the field's desired heading [rad]; growth: None or per human the widening
+        rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
+        within reach (in a denser crowd widening every pedestrian leaves no plan but standing).
         """
         c = self.params.controller
         if growth is not None and not any(g > 0.0 for g in growth):
             growth = None
-        cap = c.widening_cap if growth is not None else 0.0
+        cap = c.guard_growth_cap if growth is not None else 0.0
         # reach in plain floats: most steps nobody is within it, and no array is built
         slack = [reach_slack(math.hypot(h.x - robot.x, h.y - robot.y), math.hypot(h.vx, h.vy),
                              c.filter_horizon, c.v_max) for h in humans]
         near = [k for k, s in enumerate(slack) if s <= c.filter_clearance + cap]
-        if growth is not None and len(near) > c.widening_max_humans:
+        if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
             near = [k for k in near if slack[k] <= c.filter_clearance]
+        if not near and line is None:
+            return command, 'field'
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
                         dtype=float).reshape(-1, 4)
         rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
-        spread = c.filter_heading_spread if len(near) <= c.widening_max_humans else 0.0
-        out = safety_filter(robot, robot.speed, self._goal, (command.v, command.omega, heading),
-                            line, rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap, spread, side)
+        # with the goal line's plans, the conflict test's heading spread is the filter's, for
+        # as few humans as the widening (a crowd spread so leaves no plan but standing)
+        spread = (c.yield_heading_spread if line is not None
+                  and len(near) <= c.guard_growth_max_humans else 0.0)
+        out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
+                            rows, rate, self.limits, c.k_theta, c.filter_clearance,
+                            c.filter_horizon, cap, line, spread)
         if out.reason == 'field':
             return command, 'field'
         if out.reason == 'line':
@@ -475,6 +557,24 @@ class ProposedController(ControllerBase):
         self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
                                        previous_steering)
         return Command(out.v, out.omega, self.steering), out.reason
+
+    def _guard(self, robot, command, humans, growth, previous_steering):
+        """
+        Apply the clearance guard (core/guard.py): (command, active), steering recomputed.
+
+        growth: None, or per human the widening rate [m/s] of its clearance (gain times its
+        constant-velocity prediction error rate, core/prediction.py).
+        """
+        c = self.params.controller
+        rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
+        v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.guard_radius,
+                                      c.guard_horizon, c.v_max, c.omega_max, c.turn_per_speed,
+                                      growth=growth, growth_cap=c.guard_growth_cap,
+                                      growth_max_humans=c.guard_growth_max_humans)
+        if not active:
+            return command, False
+        self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)
+        return Command(v, omega, self.steering), True
 
 
 def make_controller(params: Optional[Params] = None) -> ControllerBase:

@@ -100,7 +100,7 @@ class ControllerBase:
                 v *= max(math.cos(heading_error), 0.0) ** c.heading_slowdown
         if c.slowdown_radius > 0.0:
             v *= min(1.0, dist / c.slowdown_radius)
-        # a cap of 0 stands: the only stop short of the goal
+        # a cap of 0 is the yield standing (core/yielding.py): the only stop short of the goal
         v = max(min(v, speed_cap), c.v_min) if speed_cap > 0.0 else 0.0
         if c.steering_turn_limit:
             limit = v * math.tan(c.steering_max) / c.wheelbase

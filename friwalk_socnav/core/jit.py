@@ -2,9 +2,10 @@
 The compiled kernels: numba's njit with a fixed signature, IEEE arithmetic, cached on disk.
 
 Compiled is what runs as a recurrence of scalar steps or as small loops over few humans: the
-oval field of one human at one point (core/oval.py, with `wrap` and `sinc`), the walker's
-step and the safety filter's rollouts of it and their clearances (core/kinematics.py,
-core/safety_filter.py).
+oval field of one human at one point (core/oval.py, with `wrap` and `sinc`), the speed plan's
+closed-loop rollout (core/speed_plan.py), the guard's distances of its arcs to the humans
+(core/guard.py), the conflict test's closest approaches (core/yielding.py), and the walker's
+step and the safety filter's rollouts of it (core/kinematics.py, core/safety_filter.py).
 numpy cannot batch a recurrence over time, and its ~1 us per call is more than the few dozen
 flops of a step, so in plain Python a rollout of 20 steps costs ~30 us; compiled, ~1 us
 (doc/performance.md).

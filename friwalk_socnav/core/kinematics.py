@@ -39,7 +39,8 @@ def controller_limits(c) -> KinematicLimits:
 
     Its speed, turn-rate and steering limits are the controller's parameters (v_max, omega_max,
     steering_max, wheelbase, steering_turn_limit), it does not reverse (v_min 0), and it changes
-    speed at the FriWalk's accel_max [m/s^2]: the safety filter steps it.
+    speed at the FriWalk's accel_max [m/s^2]: the safety filter steps it, the speed plan rolls
+    it out (core/speed_plan.py).
     """
     return KinematicLimits(v_max=c.v_max, v_min=0.0, accel_max=FRIWALK_LIMITS.accel_max,
                            omega_max=c.omega_max, steering_max=c.steering_max,

@@ -10,8 +10,9 @@ enters the oval (`to_frame`, `vortex_field_along`, and `encounter_axis` for the 
     rho(x) = 1 - (x1/b1)^2 - (x2/b2)^2 exp(nu x1)      > 0 inside, 0 on the limit cycle
 
 All lengths in m. The field's math is compiled scalar kernels (core/jit.py) on the shape's
-numbers, `OvalShape.args` = (b1, b2, nu, x_t, alpha1, alpha2, boldrer); the
-functions taking an OvalShape call them: a field evaluation is about half a microsecond.
+numbers, `OvalShape.args` = (b1, b2, nu, x_t, alpha1, alpha2, alpha2_against, boldrer); the
+functions taking an OvalShape call them: a field evaluation is about half a microsecond, and
+the speed plan's rollout (core/speed_plan.py) calls the same kernels.
 """
 from dataclasses import dataclass, field
 import math
@@ -43,13 +44,18 @@ class OvalShape:
     alpha1: float
     alpha2: float
     scaling: str = 'boldrer'
+    # alpha2 where gamma x2 < 0; not given (None): alpha2, set by __post_init__
+    alpha2_against: float = None    # type: ignore[assignment]
     # the kernels' arguments, set by __post_init__ (not compared, not printed)
     args: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        if self.alpha2_against is None:
+            object.__setattr__(self, 'alpha2_against', self.alpha2)
         object.__setattr__(self, 'args', (
             float(self.b1), float(self.b2), float(self.nu), float(self.x_t),
-            float(self.alpha1), float(self.alpha2), 1.0 if self.scaling == 'boldrer' else 0.0))
+            float(self.alpha1), float(self.alpha2), float(self.alpha2_against),
+            1.0 if self.scaling == 'boldrer' else 0.0))
 
     @classmethod
     def from_params(cls, p, b1=None):
@@ -184,20 +190,30 @@ def feedforward(xb1: float, x2: float, shape: OvalShape) -> Vec2:
     return _tangent(xb1, x2, shape.b1, shape.b2, shape.nu)
 
 
-@kernel(_sig(TUPLE2, 6))
-def _push(x1: float, x2: float, lv: float, x_t: float, alpha1: float, alpha2: float) -> Vec2:
+@kernel(_sig(TUPLE2, 8))
+def _push(x1: float, x2: float, lv: float, x_t: float, alpha1: float, alpha2: float,
+          alpha2_against: float, gamma: float) -> Vec2:
     """Feedback on the shape's numbers."""
-    return lv * alpha1 * (x1 + x_t), lv * alpha2 * x2
+    a2 = alpha2_against if gamma * x2 < 0.0 else alpha2
+    return lv * alpha1 * (x1 + x_t), lv * a2 * x2
 
 
-def feedback(x1: float, x2: float, level: float, shape: OvalShape) -> Vec2:
-    """Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2)."""
-    return _push(x1, x2, level, shape.x_t, shape.alpha1, shape.alpha2)
+def feedback(x1: float, x2: float, level: float, shape: OvalShape,
+             gamma: float = 0.0) -> Vec2:
+    """
+    Radial push from the human, repulsive inside: f_fb = rho (alpha1 (x1 - x_c), alpha2 x2).
+
+    On the side of the axis against the rotation sense (gamma x2 < 0) the push away from the
+    axis uses shape.alpha2_against instead: there it holds the robot where the circulation runs
+    back, and with less of it the circulation carries the robot across the axis.
+    """
+    return _push(x1, x2, level, shape.x_t, shape.alpha1, shape.alpha2, shape.alpha2_against,
+                 gamma)
 
 
-@kernel(_sig(TUPLE3, 11))
+@kernel(_sig(TUPLE3, 12))
 def frame_field(x1: float, x2: float, gamma: float, k_rep: float, b1: float, b2: float,
-                nu: float, x_t: float, alpha1: float, alpha2: float,
+                nu: float, x_t: float, alpha1: float, alpha2: float, alpha2_against: float,
                 boldrer: float) -> tuple[float, float, float]:
     """field_in_frame on the shape's numbers (OvalShape.args); boldrer 1.0: that scaling."""
     lv = level(x1, x2, b1, b2, nu)
@@ -206,7 +222,7 @@ def frame_field(x1: float, x2: float, gamma: float, k_rep: float, b1: float, b2:
     _, d = _nested(x1, x2, b1, b2, nu, x_t)
     xb1 = x1 - d
     ff1, ff2 = _tangent(xb1, x2, b1, b2, nu)
-    fb1, fb2 = _push(x1, x2, lv, x_t, alpha1, alpha2)
+    fb1, fb2 = _push(x1, x2, lv, x_t, alpha1, alpha2, alpha2_against, gamma)
     f1, f2 = gamma * ff1 + fb1, gamma * ff2 + fb2
     if boldrer != 0.0:
         norm = math.hypot(f1, f2)
@@ -230,13 +246,15 @@ def field_in_frame(x1: float, x2: float, gamma: float, k_rep: float,
     return frame_field(x1, x2, gamma, k_rep, *shape.args)
 
 
-@kernel(_sig(TUPLE3, 15))
+@kernel(_sig(TUPLE3, 16))
 def world_field(px: float, py: float, human_x: float, human_y: float, ex: float, ey: float,
                 gamma: float, k_rep: float, b1: float, b2: float, nu: float, x_t: float,
-                alpha1: float, alpha2: float, boldrer: float) -> tuple[float, float, float]:
+                alpha1: float, alpha2: float, alpha2_against: float,
+                boldrer: float) -> tuple[float, float, float]:
     """vortex_field_along on the shape's numbers (OvalShape.args)."""
     x1, x2 = to_frame(px, py, human_x, human_y, ex, ey, x_t)
-    f1, f2, lv = frame_field(x1, x2, gamma, k_rep, b1, b2, nu, x_t, alpha1, alpha2, boldrer)
+    f1, f2, lv = frame_field(x1, x2, gamma, k_rep, b1, b2, nu, x_t, alpha1, alpha2,
+                             alpha2_against, boldrer)
     return ex * f1 - ey * f2, ey * f1 + ex * f2, lv
 
 

@@ -148,9 +148,10 @@ class OvalParams(_Validated):
 class ControllerParams(_Validated):
     """Gains and limits of the combined controller (the paper's Algorithm 1) and of the FriWalk."""
 
-    preset: str = _p('default', "starting point of the other values: 'default' (this package) "
-                                "or 'paper' (the paper's reading)", '',
-                     choices=('default', 'paper'))
+    preset: str = _p('default', "starting point of the other values: 'default' (this package), "
+                                "'paper' (the paper's reading), 'filter_line' (doc/tuning.md)",
+                     '',
+                     choices=('default', 'paper', 'filter_line'))
     method: str = _p('proposed', "'proposed' (opinion + ovals), 'opinion' (opinion dynamics "
                      "only) or 'ovals' (oval limit cycles only)", '',
                      choices=('proposed', 'opinion', 'ovals'))
@@ -189,26 +190,59 @@ class ControllerParams(_Validated):
                                      'walking direction while ahead of it', '-', 0.0, 1.0)
     velocity_filter_tau: float = _p(1.0, "time constant of the low-pass filter on each human's "
                                          'velocity (held axis, closing test)', 's', 0.0)
-    filter_clearance: float = _p(0.8, 'clearance the safety filter keeps from every human (0: no '
-                                 'filter, the paper)', 'm', 0.0)
-    filter_horizon: float = _p(6.0, "prediction horizon of the safety filter's plans", 's', 0.0,
+    safety: str = _p('legacy', "last safety stage: 'legacy' (core/guard.py), 'filter' or "
+                               "'filter_line' (goal line first, core/safety_filter.py)", '',
+                     choices=('legacy', 'filter', 'filter_line'))
+    filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
+                                 0.0)
+    filter_horizon: float = _p(2.5, 'prediction horizon of the safety filter', 's', 0.0,
                                low_open=True)
-    filter_heading_spread: float = _p(0.15, 'the filter also predicts each human with its '
-                                            'heading turned by +- this', 'rad', 0.0,
-                                      math.pi / 2)
-    widening_gain: float = _p(0.5, "the filter's clearance to a human grows by min(gain r t, "
-                                   'widening_cap), r its prediction error rate', '-', 0.0)
-    widening_cap: float = _p(0.5, "largest widening of the filter's clearance to a human", 'm',
+    guard_radius: float = _p(0.7, 'clearance guard: a command that would come closer than this '
+                                  'to a human is replaced (0: off)', 'm',
                              0.0)
-    widening_max_humans: int = _p(2, 'the filter widens and turns its predictions only while '
-                                     'at most this many humans are within reach', '-', 0)
+    guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
+                              low_open=True)
+    guard_growth_gain: float = _p(0.5, 'the guard widens its clearance by min(gain r t, '
+                                       'guard_growth_cap), r the prediction error rate', '-',
+                                  0.0)
+    guard_growth_cap: float = _p(0.5, 'largest widening of the clearance guard for a human '
+                                 'whose prediction has been wrong', 'm', 0.0)
+    guard_growth_max_humans: int = _p(2, 'the guard widens its clearance only while at most '
+                                         'this many humans are within reach', '-', 0)
     prediction_error_lag: float = _p(2.0, 'age of the constant-velocity prediction checked '
                                           "against each human's measured position", 's', 0.0,
                                      low_open=True)
     prediction_error_window: float = _p(3.0, "how long a human's largest prediction error "
                                         'is remembered', 's', 0.0)
+    conflict_clearance: float = _p(1.2, 'a human whose oval holds the robot gets a vortex only '
+                                        'while its closest approach is below this', 'm', 0.0)
+    conflict_horizon: float = _p(4.0, 'prediction horizon of the conflict test and the yield '
+                                 'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
+                                 low_open=True)
+    yield_heading_spread: float = _p(
+        0.3, "the yield speed (with 'filter_line': the filter's prediction) keeps each "
+        "human's heading turned by +- this", 'rad', 0.0, math.pi / 2)
+    yield_stop: bool = _p(True, 'when no speed keeps the yield clearance, stand still where '
+                                'standing keeps every human that far')
+    plan_clearance: float = _p(0.9, "with several humans, the speed plan's clearance over "
+                                    'plan_horizon (0: the straight-line test)',
+                               'm', 0.0)
+    plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
+                             low_open=True)
+    plan_wait_horizon: float = _p(10.0, 'horizon over which the speed plan judges waiting (each '
+                                        'cap without the vortex, then standing)', 's', 0.0)
+    plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human in reach '
+                                          'kept to its prediction this well', 'm/s', 0.0)
+    plan_min_humans: int = _p(2, 'the speed plan runs only while at least this many humans are '
+                                 'tracked', '-', 1)
+    vortex_for: str = _p('attended', 'with conflict_clearance > 0, whose vortex acts: '
+                                     "'attended' (one) or 'every' human in conflict", '',
+                         choices=('attended', 'every'))
     entry_side_offset: float = _p(0.2, 'entering the attended oval this far to one side, its '
                                        'held sense follows the crossing rule', 'm', 0.0)
+    behind_feedback_share: float = _p(
+        0.5, 'share of the alpha2 feedback kept while passing a crossing human behind '
+        '(entry_side_offset)', '-', 0.0, 1.0)
     unattended_sense: str = _p('behind', 'rotation sense of a vortex the opinion is not about: '
                                          "'behind' (crossing rule) or 'opinion'", '',
                                choices=('behind', 'opinion'))
@@ -275,7 +309,7 @@ class Params:
         index = parameter_index()
         for name, value in values.items():
             if name not in index:
-                raise ParameterError(name, value, unknown_reason(name))
+                raise ParameterError(name, value, 'unknown parameter')
             group, f = index[name]
             groups[group][name] = _coerce(f, name, value)
         return Params(**{g: replace(getattr(self, g), **groups[g]) for g in self.GROUPS})
@@ -285,42 +319,24 @@ class Params:
 # the oval re-oriented along the human-robot line every step, the sense following z every step,
 # the repulsion proportional to attention with no floor and no bound, the opinion only about a
 # human whose oval holds the robot, the human's velocity unused; x_t = 0.75 b1 as in the
-# authors' code; no safety filter. The walker physics (front steering) and hold_in_oval stay as
-# configured.
+# authors' code. The walker physics (front steering) and hold_in_oval stay as configured.
 PRESETS = {
     'default': {},
     'paper': {
         'frame': 'per_step', 'attend': 'in_oval', 'vortex_bound': 0.0, 'hold_sense': False,
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
-        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'filter_clearance': 0.0,
-        'lane_push_share': 1.0, 'unattended_sense': 'opinion',
+        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
+        'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
+        'unattended_sense': 'opinion', 'behind_feedback_share': 1.0,
     },
-}
-
-# Parameters that no longer exist, and what took their place: a parameter file that still
-# names one gets this in its error, not just 'unknown parameter'.
-_FILTER = 'the safety filter (filter_clearance, filter_horizon) replaced it'
-RETIRED = {
-    'safety': 'one safety stage is left, the filter (filter_clearance 0 turns it off)',
-    'guard_radius': 'renamed filter_clearance (the clearance guard is gone; 0 turns the filter '
-                    'off)',
-    'guard_horizon': 'renamed filter_horizon',
-    'guard_growth_gain': 'renamed widening_gain',
-    'guard_growth_cap': 'renamed widening_cap',
-    'guard_growth_max_humans': 'renamed widening_max_humans',
-    'yield_heading_spread': 'renamed filter_heading_spread',
-    'conflict_clearance': 'the conflict test is gone: ' + _FILTER,
-    'conflict_horizon': 'the conflict test is gone: ' + _FILTER,
-    'yield_stop': 'the conflict test is gone: ' + _FILTER,
-    'vortex_for': 'the conflict test is gone: every held oval holding the robot acts',
-    'plan_clearance': 'the speed plan is gone: ' + _FILTER,
-    'plan_horizon': 'the speed plan is gone: ' + _FILTER,
-    'plan_wait_horizon': 'the speed plan is gone: ' + _FILTER,
-    'plan_wait_error_rate': 'the speed plan is gone: ' + _FILTER,
-    'plan_min_humans': 'the speed plan is gone: ' + _FILTER,
-    'behind_feedback_share': 'removed: with the safety filter it no longer changed the run it '
-                             'was added for (doc/tuning.md, stop 34)',
+    # one predictive safety filter in place of the conflict test, the speed plan and the guard
+    # (doc/tuning.md, "The filter alone"): the goal line's plans ahead of the field's, judged
+    # over 6 s at 0.8 m, each of up to two humans also turned by +-0.15 rad
+    'filter_line': {
+        'safety': 'filter_line', 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
+        'filter_clearance': 0.8, 'filter_horizon': 6.0, 'yield_heading_spread': 0.15,
+    },
 }
 
 
@@ -340,18 +356,11 @@ def check_value(name, value):
     """
     index = parameter_index()
     if name not in index:
-        raise ParameterError(name, value, unknown_reason(name))
+        raise ParameterError(name, value, 'unknown parameter')
     f = index[name][1]
     value = _coerce(f, name, value)
     _check_field(f, value)
     return value
-
-
-def unknown_reason(name):
-    """Return the error for a name that is no parameter, saying why if it was retired."""
-    if name in RETIRED:
-        return f'unknown parameter: {RETIRED[name]}'
-    return 'unknown parameter'
 
 
 def parameter_index():

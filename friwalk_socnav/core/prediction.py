@@ -1,7 +1,7 @@
 """
 How wrong the constant-velocity prediction of each human has been (no ROS, plain Python).
 
-The safety filter (core/safety_filter.py) predicts every human walking on at its velocity.
+The clearance guard (core/guard.py) predicts every human walking on at its measured velocity.
 That is exact for a pedestrian who keeps its course and wrong for one whose heading wanders.
 For each human, at every new measurement (stamp t [s], position p [m], velocity v [m/s]), the
 tracker compares where the human is with where the constant-velocity prediction made from the
@@ -14,8 +14,8 @@ prediction,
 
     r = max_{t - window <= s <= t} e(s) / (s - t0(s))                     [m/s]
 
-The filter widens its clearance to that human by min(g r t, cap) at prediction time t: a cone
-around the prediction, zero for a human who walks straight (for whom the filter acts exactly as
+The guard widens its clearance to that human by min(g r t, cap) at prediction time t: a cone
+around the prediction, zero for a human who walks straight (for whom the guard acts exactly as
 without it) and growing for one just seen to turn. A sample whose velocity is exactly zero does
 not start a prediction (a tracker reports 0 until it has two positions), a repeated stamp
 changes nothing, and a stamp older than the last restarts that human's history. So the stamps

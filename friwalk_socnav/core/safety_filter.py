@@ -4,36 +4,31 @@ Safety filter: one sampling-based predictive filter on the field's command (no R
 Every candidate is a plan (v [m/s], psi [rad]): command the speed v and follow the heading psi
 with the controller's heading law omega = sat(k_theta wrap(psi - theta)), for the horizon T
 [s], through the simulation's own kinematics step (core/kinematics.heading_rollout: the
-acceleration, turn-rate and front-steering limits). The candidates are
-
-- the goal line's plans: the field without the vortices (heading psi_g straight at the goal)
-  at CAP_SHARES of its speed v_g, yielding by speed down to standing;
-- the field's plan (v_f, theta_d) at CAP_SHARES of v_f;
-- swerves: SWERVE_SPEEDS shares of v_max toward psi_g + SWERVE_HEADINGS (turn, then walk
-  straight);
-- arcs: ARC_TURNS of the turn-rate limit at each swerve speed, turning only until they head
-  across the goal line (psi_g +- 90 deg), then holding that heading.
-
-Every human is predicted at constant velocity and, for at most a few humans (the caller's
-spread > 0), also with its heading turned by +-spread; its distance counts less
-min(g r t, cap) at prediction time t, r [m/s] being how wrong its constant-velocity
-prediction has been (core/prediction.py). A candidate's clearance is
+acceleration, turn-rate and front-steering limits). The candidates are the field's plan
+(v_f, theta_d) with its speed capped at CAP_SHARES of v_f, down to standstill, and swerves:
+SWERVE_SPEEDS shares of v_max toward the headings theta + SWERVE_HEADINGS (turn, then walk
+straight). Every human is predicted at constant velocity, its distance less min(g r t, cap)
+at prediction time t, r [m/s] being how wrong its constant-velocity prediction has been
+(core/prediction.py). A candidate's clearance is
 
     d_k = min_h min_t ( |p_k(t) - p_h - v_h t| - min(g r_h t, cap) )                     [m]
 
 and the one cost, lexicographic: (1) min(d_k, R) the most (within TIE), R the clearance;
-(2) a goal line plan before any other, the fastest first, the others the closest to the
-field's command, ((v - v_f)/v_max)^2 + ((omega - omega_f)/omega_max)^2 with omega the turn
-rate the plan commands now; (3) the most progress: the least distance to the goal at the
-horizon. When the goal line at v_g keeps R it is driven as it is ('line') and nothing else is
-rolled out; else the winner's reason is 'line', 'field' (the field's own plan), 'filter:slow'
-/ 'filter:stop' (the goal line's or the field's heading, slower / standing) or
-'filter:swerve'. Why one horizon and the goal line first: doc/tuning.md, "The filter alone".
+(2) the closest to the field's command, ((v - v_f)/v_max)^2 + ((omega - omega_f)/omega_max)^2
+with omega the turn rate the plan commands now;
+(3) the most progress: the least distance to the goal at the horizon. When the field's own
+plan keeps every human R away its command is driven as it is ('field'); else the winner's
+reason is 'filter:slow' (the field's heading, slower), 'filter:stop' (standstill) or
+'filter:swerve' (another heading).
+
+With safety 'filter_line' (line_filter) the filter also takes over the conflict test and the
+speed plan: the goal line's plans (the field without the vortices, yielding by speed down to
+standing) come before every other plan in the cost, judged over one longer horizon
+(doc/tuning.md, "The filter alone").
 
 The rollouts (field_rollout, kinematics.heading_rollout) and the clearances are compiled
 kernels (core/jit.py); choosing among the plans is numpy.
 """
-import functools
 import math
 from typing import NamedTuple
 
@@ -42,13 +37,14 @@ import numpy as np
 from .jit import kernel
 from .kinematics import heading_rollout, KinematicLimits, unicycle_advance
 from .opinion import wrap
+from .scene import reach_slack
+from .yielding import turned
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
 SWERVE_SPEEDS = np.array([0.25, 0.5, 0.75, 1.0])            # of v_max
 SWERVE_HEADINGS = np.radians([0.0, -20.0, 20.0, -45.0, 45.0, -70.0, 70.0, -90.0, 90.0])
 ARC_TURNS = np.linspace(-1.0, 1.0, 9)     # arcs: of the turn-rate limit at their speed
 TIE = 0.01          # clearances within this of the best count as equal [m]
-STANDING_SPEED = 0.2    # a human not faster than this [m/s] is not waited for
 STEP = 0.2          # rollout step [s]
 
 
@@ -62,41 +58,9 @@ class Filtered(NamedTuple):
     heading: float          # heading psi of the plan chosen [rad]
 
 
-def turned(humans, angle):
-    """Return the rows (N, 4) with each velocity rotated by angle [rad] (positions kept)."""
-    c, s = math.cos(angle), math.sin(angle)
-    out = np.array(humans, dtype=float)
-    out[:, 2] = c * humans[:, 2] - s * humans[:, 3]
-    out[:, 3] = s * humans[:, 2] + c * humans[:, 3]
-    return out
-
-
-def blocks_the_line(robot, goal, humans, clearance):
-    """
-    Whether waiting on the goal line cannot clear some human: bool.
-
-    humans: (N, 4) rows x, y, vx, vy [m, m/s]; the goal line: the segment from the walker
-    (robot.x, robot.y) to goal [m]. Waiting lets a human walk out of the way only if it walks
-    at all and its walk does not come through where the walker waits: a human standing (not
-    faster than STANDING_SPEED) within clearance [m] of the goal line, or one whose straight
-    walk, over its whole length, comes within clearance of the walker standing where it is
-    (a head-on walker), blocks the line. The goal line's slower plans are then no plans.
-    """
-    gx, gy = goal[0] - robot.x, goal[1] - robot.y
-    length2 = gx * gx + gy * gy
-    for x, y, vx, vy in humans:
-        qx, qy = x - robot.x, y - robot.y
-        speed2 = vx * vx + vy * vy
-        if speed2 <= STANDING_SPEED * STANDING_SPEED:
-            t = min(max((qx * gx + qy * gy) / length2, 0.0), 1.0) if length2 > 0.0 else 0.0
-            if math.hypot(qx - t * gx, qy - t * gy) < clearance:
-                return True
-            continue
-        # closest approach of the human's walk, t >= 0, to the waiting walker
-        t = max(-(qx * vx + qy * vy) / speed2, 0.0)
-        if math.hypot(qx + t * vx, qy + t * vy) < clearance:
-            return True
-    return False
+def in_reach(dist, speed, horizon, v_max, radius):
+    """Which humans may come within radius [m] in horizon [s], both walking straight: (N,)."""
+    return reach_slack(dist, speed, horizon, v_max) <= radius
 
 
 def wrap_array(a):
@@ -104,57 +68,28 @@ def wrap_array(a):
     return np.mod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
 
 
-def candidates(v_f, heading_f, yaw, limits, around=None, side=-1):
+def candidates(v_f, heading_f, yaw, limits, around=None):
     """
     Return the plans (v [m/s], psi [rad], omega [rad/s]), arrays (K,).
 
     The field's at CAP_SHARES, the heading swerves (SWERVE_HEADINGS about the yaw, or about
     the heading `around` [rad] when given), then the arcs (psi NaN: constant omega,
-    ARC_TURNS of the turn-rate limit at that speed). side: +1 lists each pair of mirror
-    swerves and arcs left (counter-clockwise) first, -1 right first: of two plans equal in
-    the cost, the first is driven.
+    ARC_TURNS of the turn-rate limit at that speed).
     """
     around = yaw if around is None else around
-    v_rest, headings, omega = _fixed_plans(limits, side)
-    v = np.concatenate((CAP_SHARES * v_f, v_rest))
-    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f), around + headings,
-                          np.full(len(omega) - len(CAP_SHARES) - len(headings), np.nan)))
-    return v, psi, omega.copy()
-
-
-@functools.lru_cache(maxsize=16)
-def _line_plans(limits, side):
-    """
-    Return the fixed parts of the filter's plans: (v, psi offsets, omega, turn cap, arc turns).
-
-    v (K - 2 CAP): the swerves' and arcs' speeds [m/s]; psi offsets: the swerves' headings
-    about psi_g [rad]; omega (K,) and turn cap (K,) [rad/s], the arcs' omega and |omega|,
-    inf for the others; arc turns: (left, right) masks over the arcs. Shared: never written.
-    """
-    v_rest, headings, omega = _fixed_plans(limits, side)
-    n_line = len(CAP_SHARES)
-    arc_omega = np.concatenate((np.zeros(n_line), omega))
-    n_arcs = len(omega) - n_line - len(headings)
-    cap = np.full(len(arc_omega), np.inf)
-    cap[-n_arcs:] = np.abs(arc_omega[-n_arcs:])
-    turning = (arc_omega[-n_arcs:] > 0.0, arc_omega[-n_arcs:] < 0.0)
-    return v_rest, headings, arc_omega, cap, turning
-
-
-@functools.lru_cache(maxsize=16)
-def _fixed_plans(limits, side):
-    """Return the parts of candidates() that depend on the walker and the side only (shared)."""
     n, m = len(SWERVE_HEADINGS), len(ARC_TURNS)
-    headings, turns = -side * SWERVE_HEADINGS, -side * ARC_TURNS
     speeds = SWERVE_SPEEDS * limits.v_max
     arc_v = np.repeat(speeds, m)
     limit = np.full_like(arc_v, limits.omega_max)
     if limits.steering_limited:
         limit = np.minimum(limit, arc_v * math.tan(limits.steering_max) / limits.wheelbase)
-    v_rest = np.concatenate((np.repeat(speeds, n), arc_v))
+    v = np.concatenate((CAP_SHARES * v_f, np.repeat(speeds, n), arc_v))
+    psi = np.concatenate((np.full(len(CAP_SHARES), heading_f),
+                          around + np.tile(SWERVE_HEADINGS, len(speeds)),
+                          np.full(len(arc_v), np.nan)))
     omega = np.concatenate((np.zeros(len(CAP_SHARES) + n * len(speeds)),
-                            np.tile(turns, len(speeds)) * limit))
-    return v_rest, np.tile(headings, len(speeds)), omega
+                            np.tile(ARC_TURNS, len(speeds)) * limit))
+    return v, psi, omega
 
 
 @kernel('UniTuple(f8[:, ::1], 2)(f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, f8, f8, f8, f8, '
@@ -244,28 +179,11 @@ def clearances(px, py, humans, times, margin_rate=None, margin_cap=0.0):
                             float(margin_cap))
 
 
-@functools.lru_cache(maxsize=8)
-def _grid(horizon):
-    """Return (steps, dt [s], times (steps,) [s]) of a horizon [s] (shared: never written)."""
+def _steps(horizon, v0, limits):
+    """Return (steps, dt [s], times (steps,) [s], v0 clipped to the limits [m/s]) of a horizon."""
     steps = max(1, int(round(horizon / STEP)))
     dt = horizon / steps
-    return steps, dt, dt * np.arange(1, steps + 1)
-
-
-@kernel('f8[:, ::1](f8[:, ::1], f8)')
-def _with_turned(humans, spread):
-    """Return the rows (N, 4), then turned(rows, spread), then turned(rows, -spread): (3N, 4)."""
-    n = humans.shape[0]
-    out = np.empty((3 * n, 4))
-    for k, angle in enumerate((spread, -spread)):
-        c, s = math.cos(angle), math.sin(angle)
-        for i in range(n):
-            out[i, :] = humans[i, :]
-            j = (k + 1) * n + i
-            out[j, 0], out[j, 1] = humans[i, 0], humans[i, 1]
-            out[j, 2] = c * humans[i, 2] - s * humans[i, 3]
-            out[j, 3] = s * humans[i, 2] + c * humans[i, 3]
-    return out
+    return steps, dt, dt * np.arange(1, steps + 1), min(max(v0, limits.v_min), limits.v_max)
 
 
 def _rolled_out(robot, v0, plans, k_theta, grid, limits, first_clear, people, clearance):
@@ -288,50 +206,100 @@ def _rolled_out(robot, v0, plans, k_theta, grid, limits, first_clear, people, cl
             capped >= capped.max() - TIE)
 
 
-def safety_filter(robot, v0, goal, field, line, humans, margin_rate, limits: KinematicLimits,
-                  k_theta, clearance, horizon, margin_cap, spread=0.0, side=-1):
+def safety_filter(robot, v0, goal, v_f, omega_f, heading_f, humans, margin_rate,
+                  limits: KinematicLimits, k_theta, clearance, horizon, margin_cap, line=None,
+                  spread=0.0):
     """
-    Filter the field's command: return a Filtered (see the module for the plans and the cost).
+    Filter the field's command (v_f [m/s], omega_f [rad/s], heading theta_d [rad]): a Filtered.
 
-    robot: BodyState (pose); v0: its current speed [m/s]; goal (x, y) [m]; field, line: (v
-    [m/s], omega [rad/s], psi [rad]) of the field's command and of the field without the
-    vortices (the goal line); humans: array (N, 4) x, y, vx, vy of the humans within reach
-    (world frame, m and m/s); margin_rate: None or (N,) widening rate g r [m/s] of each;
-    limits: the walker's (core/kinematics.py); k_theta [1/s] the heading gain; clearance R
-    [m]; horizon T [s]; margin_cap [m] the largest widening; spread [rad]: with spread > 0
-    each human is also predicted with its heading turned by +-spread; side: the side the
-    opinion chose (+1 the walker moves left, -1 right), which of two mirror plans equal in the
-    cost is driven.
+    robot: BodyState (pose); v0: its current speed [m/s]; goal (x, y) [m]; humans: array
+    (N, 4) x, y, vx, vy of the humans within reach (world frame, m and m/s); margin_rate: None
+    or (N,) widening rate g r [m/s] of each; limits: the walker's (core/kinematics.py);
+    k_theta [1/s] the heading gain; clearance R [m]; horizon T [s]; margin_cap [m] the
+    largest widening. line: None, or (v_g [m/s], omega_g [rad/s], psi_g [rad]) the field's
+    command without the vortices (the goal line): its plans at CAP_SHARES of v_g come before
+    every other plan in the cost, each human also predicted with its heading turned by
+    +-spread [rad] (see line_filter).
+    """
+    if line is not None:
+        return line_filter(robot, v0, goal, (v_f, omega_f, heading_f), line, humans,
+                           margin_rate, limits, k_theta, clearance, horizon, margin_cap, spread)
+    if len(humans) == 0:
+        return Filtered(v_f, omega_f, 'field', math.inf, heading_f)
+    steps, dt, times, v0 = _steps(horizon, v0, limits)
+    # the field's own plan first, through the simulation's own step (a kernel): most steps
+    # it keeps R, and nothing else is rolled out
+    px, py = field_rollout(robot, v0, v_f, heading_f, k_theta, dt, steps, limits)
+    field = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
+    if field >= clearance:
+        return Filtered(v_f, omega_f, 'field', field, heading_f)
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits)
+    clear, px_end, py_end, best = _rolled_out(
+        robot, v0, (v, psi, arc_omega, None), k_theta, (dt, steps, times), limits, field,
+        (humans, margin_rate, margin_cap), clearance)
+    # an arc's heading: where it points halfway through the horizon
+    planned = np.where(np.isnan(psi), robot.yaw + 0.5 * arc_omega * horizon, psi)
+    first = first_turn(v, psi, arc_omega, omega_f, robot.yaw, k_theta, limits)
+    closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
+    closeness = np.round(closeness, 6)
+    left = np.hypot(goal[0] - px_end, goal[1] - py_end)
+    left[0] = -math.inf         # the field's plan itself wins any tie it is in
+    k = int(np.lexsort((left, closeness, ~best))[0])
+    if k == 0:
+        return Filtered(v_f, omega_f, 'field', float(clear[0]), heading_f)
+    if k < len(CAP_SHARES):
+        reason = 'filter:stop' if CAP_SHARES[k] == 0.0 or v_f <= 0.0 else 'filter:slow'
+    else:
+        reason = 'filter:swerve'
+    return Filtered(float(v[k]), float(first[k]), reason, float(clear[k]), float(planned[k]))
+
+
+def line_filter(robot, v0, goal, field, line, humans, margin_rate, limits, k_theta,
+                clearance, horizon, margin_cap, spread=0.0):
+    """
+    Filter with the goal line's plans ahead of the field's in the cost: return a Filtered.
+
+    field, line: (v [m/s], omega [rad/s], psi [rad]) of the field's command and of the field
+    without the vortices (the walker's plan straight at the goal); spread [rad]: each human is
+    predicted at its velocity and, with spread > 0, also at it turned by +-spread. The plans
+    are the goal line's at CAP_SHARES of v_g (yielding by speed, down to standing), then the
+    field's set (candidates): its swerves about psi_g, its arcs turning only until they head
+    across the goal line (psi_g +- 90 deg, held from there). The cost, lexicographic: (1)
+    min(d_k, R) the most (within TIE); (2) a goal line plan before any other, the fastest
+    first, the others the closest to the field's command; (3) the most progress. When the goal
+    line's plan at v_g keeps R it is driven as it is ('line') and nothing else is rolled out;
+    else the winner's reason is 'line' (the goal line at v_g), 'filter:slow' / 'filter:stop'
+    (the goal line's or the field's heading, slower / standing), 'field' (the field's own plan)
+    or 'filter:swerve'.
     """
     v_g, omega_g, psi_g = line
     if len(humans) == 0:
         return Filtered(v_g, omega_g, 'line', math.inf, psi_g)
-    nominal = humans
     if spread > 0.0:
         # each human also walking with its heading turned by +-spread: a wait bets on the
         # human keeping its course, and so does every other plan
-        humans = _with_turned(np.ascontiguousarray(humans, dtype=float).reshape(-1, 4), spread)
+        humans = np.vstack((humans, turned(humans, spread), turned(humans, -spread)))
         if margin_rate is not None:
             margin_rate = np.tile(margin_rate, 3)
-    steps, dt, times = _grid(horizon)
-    v0 = min(max(v0, limits.v_min), limits.v_max)
+    steps, dt, times, v0 = _steps(horizon, v0, limits)
     px, py = field_rollout(robot, v0, v_g, psi_g, k_theta, dt, steps, limits)
     first_line = float(clearances(px, py, humans, times, margin_rate, margin_cap)[0])
     if first_line >= clearance:
         return Filtered(v_g, omega_g, 'line', first_line, psi_g)
-    blocked = blocks_the_line(robot, goal, nominal, clearance)
     v_f, omega_f, heading_f = field
     n_line = len(CAP_SHARES)
-    v_rest, headings, arc_omega, cap, turning = _line_plans(limits, side)
-    v = np.concatenate((CAP_SHARES * v_g, CAP_SHARES * v_f, v_rest))
+    v, psi, arc_omega = candidates(v_f, heading_f, robot.yaw, limits, psi_g)
+    v = np.concatenate((CAP_SHARES * v_g, v))
+    psi = np.concatenate((np.full(n_line, psi_g), psi))
+    arc_omega = np.concatenate((np.zeros(n_line), arc_omega))
     # an arc turns at its rate only until it heads across the goal line (psi_g +- 90 deg),
     # then holds that heading: over a long horizon a constant turn curls back toward where
     # the walker came from, and re-planned every step it spins the walker round
-    left_turn, right_turn = turning
-    arcs = np.where(left_turn, psi_g + 0.5 * math.pi,
-                    np.where(right_turn, psi_g - 0.5 * math.pi, robot.yaw))
-    psi = np.concatenate((np.full(n_line, psi_g), np.full(n_line, heading_f), psi_g + headings,
-                          arcs))
+    cap = np.full(len(v), np.inf)
+    arc = np.isnan(psi)
+    cap[arc] = np.abs(arc_omega[arc])
+    psi[arc] = np.where(arc_omega[arc] > 0.0, psi_g + 0.5 * math.pi,
+                        np.where(arc_omega[arc] < 0.0, psi_g - 0.5 * math.pi, robot.yaw))
     clear, px_end, py_end, best = _rolled_out(
         robot, v0, (v, psi, arc_omega, cap), k_theta, (dt, steps, times), limits, first_line,
         (humans, margin_rate, margin_cap), clearance)
@@ -345,12 +313,8 @@ def safety_filter(robot, v0, goal, field, line, humans, margin_rate, limits: Kin
     first = np.minimum(np.maximum(first, -cap), cap)
     closeness = ((v - v_f) / limits.v_max) ** 2 + ((first - omega_f) / limits.omega_max) ** 2
     closeness = np.round(closeness, 6)
-    # the goal line: the fastest first, ahead of every other plan, unless a standing human
-    # blocks it (then its plans are judged like the others, by closeness to the field's)
-    tier = np.ones(len(v))
-    if not blocked:
-        closeness[:n_line] = np.arange(n_line)
-        tier[:n_line] = 0.0
+    closeness[:n_line] = np.arange(n_line)          # the goal line: the fastest first
+    tier = np.concatenate((np.zeros(n_line), np.ones(len(v) - n_line)))
     left = np.hypot(goal[0] - px_end, goal[1] - py_end)
     left[0] = -math.inf
     left[n_line] = -math.inf    # the field's own plan wins any tie it is in among its set

@@ -7,9 +7,10 @@ in T [s] only if both walk straight at each other:
     d - T (v_max + |v|) <= r                                        (reach slack <= r)
 
 Every stage of the proposed controller looks no farther: the oval (its tip plus its width,
-stretched over lookahead_time), the safety filter (its clearance plus the largest widening
-over its horizon) and the opinion's attention (attention_range, a disc: a standing human
-there is attended). With (T, r) of each, a human out of every one of those reaches
+stretched over lookahead_time), the conflict test, the speed plan (also over its waiting
+horizon), the clearance guard and the safety filter (clearance plus the largest widening), and
+the opinion's attention (attention_range, a disc: a standing human there is attended). With T
+the longest of their horizons and r the largest of their radii, a human out of that reach
 cannot change the command, so the step drops such humans once, before any stage runs, instead
 of every stage looping over a crowd the walker cannot reach. A human enters the scene at
 least T seconds before it could come within r, so the stages' own memories of it (velocity
@@ -48,18 +49,20 @@ def reach_of(params: Params) -> Reach:
     """
     Return the union of every stage's reach under `params` (see the module).
 
-    Up to three bounds: the oval (its tip plus its width, the tip moved out by lookahead_time at
-    the closing speed), the safety filter (its clearance plus the largest widening over its
-    horizon; none with the filter off) and the attention disc (attention_range, no horizon;
-    only with attend 'in_view').
+    Three bounds: the oval (its tip plus its width, the tip moved out by lookahead_time at the
+    closing speed), the predictive stages (the largest clearance plus widening over the longest
+    horizon: conflict test, speed plan and its wait, guard, safety filter) and the attention
+    disc (attention_range, no horizon; only with attend 'in_view').
     """
     c, o = params.controller, params.oval
     b1 = max(o.b1, o.b1_max) if o.size_from_attention else o.b1
     shape = OvalShape.from_params(o, b1)
-    bounds = [(o.lookahead_time, shape.reach + shape.b2)]
-    if c.filter_clearance > 0.0:
-        widening = c.widening_cap if c.widening_gain > 0.0 else 0.0
-        bounds.append((c.filter_horizon, c.filter_clearance + widening))
+    widening = c.guard_growth_cap if c.guard_growth_gain > 0.0 else 0.0
+    clearance = max(c.conflict_clearance, c.plan_clearance, c.guard_radius + widening,
+                    c.filter_clearance + widening)
+    horizon = max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon, c.guard_horizon,
+                  c.filter_horizon)
+    bounds = [(o.lookahead_time, shape.reach + shape.b2), (horizon, clearance)]
     if c.attend == 'in_view':
         bounds.append((0.0, c.attention_range))
     return Reach(tuple(bounds), c.v_max)

@@ -55,7 +55,7 @@ class Internals(NamedTuple):
     at_goal: robot within the goal tolerance;
     axes: per human, the direction [rad] of the oval's axis e (world frame) used this step, NaN
     where the human has no oval frame (held frames exist only during an encounter);
-    guarded: the safety filter drove another plan than the field's (core/safety_filter.py);
+    guarded: the clearance guard replaced the field's command this step (core/guard.py);
     reason: which stage decided the command and how, e.g. 'field' (the vortex field's command
     as it is), 'filter:slow' (the safety stage lowered the speed); the loop adds its own
     (stale, stop zone, ...).

@@ -14,8 +14,7 @@ from dataclasses import dataclass, fields, replace
 import difflib
 import math
 
-from ..core.params import (_check_field, _p, _Validated, parameter_index, ParameterError, Params,
-                           RETIRED, unknown_reason)
+from ..core.params import _check_field, _p, _Validated, parameter_index, ParameterError, Params
 
 PHYSICAL_CAPS = {
     'v_max': 1.0,         # m/s: brisk adult walking pace; the walker is pushed by its user
@@ -206,8 +205,7 @@ def node_and_core_params(values, where=''):
             elif name in core:
                 core_values[name] = value
             elif name not in PRE_DECLARED:
-                raise ParameterError(name, value, unknown_reason(name) if name in RETIRED
-                                     else 'unknown parameter' + _did_you_mean(name))
+                raise ParameterError(name, value, 'unknown parameter' + _did_you_mean(name))
         node = NodeParams(**node_values)
         params = check_caps(Params().with_values(core_values))
     except ParameterError as exc:

@@ -28,7 +28,7 @@ stale_timeout it is *remembered*: the controller gets it as a standing body (vel
 last position; the stop rule adds the radius to stop_distance for it (the half-disc ahead of
 the robot, grown by the radius, `stop_zone_gap`). A hypothesis older than human_timeout is
 dropped only when its disc is clear of the stop zone; a near one stays (and holds the walker)
-until the body is seen again. The controller's safety filter has no per-human radius: the
+until the body is seen again. The controller's clearance guard has no per-human radius: the
 remembered body is a standing point obstacle there, the disc acts through the stop rule.
 """
 import math

@@ -173,7 +173,7 @@ class PlannerNode(Node):
         self.present_names = ()
         self.last_command = Command()
         self.steps = 0
-        self.guarded_steps = 0        # steps whose command the safety filter changed
+        self.guarded_steps = 0        # steps whose command the clearance guard replaced
         self._reasons = {}            # decided_by -> ticks since the last diagnostics
         self.robot_arrival = None
         self._last_marker = -math.inf
@@ -777,7 +777,7 @@ class PlannerNode(Node):
         """
         controller = self.loop.controller
         c = controller.params.controller
-        horizon = c.filter_horizon
+        horizon = c.filter_horizon if c.safety == 'filter' else c.guard_horizon
         limits = getattr(controller, 'limits', FRIWALK_LIMITS)
         xs, ys = command_path(robot, command.v, command.omega, horizon, MARKER_PATH_STEP, limits)
         m = _marker(frame, stamp, 'command_path', Marker.LINE_STRIP, 0.0, 0.0,
