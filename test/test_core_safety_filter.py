@@ -5,7 +5,8 @@ from friwalk_socnav.core.controller import ProposedController
 from friwalk_socnav.core.kinematics import heading_rollout, KinematicLimits, unicycle_step
 from friwalk_socnav.core.params import Params
 from friwalk_socnav.core.safety_filter import (
-    candidates, CAP_SHARES, clearances, field_rollout, in_reach, safety_filter, STEP, TIE)
+    candidates, CAP_SHARES, clearances, field_rollout, safety_filter, STEP, TIE)
+from friwalk_socnav.core.scene import reach_slack
 from friwalk_socnav.core.types import BodyState
 from hypothesis import given, settings, strategies as st
 import numpy as np
@@ -92,8 +93,8 @@ def test_with_nobody_in_reach_the_fields_command_passes_unchanged(yaw, v, omega,
     """Humans out of reach cannot come within R in T: the filter never sees them."""
     robot = walker(yaw, v)
     rows = np.array(humans, dtype=float).reshape(-1, 4)
-    near = in_reach(np.hypot(rows[:, 0], rows[:, 1]), np.hypot(rows[:, 2], rows[:, 3]), T,
-                    C.v_max, R)
+    near = reach_slack(np.hypot(rows[:, 0], rows[:, 1]), np.hypot(rows[:, 2], rows[:, 3]), T,
+                       C.v_max) <= R
     out = run(robot, v, omega, yaw, rows[near])
     if not near.any():
         assert (out.v, out.omega, out.reason) == (v, omega, 'field')

@@ -38,7 +38,7 @@ import numpy as np
 
 from .jit import FLOAT, kernel, READ_1D, READ_2D
 from .kinematics import sinc, sinc_array
-from .scene import reach_slack as slack_of
+from .scene import reach_slack
 
 # candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
 SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
@@ -135,7 +135,7 @@ def _clearance_local(robot, ox, oy, humans, times, margins=None):
                            NO_MARGINS if margins is None else np.ascontiguousarray(margins))
 
 
-def reach_slack(robot, humans, horizon, v_max):
+def row_slacks(robot, humans, horizon, v_max):
     """
     For each human (x, y, vx, vy), how far [m] beyond any radius it stays within horizon [s].
 
@@ -144,7 +144,7 @@ def reach_slack(robot, humans, horizon, v_max):
     a walker).
     """
     x, y = robot.x, robot.y
-    return [slack_of(math.hypot(h[0] - x, h[1] - y), math.hypot(h[2], h[3]), horizon, v_max)
+    return [reach_slack(math.hypot(h[0] - x, h[1] - y), math.hypot(h[2], h[3]), horizon, v_max)
             for h in humans]
 
 
@@ -299,7 +299,7 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     rows = humans.tolist() if hasattr(humans, 'tolist') else humans
     if growth is not None and not any(g > 0.0 for g in growth):
         growth = None
-    slack = reach_slack(robot, rows, horizon, v_max)
+    slack = row_slacks(robot, rows, horizon, v_max)
     reach = radius + (growth_cap if growth is not None else 0.0)
     near = [k for k, s in enumerate(slack) if s <= reach]
     if growth is not None and len(near) > growth_max_humans:

@@ -37,7 +37,6 @@ import numpy as np
 from .jit import kernel
 from .kinematics import heading_rollout, KinematicLimits, unicycle_advance
 from .opinion import wrap
-from .scene import reach_slack
 from .yielding import turned
 
 CAP_SHARES = np.array([1.0, 0.75, 0.5, 0.25, 0.0])          # of the field's speed
@@ -56,11 +55,6 @@ class Filtered(NamedTuple):
     reason: str             # 'field', 'filter:slow', 'filter:stop', 'filter:swerve'
     clearance: float        # predicted d of the plan chosen [m] (inf: nobody in reach)
     heading: float          # heading psi of the plan chosen [rad]
-
-
-def in_reach(dist, speed, horizon, v_max, radius):
-    """Which humans may come within radius [m] in horizon [s], both walking straight: (N,)."""
-    return reach_slack(dist, speed, horizon, v_max) <= radius
 
 
 def wrap_array(a):

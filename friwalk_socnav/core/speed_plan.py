@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from .guard import reach_slack
+from .guard import row_slacks
 from .jit import kernel
 from .kinematics import controller_limits
 from .opinion import wrap
@@ -143,9 +143,9 @@ def in_reach(robot, humans, horizon, v_max, clearance):
     """
     Return the rows (x, y, vx, vy) [indices] that may come within clearance [m] in horizon [s].
 
-    core/guard.py's reach_slack <= clearance: the others cannot matter to the plan.
+    core/guard.py's row_slacks <= clearance: the others cannot matter to the plan.
     """
-    return [k for k, s in enumerate(reach_slack(robot, humans, horizon, v_max))
+    return [k for k, s in enumerate(row_slacks(robot, humans, horizon, v_max))
             if s <= clearance]
 
 
