@@ -60,9 +60,7 @@ planner:
     alpha2: 5.0  # feedback gain alpha2 along the minor axis
     x_t: 1.75  # shift x_t of the oval's centre from the human along the axis, toward the... [m]
     scaling: boldrer  # field magnitude: 'boldrer' k_rep (1 - D) f/|f|, fading on the limit...
-    size_from_attention: false  # two-agent mode: b1 = b1_min + (b1_max - b1_min) u / u_max (x_t...
-    b1_min: 2.1  # two-agent mode: b1 at zero attention [m]
-    b1_max: 3.5  # two-agent mode: b1 at full attention [m]
+    size_from_attention: false  # two-agent mode: the oval grows with attention u, b1 (0.6 + 0.4...
     frame: held  # 'held': axis and sense fixed when the robot enters the oval (Boldrer)...
     lookahead_time: 4.5  # a held oval is lengthened until its tip lies this much relative... [s]
     axis: relative_velocity  # held axis chosen at entry: 'relative_velocity', 'path' (back...
@@ -72,7 +70,6 @@ planner:
     k_att: 0.75  # attraction gain k_att (constant pull of the cone potential)
     k_u: 4.0  # repulsion per unit attention: k_rep = k_0 + k_u u
     k_0: 8.0  # repulsion floor k_0 inside an oval (0 is the paper)
-    k_rep_ovals: 0.9375  # ovals-only baseline: constant repulsion gain k_rep, 1.25 k_att as...
     k_theta: 5.0  # heading gain: omega = sat(k_theta wrap(theta_d - theta)) [1/s]
     hold_in_oval: true  # keep attending a human who leaves the field of view while the robot is...
     fov_half_angle: 1.0471975511965976  # half-angle of the field of view in which a human... [rad]
@@ -87,21 +84,18 @@ planner:
     lane_push_share: 0.0  # share kept of a vortex's push along a moving human's walking...
     velocity_filter_tau: 1.0  # time constant of the low-pass filter on each human's... [s]
     safety: legacy  # last safety stage: 'legacy' (core/guard.py), 'filter' or 'filter_line'...
-    filter_clearance: 0.7  # clearance the safety filter keeps from every human [m]
-    filter_horizon: 2.5  # prediction horizon of the safety filter [s]
-    guard_radius: 0.7  # clearance guard: a command that would come closer than this to a... [m]
-    guard_horizon: 2.5  # prediction horizon of the clearance guard [s]
+    safety_clearance: 0.7  # clearance the last safety stage keeps from every human (the... [m]
+    safety_horizon: 2.5  # prediction horizon of the last safety stage [s]
     guard_growth_gain: 0.5  # the guard widens its clearance by min(gain r t, guard_growth_cap)...
     guard_growth_cap: 0.5  # largest widening of the clearance guard for a human whose... [m]
     guard_growth_max_humans: 2  # the guard widens its clearance only while at most this many...
     prediction_error_lag: 2.0  # age of the constant-velocity prediction checked against... [s]
     prediction_error_window: 3.0  # how long a human's largest prediction error is remembered [s]
     conflict_clearance: 1.2  # a human whose oval holds the robot gets a vortex only while... [m]
-    conflict_horizon: 4.0  # prediction horizon of the conflict test and the yield speed... [s]
     yield_heading_spread: 0.3  # the yield speed (with 'filter_line': the filter's... [rad]
     yield_stop: true  # when no speed keeps the yield clearance, stand still where standing...
     plan_clearance: 0.9  # with several humans, the speed plan's clearance over plan_horizon... [m]
-    plan_horizon: 4.0  # prediction horizon of the speed plan [s]
+    plan_horizon: 4.0  # prediction horizon of the goal-line plan: conflict test, yield... [s]
     plan_wait_horizon: 10.0  # horizon over which the speed plan judges waiting (each cap... [s]
     plan_wait_error_rate: 0.1  # the speed plan waits only while every human in reach kept... [m/s]
     plan_min_humans: 2  # the speed plan runs only while at least this many humans are tracked

@@ -194,7 +194,7 @@ def test_ovals_baseline_clips_the_summed_field_below_the_attraction():
 
     With the goal along +x the desired heading then never points back, even between two humans.
     """
-    c = OvalsOnlyController(params(k_rep_ovals=20.0))
+    c = OvalsOnlyController(params())         # k_rep = 1.25 k_att, above the bound
     for y in (-0.6, -0.2, 0.0, 0.3, 0.7):
         c.reset()
         humans = [BodyState(1.0, y + 0.5, math.pi), BodyState(1.2, y - 0.6, math.pi)]

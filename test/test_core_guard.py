@@ -158,7 +158,7 @@ def several_case():
 def test_the_guard_avoids_the_collision_the_vortices_alone_run_into():
     scenario = several_case()
     # the vortices alone: no guard, and no speed plan (which keeps clear of this one too)
-    unguarded = simulate(scenario, Params().with_values({'guard_radius': 0.0,
+    unguarded = simulate(scenario, Params().with_values({'safety_clearance': 0.0,
                                                          'plan_clearance': 0.0}),
                          limits=FRIWALK_LIMITS)
     guarded_run = simulate(scenario, Params(), limits=FRIWALK_LIMITS)
@@ -174,7 +174,7 @@ def test_the_guard_reports_itself_and_is_off_in_the_paper_preset():
     _, internals = ctrl.step(robot, [human], (5.0, 0.0), 0.02)
     assert internals.guarded
     paper = Params().with_values({'preset': 'paper'})
-    assert paper.controller.guard_radius == 0.0
+    assert paper.controller.safety_clearance == 0.0
     _, internals = ProposedController(paper).step(robot, [human], (5.0, 0.0), 0.02)
     assert not internals.guarded
 

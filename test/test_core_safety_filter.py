@@ -17,7 +17,7 @@ LIMITS = KinematicLimits(v_max=C.v_max, v_min=0.0, accel_max=1.0, omega_max=C.om
                          steering_max=C.steering_max, wheelbase=C.wheelbase,
                          steering_limited=True)
 TURN_PER_SPEED = math.tan(C.steering_max) / C.wheelbase
-R, T = C.filter_clearance, C.filter_horizon
+R, T = C.safety_clearance, C.safety_horizon
 STEPS = int(round(T / STEP))
 TIMES = (T / STEPS) * np.arange(1, STEPS + 1)
 GOAL = (6.0, 0.0)
@@ -239,7 +239,7 @@ def run_line(robot, field, line, humans, rate=None, cap=0.5):
     return safety_filter(robot, robot.speed, GOAL, *field,
                          np.asarray(humans, dtype=float).reshape(-1, 4),
                          None if rate is None else np.asarray(rate, dtype=float), LIMITS,
-                         C.k_theta, LINE.filter_clearance, LINE.filter_horizon, cap,
+                         C.k_theta, LINE.safety_clearance, LINE.safety_horizon, cap,
                          line=line, spread=LINE.yield_heading_spread)
 
 
@@ -265,7 +265,7 @@ def test_a_human_crossing_ahead_is_let_through_by_speed_on_the_goal_line():
     out = run_line(walker(v=0.5), (0.4, 1.0, math.radians(35.0)), (0.5, 0.0, 0.0), [human])
     assert out.reason in ('filter:slow', 'filter:stop')
     assert out.heading == 0.0 and out.v < 0.5
-    assert out.clearance >= LINE.filter_clearance
+    assert out.clearance >= LINE.safety_clearance
 
 
 def test_a_head_on_human_is_not_waited_for():

@@ -22,9 +22,8 @@ def test_the_reach_is_the_union_of_the_ovals_the_predictive_stages_and_attention
     c, o = P.controller, P.oval
     (t_oval, r_oval), (t_pred, r_pred), (t_att, r_att) = REACH.bounds
     assert t_oval == o.lookahead_time and r_oval == o.x_t + o.b1 + o.epsilon * o.b1
-    assert t_pred == max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon,
-                         c.guard_horizon, c.filter_horizon)
-    assert r_pred >= max(c.conflict_clearance, c.plan_clearance, c.guard_radius)
+    assert t_pred == max(c.plan_horizon, c.plan_wait_horizon, c.safety_horizon)
+    assert r_pred >= max(c.conflict_clearance, c.plan_clearance, c.safety_clearance)
     assert (t_att, r_att) == (0.0, c.attention_range)
     out_of_view = replace(P, controller=replace(c, attend='in_oval'))
     assert len(reach_of(out_of_view).bounds) == 2

@@ -15,6 +15,9 @@ BAG = Path(__file__).resolve().parent.parent / 'bags' / 'sim_head_on'
     ({'v_max': 100.0}, 'physical limit'),
     ({'stale_timeot': 0.2}, "did you mean 'stale_timeout'"),
     ({'discover_humans': 'false'}, "'discover_humans'"),
+    ({'guard_radius': 0.7}, "renamed: use 'safety_clearance'"),     # a retired name says
+    ({'conflict_horizon': 4.0}, "merged: use 'plan_horizon'"),     # what it became
+    ({'k_rep_ovals': 1.0}, 'retired: '),
 ])
 def test_bad_params_file_is_one_line_and_exit_2(values, named, tmp_path, capsys):
     path = tmp_path / 'p.yaml'

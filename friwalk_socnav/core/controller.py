@@ -9,8 +9,8 @@ by speed to the others, standing for one it cannot creep behind; with several hu
 and whether that vortex acts come from rollouts of the field instead, core/speed_plan.py; off
 in the paper preset) -> cone attraction + the vortices -> desired heading -> turn rate, speed
 and the FriWalk's front steering angle -> clearance guard (core/guard.py: the plan that keeps
-the most clearance when the command would come within guard_radius of a human within
-guard_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
+the most clearance when the command would come within safety_clearance of a human within
+safety_horizon, a wider berth to a human whose constant-velocity prediction has been wrong,
 core/prediction.py; off in the paper preset). With safety 'filter_line' the last stage is
 instead the predictive filter with the goal line's plans first (core/safety_filter.py), meant
 with the conflict test and the speed plan off (preset 'filter_line').
@@ -324,7 +324,7 @@ class ProposedController(ControllerBase):
         measured = humans
         growth, rates = None, None
         filtering = c.safety in ('filter', 'filter_line')
-        guard_grows = (c.guard_radius > 0.0 or filtering) and c.guard_growth_gain > 0.0
+        guard_grows = (c.safety_clearance > 0.0 or filtering) and c.guard_growth_gain > 0.0
         if guard_grows or (c.plan_clearance > 0.0 and c.plan_wait_horizon > 0.0):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
@@ -418,7 +418,7 @@ class ProposedController(ControllerBase):
                 internals = internals._replace(reason='field')
             elif reason != 'field':
                 internals = internals._replace(guarded=True, reason=reason)
-        elif c.guard_radius > 0.0 and measured:
+        elif c.safety_clearance > 0.0 and measured:
             field = command
             command, active = self._guard(robot, command, measured, growth, previous_steering)
             if active and command != field:
@@ -479,7 +479,7 @@ class ProposedController(ControllerBase):
         if c.plan_clearance > 0.0 and len(humans) >= c.plan_min_humans:
             return self._planned(robot, humans, goal, inside, attended, rows, fields)
         speed, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_min, rows,
-                                          c.conflict_clearance, c.conflict_horizon,
+                                          c.conflict_clearance, c.plan_horizon,
                                           c.yield_heading_spread, c.yield_stop)
         acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
         return acting, (speed if len(acting) < len(inside) else math.inf)
@@ -505,7 +505,7 @@ class ProposedController(ControllerBase):
         c = self.params.controller
         keys, axes, shapes, k_rep, sense, rates = fields
         _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
-                                      c.conflict_clearance, c.conflict_horizon,
+                                      c.conflict_clearance, c.plan_horizon,
                                       stop=c.yield_stop)
         acting = self._one_vortex([i for i in inside if conflict[i]], attended, when)
         vortices = []
@@ -530,11 +530,11 @@ class ProposedController(ControllerBase):
         cap = c.guard_growth_cap if growth is not None else 0.0
         # reach in plain floats: most steps nobody is within it, and no array is built
         slack = [reach_slack(math.hypot(h.x - robot.x, h.y - robot.y), math.hypot(h.vx, h.vy),
-                             c.filter_horizon, c.v_max) for h in humans]
-        near = [k for k, s in enumerate(slack) if s <= c.filter_clearance + cap]
+                             c.safety_horizon, c.v_max) for h in humans]
+        near = [k for k, s in enumerate(slack) if s <= c.safety_clearance + cap]
         if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
-            near = [k for k in near if slack[k] <= c.filter_clearance]
+            near = [k for k in near if slack[k] <= c.safety_clearance]
         if not near and line is None:
             return command, 'field'
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
@@ -545,8 +545,8 @@ class ProposedController(ControllerBase):
         spread = (c.yield_heading_spread if line is not None
                   and len(near) <= c.guard_growth_max_humans else 0.0)
         out = safety_filter(robot, robot.speed, self._goal, command.v, command.omega, heading,
-                            rows, rate, self.limits, c.k_theta, c.filter_clearance,
-                            c.filter_horizon, cap, line, spread)
+                            rows, rate, self.limits, c.k_theta, c.safety_clearance,
+                            c.safety_horizon, cap, line, spread)
         if out.reason == 'field':
             return command, 'field'
         if out.reason == 'line':
@@ -567,8 +567,8 @@ class ProposedController(ControllerBase):
         """
         c = self.params.controller
         rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
-        v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.guard_radius,
-                                      c.guard_horizon, c.v_max, c.omega_max, c.turn_per_speed,
+        v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.safety_clearance,
+                                      c.safety_horizon, c.v_max, c.omega_max, c.turn_per_speed,
                                       growth=growth, growth_cap=c.guard_growth_cap,
                                       growth_max_humans=c.guard_growth_max_humans)
         if not active:

@@ -66,6 +66,33 @@ def _check_field(f, value):
         raise ParameterError(name, value, f"must be {'<' if m['high_open'] else '<='} {high}")
 
 
+TWO_AGENT_B1_MIN_SHARE = 0.6
+"""Two-agent mode: b1 at zero attention over b1 at full attention (the paper: 1.5 / 2.5)."""
+
+OVALS_REPULSION_PER_ATTRACTION = 1.25
+"""Ovals-only baseline: repulsion gain per unit of k_att (Boldrer's code: F_max = 5, k_a = 4)."""
+
+RETIRED = {
+    'guard_radius': "renamed: use 'safety_clearance' (one clearance for the guard and the "
+                    'filter)',
+    'filter_clearance': "renamed: use 'safety_clearance' (one clearance for the guard and the "
+                        'filter)',
+    'guard_horizon': "renamed: use 'safety_horizon' (one horizon for the guard and the filter)",
+    'filter_horizon': "renamed: use 'safety_horizon' (one horizon for the guard and the filter)",
+    'conflict_horizon': "merged: use 'plan_horizon' (one horizon for the walker's plan on its "
+                        'goal line)',
+    'k_rep_ovals': "retired: the ovals-only baseline's repulsion is 1.25 k_att (Boldrer's code)",
+    'b1_min': "retired: in two-agent mode b1 grows from 0.6 b1 to b1 (the paper's 1.5 to 2.5 m)",
+    'b1_max': "retired: in two-agent mode b1 grows from 0.6 b1 to b1 (the paper's 1.5 to 2.5 m)",
+}
+"""Parameter names that existed before and what became of them (said in the error)."""
+
+
+def unknown_reason(name):
+    """Why `name` is not a parameter: 'unknown parameter', or what became of a retired one."""
+    return RETIRED.get(name, 'unknown parameter')
+
+
 @dataclass(frozen=True)
 class OpinionParams(_Validated):
     """Opinion and attention dynamics (the paper, Sec. II-A, after Cathcart et al. 2023)."""
@@ -119,10 +146,9 @@ class OvalParams(_Validated):
     scaling: str = _p('boldrer', "field magnitude: 'boldrer' k_rep (1 - D) f/|f|, fading on the "
                                  "limit cycle, or 'unscaled' k_rep f", '',
                       choices=('boldrer', 'unscaled'))
-    size_from_attention: bool = _p(False, 'two-agent mode: b1 = b1_min + (b1_max - b1_min) '
-                                   'u / u_max (x_t and b2 scale with it)')
-    b1_min: float = _p(2.1, 'two-agent mode: b1 at zero attention', 'm', 0.0, low_open=True)
-    b1_max: float = _p(3.5, 'two-agent mode: b1 at full attention', 'm', 0.0, low_open=True)
+    size_from_attention: bool = _p(False, 'two-agent mode: the oval grows with attention u, '
+                                   'b1 (0.6 + 0.4 u / u_max) (the paper: 1.5 to 2.5 m; x_t and b2 '
+                                   'scale with it)')
     frame: str = _p('held', "'held': axis and sense fixed when the robot enters the oval "
                             "(Boldrer); 'per_step': re-oriented each step", '',
                     choices=('held', 'per_step'))
@@ -135,13 +161,21 @@ class OvalParams(_Validated):
     def _check(self):
         if self.x_t >= self.b1:
             raise ParameterError('x_t', self.x_t, f'must be < b1 ({self.b1})')
-        if self.b1_max < self.b1_min:
-            raise ParameterError('b1_max', self.b1_max, f'must be >= b1_min ({self.b1_min})')
 
     @property
     def b2(self):
         """Minor semi-axis b2 = epsilon b1 [m]."""
         return self.epsilon * self.b1
+
+    @property
+    def b1_min(self):
+        """Two-agent mode: b1 at zero attention, 0.6 b1 [m] (the paper: 1.5 of 2.5 m)."""
+        return TWO_AGENT_B1_MIN_SHARE * self.b1
+
+    @property
+    def b1_max(self):
+        """Two-agent mode: b1 at full attention, b1 itself [m] (the paper: 2.5 m)."""
+        return self.b1
 
 
 @dataclass(frozen=True)
@@ -159,8 +193,6 @@ class ControllerParams(_Validated):
                       0.0, low_open=True)
     k_u: float = _p(4.0, 'repulsion per unit attention: k_rep = k_0 + k_u u', '-', 0.0)
     k_0: float = _p(8.0, 'repulsion floor k_0 inside an oval (0 is the paper)', '-', 0.0)
-    k_rep_ovals: float = _p(0.9375, 'ovals-only baseline: constant repulsion gain k_rep, '
-                            "1.25 k_att as Boldrer's F_max = 5 with k_a = 4", '-', 0.0)
     k_theta: float = _p(5.0, 'heading gain: omega = sat(k_theta wrap(theta_d - theta))', '1/s',
                         0.0, low_open=True)
     hold_in_oval: bool = _p(True, 'keep attending a human who leaves the field of view while '
@@ -193,15 +225,11 @@ class ControllerParams(_Validated):
     safety: str = _p('legacy', "last safety stage: 'legacy' (core/guard.py), 'filter' or "
                                "'filter_line' (goal line first, core/safety_filter.py)", '',
                      choices=('legacy', 'filter', 'filter_line'))
-    filter_clearance: float = _p(0.7, 'clearance the safety filter keeps from every human', 'm',
+    safety_clearance: float = _p(0.7, 'clearance the last safety stage keeps from every human '
+                                      "(the guard with 'legacy', else the filter; 0: off)", 'm',
                                  0.0)
-    filter_horizon: float = _p(2.5, 'prediction horizon of the safety filter', 's', 0.0,
+    safety_horizon: float = _p(2.5, 'prediction horizon of the last safety stage', 's', 0.0,
                                low_open=True)
-    guard_radius: float = _p(0.7, 'clearance guard: a command that would come closer than this '
-                                  'to a human is replaced (0: off)', 'm',
-                             0.0)
-    guard_horizon: float = _p(2.5, 'prediction horizon of the clearance guard', 's', 0.0,
-                              low_open=True)
     guard_growth_gain: float = _p(0.5, 'the guard widens its clearance by min(gain r t, '
                                        'guard_growth_cap), r the prediction error rate', '-',
                                   0.0)
@@ -216,9 +244,6 @@ class ControllerParams(_Validated):
                                         'is remembered', 's', 0.0)
     conflict_clearance: float = _p(1.2, 'a human whose oval holds the robot gets a vortex only '
                                         'while its closest approach is below this', 'm', 0.0)
-    conflict_horizon: float = _p(4.0, 'prediction horizon of the conflict test and the yield '
-                                 'speed (none for a human slower than 0.2 m/s)', 's', 0.0,
-                                 low_open=True)
     yield_heading_spread: float = _p(
         0.3, "the yield speed (with 'filter_line': the filter's prediction) keeps each "
         "human's heading turned by +- this", 'rad', 0.0, math.pi / 2)
@@ -227,8 +252,9 @@ class ControllerParams(_Validated):
     plan_clearance: float = _p(0.9, "with several humans, the speed plan's clearance over "
                                     'plan_horizon (0: the straight-line test)',
                                'm', 0.0)
-    plan_horizon: float = _p(4.0, 'prediction horizon of the speed plan', 's', 0.0,
-                             low_open=True)
+    plan_horizon: float = _p(4.0, 'prediction horizon of the goal-line plan: conflict test, '
+                                  'yield speed (not for humans under 0.2 m/s), speed plan', 's',
+                             0.0, low_open=True)
     plan_wait_horizon: float = _p(10.0, 'horizon over which the speed plan judges waiting (each '
                                         'cap without the vortex, then standing)', 's', 0.0)
     plan_wait_error_rate: float = _p(0.1, 'the speed plan waits only while every human in reach '
@@ -262,6 +288,11 @@ class ControllerParams(_Validated):
                           0.0, low_open=True)
     steering_max: float = _p(1.0, 'front steering angle limit delta_max', 'rad', 0.0,
                              math.pi / 2, low_open=True, high_open=True)
+
+    @property
+    def k_rep_ovals(self):
+        """Ovals-only baseline: constant repulsion gain 1.25 k_att (Boldrer: F_max 5, k_a 4)."""
+        return OVALS_REPULSION_PER_ATTRACTION * self.k_att
 
     @property
     def turn_per_speed(self):
@@ -309,7 +340,7 @@ class Params:
         index = parameter_index()
         for name, value in values.items():
             if name not in index:
-                raise ParameterError(name, value, 'unknown parameter')
+                raise ParameterError(name, value, unknown_reason(name))
             group, f = index[name]
             groups[group][name] = _coerce(f, name, value)
         return Params(**{g: replace(getattr(self, g), **groups[g]) for g in self.GROUPS})
@@ -326,7 +357,7 @@ PRESETS = {
         'frame': 'per_step', 'attend': 'in_oval', 'vortex_bound': 0.0, 'hold_sense': False,
         'velocity_compensation': 0.0, 'vortex_while_closing': False, 'velocity_filter_tau': 0.0,
         'k_0': 0.0, 'k_u': 4.0, 'x_t': 1.875, 'b1': 2.5, 'epsilon': 0.5, 'nu': 0.5,
-        'alpha1': 0.5, 'alpha2': 5.0, 'b1_min': 1.5, 'b1_max': 2.5, 'guard_radius': 0.0,
+        'alpha1': 0.5, 'alpha2': 5.0, 'safety_clearance': 0.0,
         'lane_push_share': 1.0, 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
         'unattended_sense': 'opinion', 'behind_feedback_share': 1.0,
     },
@@ -335,7 +366,7 @@ PRESETS = {
     # over 6 s at 0.8 m, each of up to two humans also turned by +-0.15 rad
     'filter_line': {
         'safety': 'filter_line', 'conflict_clearance': 0.0, 'plan_clearance': 0.0,
-        'filter_clearance': 0.8, 'filter_horizon': 6.0, 'yield_heading_spread': 0.15,
+        'safety_clearance': 0.8, 'safety_horizon': 6.0, 'yield_heading_spread': 0.15,
     },
 }
 
@@ -356,7 +387,7 @@ def check_value(name, value):
     """
     index = parameter_index()
     if name not in index:
-        raise ParameterError(name, value, 'unknown parameter')
+        raise ParameterError(name, value, unknown_reason(name))
     f = index[name][1]
     value = _coerce(f, name, value)
     _check_field(f, value)

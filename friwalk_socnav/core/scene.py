@@ -58,10 +58,8 @@ def reach_of(params: Params) -> Reach:
     b1 = max(o.b1, o.b1_max) if o.size_from_attention else o.b1
     shape = OvalShape.from_params(o, b1)
     widening = c.guard_growth_cap if c.guard_growth_gain > 0.0 else 0.0
-    clearance = max(c.conflict_clearance, c.plan_clearance, c.guard_radius + widening,
-                    c.filter_clearance + widening)
-    horizon = max(c.conflict_horizon, c.plan_horizon, c.plan_wait_horizon, c.guard_horizon,
-                  c.filter_horizon)
+    clearance = max(c.conflict_clearance, c.plan_clearance, c.safety_clearance + widening)
+    horizon = max(c.plan_horizon, c.plan_wait_horizon, c.safety_horizon)
     bounds = [(o.lookahead_time, shape.reach + shape.b2), (horizon, clearance)]
     if c.attend == 'in_view':
         bounds.append((0.0, c.attention_range))

@@ -14,7 +14,8 @@ from dataclasses import dataclass, fields, replace
 import difflib
 import math
 
-from ..core.params import _check_field, _p, _Validated, parameter_index, ParameterError, Params
+from ..core.params import (_check_field, _p, _Validated, parameter_index, ParameterError, Params,
+                           RETIRED, unknown_reason)
 
 PHYSICAL_CAPS = {
     'v_max': 1.0,         # m/s: brisk adult walking pace; the walker is pushed by its user
@@ -205,7 +206,7 @@ def node_and_core_params(values, where=''):
             elif name in core:
                 core_values[name] = value
             elif name not in PRE_DECLARED:
-                raise ParameterError(name, value, 'unknown parameter' + _did_you_mean(name))
+                raise ParameterError(name, value, unknown_reason(name) + _did_you_mean(name))
         node = NodeParams(**node_values)
         params = check_caps(Params().with_values(core_values))
     except ParameterError as exc:
@@ -222,6 +223,8 @@ def with_node_values(node, changes):
 
 
 def _did_you_mean(name):
+    if name in RETIRED:             # unknown_reason already says what it became
+        return ''
     known = list(node_field_index()) + list(parameter_index())
     close = difflib.get_close_matches(name, known, n=1)
     return f' (did you mean {close[0]!r}?)' if close else ''

@@ -777,7 +777,7 @@ class PlannerNode(Node):
         """
         controller = self.loop.controller
         c = controller.params.controller
-        horizon = c.filter_horizon if c.safety == 'filter' else c.guard_horizon
+        horizon = c.safety_horizon
         limits = getattr(controller, 'limits', FRIWALK_LIMITS)
         xs, ys = command_path(robot, command.v, command.omega, horizon, MARKER_PATH_STEP, limits)
         m = _marker(frame, stamp, 'command_path', Marker.LINE_STRIP, 0.0, 0.0,
