@@ -51,3 +51,59 @@ def test_an_empty_scene_is_the_field_alone():
     ctrl = ProposedController(Params())
     _, internals = ctrl.step(BodyState(0.0, 0.0, 0.0), [], (5.0, 0.0), 0.02)
     assert internals.reason == 'field' and not internals.guarded
+
+
+def ticks(scenario, values, monkeypatch):
+    """Return every Tick of a simulated scenario (the robot's planner loop)."""
+    import friwalk_socnav.loop.planner_loop as pl
+    out = []
+    tick = pl.PlannerLoop.tick
+
+    def kept(self, *args, **kwargs):
+        t = tick(self, *args, **kwargs)
+        out.append(t)
+        return t
+
+    monkeypatch.setattr(pl.PlannerLoop, 'tick', kept)
+    simulate(scenario, Params().with_values(values))
+    return out
+
+
+def test_each_command_says_what_its_stage_acted_on(monkeypatch):
+    # head-on: the opinion sets the side of the only human, the walker keeping them on its
+    # right (it swings left, gamma -1); the conflict test lets them through by speed first
+    seen = ticks(paper_scenarios()['head_on'], {}, monkeypatch)
+    side = [t for t in seen if t.decided_by == 'side:opinion']
+    assert side and all(t.internals.cause == (0, -1) for t in side)
+    assert "passes 'human1' keeping them on its right: set by the opinion" in side[0].why()
+    slow = [t for t in seen if t.decided_by == 'filter:slow']
+    assert slow and all(t.internals.cause[0] == 'yield' and t.internals.cause[2] == (0,)
+                        and 0.0 < t.internals.cause[1] < Params().controller.v_max
+                        for t in slow)
+    assert "lets 'human1' through on its goal line: at most" in slow[0].why()
+    field = [t for t in seen if t.decided_by == 'field']
+    assert field and all(t.internals.cause == () for t in field)
+    held = [t for t in seen if t.reason != 'ok']
+    assert held and all(t.why() == t.detail for t in held)      # the loop's own detail
+
+
+def test_the_last_stage_says_the_clearance_its_command_keeps(monkeypatch):
+    seen = ticks(paper_scenarios()['several_humans'], {}, monkeypatch)
+    guard = [t for t in seen if t.decided_by in ('filter:swerve', 'filter:stop')]
+    assert guard and all(t.internals.cause[0] == 'guard' and t.internals.cause[1] >= 0.0
+                         for t in guard)
+    assert 'the clearance guard' in guard[0].why() and 'keeps' in guard[0].why()
+    rule = [t for t in seen if t.decided_by == 'side:rule']
+    assert rule and 'set by the side rule' in rule[0].why()
+
+
+def test_a_cause_names_the_human_of_the_input_not_of_the_scene(monkeypatch):
+    # a far standing person first in the list is out of every stage's reach: the scene drops
+    # it, and the side's human must still be named by its place in the input (human2)
+    from dataclasses import replace
+    head_on = paper_scenarios()['head_on']
+    far = {'model': 'unaware', 'start': [60.0, 60.0], 'goal': [60.0, 60.0], 'speed': 0.0}
+    seen = ticks(replace(head_on, humans=[far] + list(head_on.humans)), {}, monkeypatch)
+    side = [t for t in seen if t.decided_by == 'side:opinion']
+    assert side and all(t.internals.cause[0] == 1 for t in side)
+    assert "'human2'" in side[0].why()

@@ -364,7 +364,8 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
         assert ros.spin_until(lambda: got['diag'], 3.0)
         idle = got['diag'][-1].status[0]
         assert idle.level == DiagnosticStatus.WARN and 'no valid robot pose' in idle.message
-        # feed for at least 1.5 s and until a diagnostic (1 Hz) says 'driving': the poses must
+        # feed for at least 1.5 s and until a diagnostic (1 Hz) says 'driving' (and which
+        # stage decided the last command sent, and why): the poses must
         # still arrive when it is sent, or the robot pose is stale by then (not 'driving')
         start, driving = time.monotonic(), False
         while time.monotonic() < start + 10.0 and not (
@@ -375,8 +376,9 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
             pubs['h2'].publish(pose(-1.0, 4.0, 0.0, t))         # 4 m to the left
             pubs['h3'].publish(pose(30.0, 30.0, 0.0, t))        # standing out of every reach
             ros.spin_for(0.01)
-            driving = got['diag'][-1].status[0].message == 'driving'
+            driving = got['diag'][-1].status[0].message.startswith('driving: ')
         assert driving, got['diag'][-1].status[0].message
+        message = got['diag'][-1].status[0].message
     values = {kv.key: kv.value for kv in got['diag'][-1].status[0].values}
     assert values['humans_tracked'] == 'h1,h2,h3' and values['method'] == 'proposed'
     # commands went out over the last window: a rate up to the nominal 50 Hz, a gap >= 20 ms
@@ -405,14 +407,20 @@ def test_outputs_markers_steering_diagnostics_and_plain_twist():
     decided = {m.data for m in got['reason']}
     assert decided and all(d == 'field' or d.startswith(('side:', 'filter:', 'loop:'))
                            for d in decided)
-    assert reason.type == Marker.TEXT_VIEW_FACING and reason.text in decided
+    label, why = reason.text.split('\n')
+    assert reason.type == Marker.TEXT_VIEW_FACING and label in decided and why
+    # the diagnostics' message: the stage of the last command sent and what it acted on
+    stage, because = message[len('driving: '):].split(': ', 1)
+    assert stage in decided and because
+    if stage.startswith('side:'):
+        assert "'h1'" in because or "'h2'" in because
     # the command's path over the safety horizon, from the walker, coloured by its stage
     (path,) = [m for m in last if m.ns == 'command_path']
-    assert path.type == Marker.LINE_STRIP and path.text == reason.text and len(path.points) > 10
+    assert path.type == Marker.LINE_STRIP and path.text == label and len(path.points) > 10
     assert (path.points[0].x, path.points[0].y) == pytest.approx((-1.0, 0.0))
     colour = (path.color.r, path.color.g, path.color.b)
-    assert colour == pytest.approx((1.0, 0.2, 0.2) if reason.text.startswith('loop:') else
-                                   (1.0, 0.6, 0.0) if reason.text.startswith('filter:') else
+    assert colour == pytest.approx((1.0, 0.2, 0.2) if label.startswith('loop:') else
+                                   (1.0, 0.6, 0.0) if label.startswith('filter:') else
                                    (0.2, 0.9, 0.3))
     shares = dict(kv.rsplit(':', 1) for kv in values['decided_by'].split(','))
     assert set(shares) <= decided | {'loop:no_robot_pose', 'loop:no_goal'}

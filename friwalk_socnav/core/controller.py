@@ -315,7 +315,8 @@ class ProposedController(ControllerBase):
         for j, k in enumerate(scene):
             rho[k], axes[k] = internals.rho[j], internals.axes[j]
         attended = scene[internals.attended] if internals.attended >= 0 else -1
-        return command, internals._replace(rho=tuple(rho), axes=tuple(axes), attended=attended)
+        return command, internals._replace(rho=tuple(rho), axes=tuple(axes), attended=attended,
+                                           cause=_cause_in(internals.cause, scene))
 
     def _step(self, robot, humans, goal, dt, keys, opinions):
         c = self.params.controller
@@ -348,13 +349,17 @@ class ProposedController(ControllerBase):
         k_rep = c.k_0 + c.k_u * u
         sense = rotation_sense(z)
         speed_cap = math.inf
+        let_through = ()
         if c.conflict_clearance > 0.0 and inside:
+            held = inside
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates))
+            let_through = tuple(i for i in held if i not in inside)
         yield_cap = speed_cap
         rx, ry = 0.0, 0.0
         cx, cy = 0.0, 0.0
         side, strongest = 'field', 0.0      # the reason: who set the strongest vortex's side
+        cause = ()
         for i in inside:
             gamma = sense
             by = 'opinion'
@@ -372,6 +377,7 @@ class ProposedController(ControllerBase):
             ry += fy
             if fx * fx + fy * fy > strongest:
                 side, strongest = 'side:' + by, fx * fx + fy * fy
+                cause = (i, gamma)
             cx_i, cy_i = toward_robot_part(h, robot)
             share = min(1.0, math.hypot(fx, fy) / c.k_att)
             cx += share * cx_i
@@ -390,7 +396,7 @@ class ProposedController(ControllerBase):
         internals = Internals(z=z, u=u, gamma=gamma_out, attended=attended, rho=tuple(levels),
                               k_rep=k_rep, heading_desired=heading,
                               axes=tuple(math.nan if a is None else math.atan2(a[1], a[0])
-                                         for a in axes), reason=side)
+                                         for a in axes), reason=side, cause=cause)
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         previous_steering = self.steering
@@ -408,23 +414,26 @@ class ProposedController(ControllerBase):
         if yield_cap < c.v_max and command.v <= yield_cap:
             # the conflict test's or the speed plan's cap drove the speed (core/yielding.py)
             internals = internals._replace(reason='filter:stop' if command.v <= 0.0
-                                           else 'filter:slow')
+                                           else 'filter:slow',
+                                           cause=('yield', yield_cap, let_through))
         if filtering and measured:
             # one velocity estimator: the filter predicts each human from the low-passed
             # velocity the field uses (a swaying gait is no course change)
-            command, reason = self._filter(robot, command, heading, humans, growth,
-                                           previous_steering, line)
+            command, reason, kept = self._filter(robot, command, heading, humans, growth,
+                                                 previous_steering, line)
             if reason == 'line':
-                internals = internals._replace(reason='field')
+                internals = internals._replace(reason='field', cause=())
             elif reason != 'field':
-                internals = internals._replace(guarded=True, reason=reason)
+                internals = internals._replace(guarded=True, reason=reason,
+                                               cause=('filter', kept))
         elif c.safety_clearance > 0.0 and measured:
             field = command
-            command, active = self._guard(robot, command, measured, growth, previous_steering)
+            command, active, kept = self._guard(robot, command, measured, growth,
+                                                previous_steering)
             if active and command != field:
                 reason = ('filter:stop' if command.v <= 0.0 else
                           'filter:slow' if command.omega == field.omega else 'filter:swerve')
-                internals = internals._replace(reason=reason)
+                internals = internals._replace(reason=reason, cause=('guard', kept))
             internals = internals._replace(guarded=active)
         return command, internals
 
@@ -518,7 +527,7 @@ class ProposedController(ControllerBase):
 
     def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):
         """
-        Apply the safety filter (core/safety_filter.py): (command, reason).
+        Apply the safety filter (core/safety_filter.py): (command, reason, clearance [m]).
 
         heading: the field's desired heading [rad]; growth: None or per human the widening
         rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
@@ -536,7 +545,7 @@ class ProposedController(ControllerBase):
             growth, cap = None, 0.0
             near = [k for k in near if slack[k] <= c.safety_clearance]
         if not near and line is None:
-            return command, 'field'
+            return command, 'field', math.inf
         rows = np.array([(humans[k].x, humans[k].y, humans[k].vx, humans[k].vy) for k in near],
                         dtype=float).reshape(-1, 4)
         rate = None if growth is None else np.array([growth[k] for k in near], dtype=float)
@@ -548,33 +557,44 @@ class ProposedController(ControllerBase):
                             rows, rate, self.limits, c.k_theta, c.safety_clearance,
                             c.safety_horizon, cap, line, spread)
         if out.reason == 'field':
-            return command, 'field'
+            return command, 'field', out.clearance
         if out.reason == 'line':
             # the goal line at its own speed: the field without the vortices, as it is
             self.steering = steering_angle(line[0], line[1], c.wheelbase, c.steering_max,
                                            previous_steering)
-            return Command(line[0], line[1], self.steering), 'line'
+            return Command(line[0], line[1], self.steering), 'line', out.clearance
         self.steering = steering_angle(out.v, out.omega, c.wheelbase, c.steering_max,
                                        previous_steering)
-        return Command(out.v, out.omega, self.steering), out.reason
+        return Command(out.v, out.omega, self.steering), out.reason, out.clearance
 
     def _guard(self, robot, command, humans, growth, previous_steering):
         """
-        Apply the clearance guard (core/guard.py): (command, active), steering recomputed.
+        Apply the clearance guard (core/guard.py): (command, active, clearance kept [m]).
+
+        The steering is recomputed for the guard's command.
 
         growth: None, or per human the widening rate [m/s] of its clearance (gain times its
         constant-velocity prediction error rate, core/prediction.py).
         """
         c = self.params.controller
         rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
-        v, omega, active, _ = guarded(robot, command.v, command.omega, rows, c.safety_clearance,
-                                      c.safety_horizon, c.v_max, c.omega_max, c.turn_per_speed,
-                                      growth=growth, growth_cap=c.guard_growth_cap,
-                                      growth_max_humans=c.guard_growth_max_humans)
+        v, omega, active, kept = guarded(robot, command.v, command.omega, rows, c.safety_clearance,
+                                         c.safety_horizon, c.v_max, c.omega_max, c.turn_per_speed,
+                                         growth=growth, growth_cap=c.guard_growth_cap,
+                                         growth_max_humans=c.guard_growth_max_humans)
         if not active:
-            return command, False
+            return command, False, kept
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)
-        return Command(v, omega, self.steering), True
+        return Command(v, omega, self.steering), True, kept
+
+
+def _cause_in(cause, scene):
+    """Internals.cause with its human indices taken from the scene's to the step's input's."""
+    if len(cause) == 2 and isinstance(cause[0], int):
+        return (scene[cause[0]], cause[1])
+    if cause and cause[0] == 'yield':
+        return ('yield', cause[1], tuple(scene[i] for i in cause[2]))
+    return cause
 
 
 def make_controller(params: Optional[Params] = None) -> ControllerBase:

@@ -58,7 +58,9 @@ class Internals(NamedTuple):
     guarded: the clearance guard replaced the field's command this step (core/guard.py);
     reason: which stage decided the command and how, e.g. 'field' (the vortex field's command
     as it is), 'filter:slow' (the safety stage lowered the speed); the loop adds its own
-    (stale, stop zone, ...).
+    (stale, stop zone, ...); cause: what that stage acted on (core/reasons.py: the human
+    whose vortex shapes the pass and its sense, the humans let through and the speed cap
+    [m/s], or the clearance [m] the safety stage's command keeps), () for the field alone.
     """
 
     z: float = 0.0
@@ -72,6 +74,7 @@ class Internals(NamedTuple):
     axes: tuple = ()
     guarded: bool = False
     reason: str = 'field'
+    cause: tuple = ()
 
 
 def walked(state: BodyState, t: float) -> BodyState:

@@ -36,6 +36,8 @@ from typing import Any, NamedTuple, Optional, Sequence
 
 from .params import NodeParams, PHYSICAL_CAPS
 from ..core.controller import make_controller
+from ..core.params import Params
+from ..core.reasons import because
 from ..core.types import BodyState, Command, Internals
 from ..pose_filter import (age_problem, explain, HumanTrack, memory_radius,
                            PoseRules, PoseTrack, REASONS)
@@ -85,6 +87,21 @@ class Tick(NamedTuple):
         if self.reason != 'ok' or self.internals is None:
             return f'loop:{self.reason}'
         return self.internals.reason
+
+    def why(self, params=None) -> str:
+        """
+        One line: why the stage `decided_by` decided the command (core/reasons.py).
+
+        A hold gives its detail ("human 'a' is 0.40 m ahead ...: stopped"); a command sent
+        what its stage acted on ("passes 'a' keeping them on its right: set by the
+        opinion"). params: the core Params whose safety_clearance and safety_horizon the text
+        quotes (default Params()).
+        """
+        if self.reason != 'ok' or self.internals is None:
+            return self.detail
+        c = (params if params is not None else Params()).controller
+        i = self.internals
+        return because(i.reason, i.cause, self.names, c.safety_clearance, c.safety_horizon)
 
 
 def rules_of(node: NodeParams, **changes) -> PoseRules:

@@ -309,6 +309,7 @@ class PlannerNode(Node):
             self._publish_command(Command(0.0, 0.0, self.last_command.steering))
             self.gate.zero_sent()
         self.status, self.status_level = f'no goal: cancelled ({why})', DiagnosticStatus.WARN
+        self._status_tick = None
         text = (f'goal cancelled ({why}): zero command, idle until a new goal' if had
                 else f'cancel ({why}): no goal was set; zero command')
         self.info_throttle.info('goal_cancel', text)
@@ -523,6 +524,7 @@ class PlannerNode(Node):
         self.status = (f'no command decided for {age:.3f} s of steady time (stale_timeout '
                        f'{self.node_params.stale_timeout:g} s): {why}')
         self.status_level = DiagnosticStatus.ERROR
+        self._status_tick = None
         self.throttle.warn('watchdog', f'zero command: {self.status}')
 
     def _on_opinion(self, body, data):
@@ -607,6 +609,7 @@ class PlannerNode(Node):
             command = Command(0.0, 0.0, command.steering)
             self.status, self.status_level = f'robot_publishers: {conflict}', \
                 DiagnosticStatus.ERROR
+            self._status_tick = None
             self.throttle.warn('robot_publishers', f'zero command: {conflict}')
         verdict = self.gate.decide(self.loop.goal is not None and tick.reason != 'at_goal')
         if verdict == SEND:
@@ -630,9 +633,11 @@ class PlannerNode(Node):
             if rate > 0 and start - self._last_marker >= 1.0 / rate \
                     and self.pub_markers.get_subscription_count():
                 self._last_marker = start
-                self._publish_markers(tick.humans, tick.names, tick.internals, decided, command)
+                self._publish_markers(tick.humans, tick.names, tick.internals, decided, command,
+                                      tick.why(self.parameters.params))
 
     _last_tick = None
+    _status_tick = None
     _clock_resets = 0
 
     def _report(self, tick):
@@ -665,6 +670,7 @@ class PlannerNode(Node):
         if tick.reason in ('no_robot_pose', 'robot_stale', 'robot_future'):
             detail = f'{detail} (topic {self.robot_topic})'
         self.status = detail
+        self._status_tick = tick if tick.reason == 'ok' else None   # its why: at diagnostics
         self.status_level = LEVELS.get(tick.reason, DiagnosticStatus.WARN)
         if tick.reason not in LEVELS:
             self.throttle.warn(tick.reason, f'zero command: {detail}')
@@ -703,7 +709,7 @@ class PlannerNode(Node):
         if self.pub_krep.get_subscription_count():
             self.pub_krep.publish(Float64(data=float(internals.k_rep)))
 
-    def _publish_markers(self, humans, names, internals, reason='field', command=None):
+    def _publish_markers(self, humans, names, internals, reason='field', command=None, why=''):
         """
         Publish the scene as markers, in the mocap frame.
 
@@ -762,7 +768,8 @@ class PlannerNode(Node):
                 arr.markers.append(_marker(frame, stamp, 'attended', Marker.SPHERE, h.x, h.y,
                                            (1.0, 0.2, 0.2), 0.35, name))
         arr.markers.append(_marker(frame, stamp, 'reason', Marker.TEXT_VIEW_FACING, r.x, r.y,
-                                   (1.0, 1.0, 1.0), 0.25, reason, z=1.2))
+                                   (1.0, 1.0, 1.0), 0.25,
+                                   f'{reason}\n{why}' if why else reason, z=1.2))
         if command is not None:
             arr.markers.append(self._command_path_marker(frame, stamp, r, command, reason))
         self.pub_markers.publish(arr)
@@ -801,8 +808,13 @@ class PlannerNode(Node):
         self._check_robot_publishers()
         self._check_human_publishers()
         now = self.get_clock().now()
+        message = self.status
+        if self._status_tick is not None:
+            # the last command sent: which stage decided it, and why (core/reasons.py)
+            t = self._status_tick
+            message = f'{message}: {t.decided_by}: {t.why(self.parameters.params)}'
         st = DiagnosticStatus(level=self.status_level, name='planner',
-                              message=self.status, hardware_id=self.node_params.robot_body)
+                              message=message, hardware_id=self.node_params.robot_body)
         t = now.nanoseconds * 1e-9
         robot = self.loop.robot
         age = math.nan if robot.last_stamp is None else t - robot.last_stamp
