@@ -107,3 +107,15 @@ def test_a_cause_names_the_human_of_the_input_not_of_the_scene(monkeypatch):
     side = [t for t in seen if t.decided_by == 'side:opinion']
     assert side and all(t.internals.cause[0] == 1 for t in side)
     assert "'human2'" in side[0].why()
+
+
+@pytest.mark.parametrize('method, by', [('opinion', 'set by the opinion'),
+                                        ('ovals', "set by Boldrer's side rule")])
+def test_the_baselines_say_who_sets_their_side(method, by, monkeypatch):
+    # on the robot a baseline can drive too (method: opinion / ovals): its why must be its own
+    seen = ticks(paper_scenarios()['head_on'], {'method': method}, monkeypatch)
+    side = [t for t in seen if t.decided_by.startswith('side:')]
+    assert side and all(t.internals.cause[:2] == (0, t.internals.gamma) for t in side)
+    assert by in side[0].why() and "'human1'" in side[0].why()
+    field = [t for t in seen if t.decided_by == 'field']
+    assert field and all(t.internals.cause == () for t in field)

@@ -46,8 +46,12 @@ class OpinionOnlyController(ControllerBase):
         z, u = self.opinion.z, self.opinion.u
         phi_g = wrap(math.atan2(goal[1] - robot.y, goal[0] - robot.x) - robot.yaw)
         offset = c.beta_r * math.tanh(z)
-        internals = Internals(z=z, u=u, gamma=(-1 if z >= 0 else 1) if attended >= 0 else 0,
-                              attended=attended, heading_desired=wrap(robot.yaw + phi_g + offset))
+        gamma = (-1 if z >= 0 else 1) if attended >= 0 else 0
+        # the opinion about the attended human turns the heading off the goal: it sets the side
+        internals = Internals(z=z, u=u, gamma=gamma, attended=attended,
+                              heading_desired=wrap(robot.yaw + phi_g + offset),
+                              reason='side:opinion' if attended >= 0 else 'field',
+                              cause=(attended, gamma) if attended >= 0 else ())
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         omega = c.k_r * math.sin(offset + phi_g)
@@ -153,9 +157,12 @@ class OvalsOnlyController(ControllerBase):
         nearest = min(inside, key=lambda i: (humans[i].x - robot.x) ** 2
                       + (humans[i].y - robot.y) ** 2, default=-1)
         heading = math.atan2(fy, fx)
-        internals = Internals(gamma=self.encounters[ids[nearest]].gamma if nearest >= 0 else 0,
-                              attended=nearest, rho=tuple(levels), k_rep=c.k_rep_ovals,
-                              heading_desired=heading, axes=tuple(axes))
+        gamma = self.encounters[ids[nearest]].gamma if nearest >= 0 else 0
+        # every acting vortex holds the sense Boldrer's rule fixed at its activation
+        internals = Internals(gamma=gamma, attended=nearest, rho=tuple(levels),
+                              k_rep=c.k_rep_ovals, heading_desired=heading, axes=tuple(axes),
+                              reason='side:rule' if inside else 'field',
+                              cause=(nearest, gamma, 'boldrer') if inside else ())
         if self._at_goal(robot, goal):
             return self._stop(internals._replace(at_goal=True))
         err = wrap(heading - robot.yaw)

@@ -6,8 +6,9 @@ step's Internals: `reason`, the label of the stage that decided the command, and
 what that stage acted on:
 
 - reason 'field', cause (): no vortex acts, the goal's attraction alone;
-- 'side:opinion' or 'side:rule', cause (human index, gamma): whose vortex shapes the pass, on
-  which side, set by whom;
+- 'side:opinion' or 'side:rule', cause (human index, gamma) or (human index, gamma,
+  'boldrer') for the ovals-only baseline: whose vortex (or, opinion-only, whose opinion)
+  shapes the pass, on which side, set by whom;
 - 'filter:slow' or 'filter:stop' from the goal-line plan, cause ('yield', cap [m/s], human
   indices let through): who is let through, at what speed;
 - 'filter:slow', 'filter:stop' or 'filter:swerve' from the last stage, cause ('guard' or
@@ -25,7 +26,8 @@ LABELS = ('field', 'side:opinion', 'side:rule', 'filter:slow', 'filter:stop', 'f
 
 SET_BY = {'side:opinion': 'the opinion',
           'side:rule': 'the side rule (behind a person crossing the goal line, else the side '
-                       'entered)'}
+                       'entered)',
+          'boldrer': "Boldrer's side rule, fixed when the vortex first acts"}
 
 
 def _name(names: Sequence[str], i: int) -> str:
@@ -40,10 +42,11 @@ def because(reason: str, cause: tuple, names: Sequence[str], clearance: float,
     names: the humans' names, in the order of the step's humans; clearance [m], horizon [s]:
     the last safety stage's (safety_clearance, safety_horizon).
     """
-    if reason.startswith('side:') and len(cause) == 2:
-        i, gamma = cause
+    if reason.startswith('side:') and len(cause) in (2, 3):
+        i, gamma = cause[:2]
         side = 'right' if gamma < 0 else 'left'
-        return f'passes {_name(names, i)} keeping them on its {side}: set by {SET_BY[reason]}'
+        by = SET_BY['boldrer'] if cause[2:] == ('boldrer',) else SET_BY[reason]
+        return f'passes {_name(names, i)} keeping them on its {side}: set by {by}'
     if cause and cause[0] == 'yield':
         _, cap, let = cause
         who = ', '.join(_name(names, i) for i in let) or 'the people in the way'
