@@ -590,7 +590,7 @@ class ProposedController(ControllerBase):
 
 def _cause_in(cause, scene):
     """Internals.cause with its human indices taken from the scene's to the step's input's."""
-    if len(cause) == 2 and isinstance(cause[0], int):
+    if cause and isinstance(cause[0], int):        # a side: (human, gamma, ...)
         return (scene[cause[0]],) + cause[1:]
     if cause and cause[0] == 'yield':
         return ('yield', cause[1], tuple(scene[i] for i in cause[2]))

@@ -72,18 +72,17 @@ TWO_AGENT_B1_MIN_SHARE = 0.6
 OVALS_REPULSION_PER_ATTRACTION = 1.25
 """Ovals-only baseline: repulsion gain per unit of k_att (Boldrer's code: F_max = 5, k_a = 4)."""
 
+_ONE_CLEARANCE = "renamed: use 'safety_clearance' (one clearance for the guard and the filter)"
+_ONE_HORIZON = "renamed: use 'safety_horizon' (one horizon for the guard and the filter)"
+_TWO_AGENT_SIZE = ("retired: in two-agent mode b1 grows from 0.6 b1 to b1 (the paper's 1.5 to "
+                   '2.5 m)')
 RETIRED = {
-    'guard_radius': "renamed: use 'safety_clearance' (one clearance for the guard and the "
-                    'filter)',
-    'filter_clearance': "renamed: use 'safety_clearance' (one clearance for the guard and the "
-                        'filter)',
-    'guard_horizon': "renamed: use 'safety_horizon' (one horizon for the guard and the filter)",
-    'filter_horizon': "renamed: use 'safety_horizon' (one horizon for the guard and the filter)",
+    'guard_radius': _ONE_CLEARANCE, 'filter_clearance': _ONE_CLEARANCE,
+    'guard_horizon': _ONE_HORIZON, 'filter_horizon': _ONE_HORIZON,
     'conflict_horizon': "merged: use 'plan_horizon' (one horizon for the walker's plan on its "
                         'goal line)',
     'k_rep_ovals': "retired: the ovals-only baseline's repulsion is 1.25 k_att (Boldrer's code)",
-    'b1_min': "retired: in two-agent mode b1 grows from 0.6 b1 to b1 (the paper's 1.5 to 2.5 m)",
-    'b1_max': "retired: in two-agent mode b1 grows from 0.6 b1 to b1 (the paper's 1.5 to 2.5 m)",
+    'b1_min': _TWO_AGENT_SIZE, 'b1_max': _TWO_AGENT_SIZE,
 }
 """Parameter names that existed before and what became of them (said in the error)."""
 

@@ -55,8 +55,7 @@ def reach_of(params: Params) -> Reach:
     disc (attention_range, no horizon; only with attend 'in_view').
     """
     c, o = params.controller, params.oval
-    b1 = max(o.b1, o.b1_max) if o.size_from_attention else o.b1
-    shape = OvalShape.from_params(o, b1)
+    shape = OvalShape.from_params(o, o.b1)      # the two-agent oval grows up to b1 itself
     widening = c.guard_growth_cap if c.guard_growth_gain > 0.0 else 0.0
     clearance = max(c.conflict_clearance, c.plan_clearance, c.safety_clearance + widening)
     horizon = max(c.plan_horizon, c.plan_wait_horizon, c.safety_horizon)
