@@ -34,7 +34,7 @@ from .oval import (bounded, encounter_axis, level as oval_level, line_of_sight, 
 from .params import Params
 from .prediction import PredictionError
 from .safety_filter import safety_filter
-from .scene import in_reach, reach_of, reach_slack
+from .scene import reach_of, scene_of, slacks
 from .speed_plan import planned_speed
 from .types import BodyState, Command, Internals
 from .yielding import conflicts, MOVING_SPEED
@@ -175,19 +175,20 @@ class ProposedController(ControllerBase):
         self.prediction_error = PredictionError(c.prediction_error_lag,
                                                 c.prediction_error_window)
 
-    def _filtered(self, humans, keys, dt):
+    def _filtered(self, humans, keys, dt, speeds):
         """
         Humans with low-pass filtered velocities: v <- v + dt / (tau + dt) (v_meas - v) [m/s].
 
-        A human seen for the first time starts at the measured velocity, and so does one whose
+        Returns (the humans, their filtered speeds |v| [m/s]); speeds: the measured ones. A
+        human seen for the first time starts at the measured velocity, and so does one whose
         velocity was exactly zero so far (a tracker reports 0 until it has two positions: the
         filter must not crawl up from that); tau = 0 passes the velocity on.
         """
         tau = self.params.controller.velocity_filter_tau
         if tau <= 0.0:
-            return humans
+            return humans, speeds
         a = dt / (tau + dt)
-        out, seen = [], {}
+        out, seen, speeds = [], {}, []
         for key, h in zip(keys, humans):
             old = self._velocity.get(key)
             if old is None or old == (0.0, 0.0):
@@ -196,8 +197,9 @@ class ProposedController(ControllerBase):
                 v = (old[0] + a * (h.vx - old[0]), old[1] + a * (h.vy - old[1]))
             seen[key] = v
             out.append(BodyState(h.x, h.y, h.yaw, v[0], v[1], h.stamp))
+            speeds.append(math.hypot(v[0], v[1]))
         self._velocity = seen
-        return out
+        return out, speeds
 
     def shape(self):
         """Return the oval used this step: fixed, or sized by attention in the two-agent mode."""
@@ -305,20 +307,28 @@ class ProposedController(ControllerBase):
         -1 and no axis, as any human out of every oval's reach.
         """
         keys = list(range(len(humans))) if ids is None else list(ids)
-        scene = in_reach(robot, humans, self._reach)
-        if len(scene) == len(humans):
-            return self._step(robot, humans, goal, dt, keys, opinions)
+        scene = scene_of(robot, humans, self._reach)
+        measures = (scene.distance, scene.speed)
+        if len(scene.index) == len(humans):
+            return self._step(robot, humans, goal, dt, keys, opinions, measures)
+        index = scene.index
         command, internals = self._step(
-            robot, [humans[k] for k in scene], goal, dt, [keys[k] for k in scene],
-            None if opinions is None else [opinions[k] for k in scene])
+            robot, [humans[k] for k in index], goal, dt, [keys[k] for k in index],
+            None if opinions is None else [opinions[k] for k in index], measures)
         rho, axes = [-1.0] * len(humans), [math.nan] * len(humans)
-        for j, k in enumerate(scene):
+        for j, k in enumerate(index):
             rho[k], axes[k] = internals.rho[j], internals.axes[j]
-        attended = scene[internals.attended] if internals.attended >= 0 else -1
+        attended = index[internals.attended] if internals.attended >= 0 else -1
         return command, internals._replace(rho=tuple(rho), axes=tuple(axes), attended=attended,
-                                           cause=_cause_in(internals.cause, scene))
+                                           cause=_cause_in(internals.cause, index))
 
-    def _step(self, robot, humans, goal, dt, keys, opinions):
+    def _step(self, robot, humans, goal, dt, keys, opinions, measures):
+        """
+        Step over the humans in reach.
+
+        measures: their (distances [m] from the walker, measured speeds [m/s]), as the scene
+        computed them (core/scene.Scene).
+        """
         c = self.params.controller
         self._goal = goal
         shape = self.shape()
@@ -330,7 +340,8 @@ class ProposedController(ControllerBase):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
             growth = [c.guard_growth_gain * r for r in rates]
-        humans = self._filtered(humans, keys, dt)
+        distance, measured_speed = measures
+        humans, filtered_speed = self._filtered(humans, keys, dt, measured_speed)
         closing = [closing_speed(robot, h) for h in humans]
         levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
         inside = [i for i, level in enumerate(levels) if level > 0.0]
@@ -353,7 +364,8 @@ class ProposedController(ControllerBase):
         if c.conflict_clearance > 0.0 and inside:
             held = inside
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
-                                                  (keys, axes, shapes, k_rep, sense, rates))
+                                                  (keys, axes, shapes, k_rep, sense, rates,
+                                                   (distance, filtered_speed)))
             let_through = tuple(i for i in held if i not in inside)
         yield_cap = speed_cap
         rx, ry = 0.0, 0.0
@@ -420,7 +432,8 @@ class ProposedController(ControllerBase):
             # one velocity estimator: the filter predicts each human from the low-passed
             # velocity the field uses (a swaying gait is no course change)
             command, reason, kept = self._filter(robot, command, heading, humans, growth,
-                                                 previous_steering, line)
+                                                 previous_steering, line,
+                                                 (distance, filtered_speed))
             if reason == 'line':
                 internals = internals._replace(reason='field', cause=())
             elif reason != 'field':
@@ -429,7 +442,7 @@ class ProposedController(ControllerBase):
         elif c.safety_clearance > 0.0 and measured:
             field = command
             command, active, kept = self._guard(robot, command, measured, growth,
-                                                previous_steering)
+                                                previous_steering, measures)
             if active and command != field:
                 reason = ('filter:stop' if command.v <= 0.0 else
                           'filter:slow' if command.omega == field.omega else 'filter:swerve')
@@ -480,8 +493,9 @@ class ProposedController(ControllerBase):
         plan_clearance > 0 and at least
         plan_min_humans humans tracked, the speed and whether the vortex acts come from the
         rollout plan instead (core/speed_plan.py).
-        fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None) of
-        this step, for the plan's vortex and whether it may wait.
+        fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None,
+        (distances [m], speeds [m/s])) of this step, for the plan's vortex, whether it may wait
+        and who is within its reach.
         """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
@@ -512,7 +526,7 @@ class ProposedController(ControllerBase):
         human in reach has kept to its constant-velocity prediction (plan_wait_error_rate).
         """
         c = self.params.controller
-        keys, axes, shapes, k_rep, sense, rates = fields
+        keys, axes, shapes, k_rep, sense, rates, measures = fields
         _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
                                       c.conflict_clearance, c.plan_horizon,
                                       stop=c.yield_stop)
@@ -522,24 +536,26 @@ class ProposedController(ControllerBase):
             enc = self.encounters.get(keys[i])
             gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
-        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates, self.limits)
+        use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates, self.limits,
+                                 measures)
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
-    def _filter(self, robot, command, heading, humans, growth, previous_steering, line=None):
+    def _filter(self, robot, command, heading, humans, growth, previous_steering, line,
+                measures):
         """
         Apply the safety filter (core/safety_filter.py): (command, reason, clearance [m]).
 
         heading: the field's desired heading [rad]; growth: None or per human the widening
         rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
-        within reach (in a denser crowd widening every pedestrian leaves no plan but standing).
+        within reach (in a denser crowd widening every pedestrian leaves no plan but standing);
+        measures: the humans' (distances [m], speeds [m/s]).
         """
         c = self.params.controller
         if growth is not None and not any(g > 0.0 for g in growth):
             growth = None
         cap = c.guard_growth_cap if growth is not None else 0.0
         # reach in plain floats: most steps nobody is within it, and no array is built
-        slack = [reach_slack(math.hypot(h.x - robot.x, h.y - robot.y), math.hypot(h.vx, h.vy),
-                             c.safety_horizon, c.v_max) for h in humans]
+        slack = slacks(*measures, c.safety_horizon, c.v_max)
         near = [k for k, s in enumerate(slack) if s <= c.safety_clearance + cap]
         if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
@@ -567,21 +583,23 @@ class ProposedController(ControllerBase):
                                        previous_steering)
         return Command(out.v, out.omega, self.steering), out.reason, out.clearance
 
-    def _guard(self, robot, command, humans, growth, previous_steering):
+    def _guard(self, robot, command, humans, growth, previous_steering, measures):
         """
         Apply the clearance guard (core/guard.py): (command, active, clearance kept [m]).
 
         The steering is recomputed for the guard's command.
 
         growth: None, or per human the widening rate [m/s] of its clearance (gain times its
-        constant-velocity prediction error rate, core/prediction.py).
+        constant-velocity prediction error rate, core/prediction.py); measures: the humans'
+        (distances [m], measured speeds [m/s]).
         """
         c = self.params.controller
         rows = [(h.x, h.y, h.vx, h.vy) for h in humans]
         v, omega, active, kept = guarded(robot, command.v, command.omega, rows, c.safety_clearance,
                                          c.safety_horizon, c.v_max, c.omega_max, c.turn_per_speed,
                                          growth=growth, growth_cap=c.guard_growth_cap,
-                                         growth_max_humans=c.guard_growth_max_humans)
+                                         growth_max_humans=c.guard_growth_max_humans,
+                                         slack=slacks(*measures, c.safety_horizon, c.v_max))
         if not active:
             return command, False, kept
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)

@@ -281,7 +281,7 @@ def _grid(v_max, omega_max, turn_per_speed, horizon, samples):
 
 
 def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per_speed,
-            samples=12, growth=None, growth_cap=0.0, growth_max_humans=math.inf):
+            samples=12, growth=None, growth_cap=0.0, growth_max_humans=math.inf, slack=None):
     """
     Filter a command (v [m/s], omega [rad/s]): return (v, omega, active, clearance).
 
@@ -294,12 +294,15 @@ def guarded(robot, v, omega, humans, radius, horizon, v_max, omega_max, turn_per
     front-steered walker (math.inf for a unicycle that may turn on the spot); growth: None or
     one growth rate [m/s] per human, widening its clearance by min(g t, growth_cap) [m] at
     prediction time t, as long as at most growth_max_humans humans are within its reach (in a
-    denser crowd every human is predicted at constant velocity, see the module).
+    denser crowd every human is predicted at constant velocity, see the module); slack: None,
+    or the humans' row_slacks over horizon as the step's scene already has them
+    (core/scene.slacks).
     """
     rows = humans.tolist() if hasattr(humans, 'tolist') else humans
     if growth is not None and not any(g > 0.0 for g in growth):
         growth = None
-    slack = row_slacks(robot, rows, horizon, v_max)
+    if slack is None:
+        slack = row_slacks(robot, rows, horizon, v_max)
     reach = radius + (growth_cap if growth is not None else 0.0)
     near = [k for k, s in enumerate(slack) if s <= reach]
     if growth is not None and len(near) > growth_max_humans:

@@ -65,17 +65,44 @@ def reach_of(params: Params) -> Reach:
     return Reach(tuple(bounds), c.v_max)
 
 
-def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> list:
+class Scene(NamedTuple):
     """
-    Return the indices of the humans within `reach` of the walker at `robot` (see the module).
+    The humans of one step within reach, with what every stage's reach test needs.
+
+    index: their positions in the step's input; distance: |p_i - p_r| [m] of each from the
+    walker; speed: |v_i| [m/s] of each, as measured. Computed once per step (math.hypot),
+    so each later stage's test over its own (T, r) is arithmetic on these (`slacks`).
+    """
+
+    index: list
+    distance: list
+    speed: list
+
+
+def scene_of(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> Scene:
+    """
+    Return the Scene of the humans within `reach` of the walker at `robot` (see the module).
 
     A human whose distance or speed is not a number is kept: unknown is never out of reach.
     """
     x, y, v_max, bounds = robot.x, robot.y, reach.v_max, reach.bounds
-    out = []
+    index, distance, speed = [], [], []
     for k, h in enumerate(humans):
-        d, speed = math.hypot(h.x - x, h.y - y), math.hypot(h.vx, h.vy)
+        d, s = math.hypot(h.x - x, h.y - y), math.hypot(h.vx, h.vy)
         # written as 'not out of every reach': a NaN position or velocity keeps the human
-        if not all(reach_slack(d, speed, horizon, v_max) > radius for horizon, radius in bounds):
-            out.append(k)
-    return out
+        if not all(reach_slack(d, s, horizon, v_max) > radius for horizon, radius in bounds):
+            index.append(k)
+            distance.append(d)
+            speed.append(s)
+    return Scene(index, distance, speed)
+
+
+def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> list:
+    """Return the indices of the humans within `reach` of the walker at `robot` (scene_of)."""
+    return scene_of(robot, humans, reach).index
+
+
+def slacks(distance: Sequence[float], speed: Sequence[float], horizon: float,
+           v_max: float) -> list:
+    """reach_slack of each human from its distance [m] and speed [m/s] (a list, in order)."""
+    return [d - horizon * (v_max + s) for d, s in zip(distance, speed)]

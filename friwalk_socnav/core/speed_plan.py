@@ -37,6 +37,7 @@ from .jit import kernel
 from .kinematics import controller_limits
 from .opinion import wrap
 from .oval import bounded, world_field
+from .scene import slacks
 
 CAPS = 5            # speed caps tried, from v_max down to v_min
 STEP = 0.2          # rollout time step [s]
@@ -139,14 +140,16 @@ def rollout(robot, goal, humans, vortices, cap, c, horizon, stop_at=-math.inf):
                                     stop_at)
 
 
-def in_reach(robot, humans, horizon, v_max, clearance):
+def in_reach(robot, humans, horizon, v_max, clearance, measures=None):
     """
     Return the rows (x, y, vx, vy) [indices] that may come within clearance [m] in horizon [s].
 
-    core/guard.py's row_slacks <= clearance: the others cannot matter to the plan.
+    core/guard.py's row_slacks <= clearance: the others cannot matter to the plan. measures:
+    None, or (distance [m], speed [m/s]) of each row as already computed (core/scene.slacks).
     """
-    return [k for k, s in enumerate(row_slacks(robot, humans, horizon, v_max))
-            if s <= clearance]
+    slack = (row_slacks(robot, humans, horizon, v_max) if measures is None
+             else slacks(*measures, horizon, v_max))
+    return [k for k, s in enumerate(slack) if s <= clearance]
 
 
 def speed_caps(c):
@@ -154,7 +157,7 @@ def speed_caps(c):
     return [c.v_max - (c.v_max - c.v_min) * n / (CAPS - 1) for n in range(CAPS)]
 
 
-def planned_speed(robot, goal, humans, vortices, c, rates=None, limits=None):
+def planned_speed(robot, goal, humans, vortices, c, rates=None, limits=None, measures=None):
     """
     Return (vortex acts, speed cap [m/s], 0: stand) of the plan.
 
@@ -166,9 +169,10 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None, limits=None):
     whose rollout keeps c.plan_clearance from every human within reach (over c.plan_horizon
     but for the waits) is the plan, else the one that keeps the most over c.plan_horizon (see
     the module docstring). limits: the walker's as the controller holds them (None:
-    controller_limits(c)).
+    controller_limits(c)); measures: None, or the rows' (distances [m], speeds [m/s]) as the
+    step already has them.
     """
-    near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance)
+    near = in_reach(robot, humans, c.plan_horizon, c.v_max, c.plan_clearance, measures)
     rows = human_rows([humans[k] for k in near])
     none = vortex_rows([])
     caps = speed_caps(c)
@@ -177,7 +181,8 @@ def planned_speed(robot, goal, humans, vortices, c, rates=None, limits=None):
     if straight >= c.plan_clearance:
         return False, caps[0]
     if c.plan_wait_horizon > 0.0 and rates is not None:
-        reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance)
+        reach = in_reach(robot, humans, c.plan_wait_horizon, c.v_max, c.plan_clearance,
+                         measures)
         if all(rates[k] <= c.plan_wait_error_rate for k in reach):
             waited = human_rows([humans[k] for k in reach])
             for cap in caps[1:] + [0.0]:
