@@ -2,8 +2,8 @@
 import math
 
 from friwalk_socnav.core.opinion import (
-    approach, attention_step, attention_target, attention_target_ttc, opinion_step,
-    OpinionState, perceived_opinion, relative_heading, wrap)
+    approach, attention_step, attention_target, attention_target_ttc, opinion_rate,
+    opinion_step, OpinionState, perceived_opinion, relative_heading, wrap)
 from friwalk_socnav.core.params import OpinionParams
 from friwalk_socnav.core.types import BodyState
 import pytest
@@ -29,6 +29,35 @@ def test_pitchfork_below_critical_attention_opinion_returns_to_zero(sign):
     p = OpinionParams()
     z = settle(sign * 0.05, 0.5 * p.u_critical, p)
     assert abs(z) < 1e-4
+
+
+@pytest.mark.parametrize('u, z_hat', [(0.0, 0.0), (1.2, 1e9), (0.7, -1e9)])
+def test_opinion_step_is_exact_while_the_drive_is_held(u, z_hat):
+    # with the tanh saturated at +-1 (or no attention) the drive is constant over the step and
+    # dz/dt = -d_r z + drive has the closed form z0 e^(-d_r t) + drive / d_r (1 - e^(-d_r t))
+    p = OpinionParams(d_r=1.5)
+    z0, dt = -0.3, 0.37
+    drive = u * math.copysign(1.0, z_hat) if u else 0.0
+    decay = math.exp(-p.d_r * dt)
+    assert opinion_step(z0, u, z_hat, dt, p) == pytest.approx(
+        z0 * decay + drive / p.d_r * (1.0 - decay), rel=1e-12)
+
+
+@pytest.mark.parametrize('z, u, z_hat', [(0.2, 1.0, -0.001), (-0.4, 0.3, 0.002), (0.0, 1.5, 0.0)])
+def test_opinion_step_follows_the_paper_s_rate_for_a_short_step(z, u, z_hat):
+    # (z(dt) - z) / dt -> dz/dt of the paper's equation as dt -> 0
+    p = OpinionParams(b_r=0.01)
+    dt = 1e-7
+    assert (opinion_step(z, u, z_hat, dt, p) - z) / dt == pytest.approx(
+        opinion_rate(z, u, z_hat, p), rel=1e-5, abs=1e-6)
+
+
+@pytest.mark.parametrize('bias', [0.5, -0.5])
+def test_a_positive_bias_commits_the_opinion_to_passing_left(bias):
+    # b_r > 0 favours z > 0 (the robot moves to its left) with no cue and no prior opinion
+    p = OpinionParams(b_r=bias)
+    z = settle(0.0, 2.0 * p.u_critical, p)
+    assert math.copysign(1.0, z) == math.copysign(1.0, bias) and abs(z) > 1e-3
 
 
 def test_critical_attention_is_d_over_alpha():
@@ -67,11 +96,24 @@ def test_attention_half_way_at_critical_distance():
     assert approach(math.pi) == 0.0 and approach(0.0) == 1.0
 
 
+@pytest.mark.parametrize('n', [1.0, 3.0, 7.0])
+def test_attention_steepness_is_the_hill_exponent(n):
+    # at twice / half the critical distance the share of the span is 1 / (1 + 2^n) / 2^n / (...)
+    p = OpinionParams(n=n, u_min=0.1, u_max=1.5)
+    span = p.u_max - p.u_min
+    assert attention_target(1.0, 2.0 * p.R_r, p) == pytest.approx(p.u_min + span / (1 + 2 ** n))
+    assert attention_target(1.0, 0.5 * p.R_r, p) == pytest.approx(
+        p.u_min + span * 2 ** n / (1 + 2 ** n))
+
+
 def test_ttc_attention():
     p = OpinionParams(attention_mode='ttc')
     assert attention_target_ttc(-1.0, 2.0, p) == p.u_min   # not closing
     half = p.u_min + 0.5 * (p.u_max - p.u_min)
     assert attention_target_ttc(1.0, p.R_r, p) == pytest.approx(half)   # TTC = R_r
+    # a contact twice as far off in time: (R_r / TTC)^n / ((R_r / TTC)^n + 1) with R_r / TTC = 1/2
+    assert attention_target_ttc(0.5, p.R_r, p) == pytest.approx(
+        p.u_min + (p.u_max - p.u_min) / (1 + 2 ** p.n))
 
 
 def test_attention_step_first_order_lag():
