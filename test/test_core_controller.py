@@ -50,6 +50,24 @@ def test_stops_at_goal():
     assert internals.at_goal and cmd.v == 0.0 and cmd.omega == 0.0
 
 
+@pytest.mark.parametrize('share, at_goal', [(0.9, True), (1.1, False)])
+def test_the_goal_is_reached_within_goal_tolerance(share, at_goal):
+    c = ProposedController()
+    tolerance = c.params.controller.goal_tolerance
+    cmd, internals = c.step(BodyState(GOAL[0] - share * tolerance, 0.0, 0.0), [], GOAL, 0.02)
+    assert bool(internals.at_goal) == at_goal and (cmd.v == 0.0) == at_goal
+
+
+@pytest.mark.parametrize('share', [0.5, 0.8, 1.0, 2.0])
+def test_speed_ramps_down_linearly_within_slowdown_radius(share):
+    # facing the goal, no human: v = v_max min(1, d / slowdown_radius), never below v_min
+    c = ProposedController()
+    c_ = c.params.controller
+    d = share * c_.slowdown_radius
+    cmd, _ = c.step(BodyState(GOAL[0] - d, 0.0, 0.0), [], GOAL, 0.02)
+    assert cmd.v == pytest.approx(max(c_.v_max * min(1.0, share), c_.v_min))
+
+
 def test_human_outside_oval_exerts_no_field():
     for p in (Params(), params(preset='paper')):
         c = ProposedController(p)
