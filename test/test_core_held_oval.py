@@ -8,7 +8,7 @@ from friwalk_socnav.core.controller import (behind_sense, compensated, Encounter
 from friwalk_socnav.core.kinematics import FRIWALK_LIMITS
 from friwalk_socnav.core.metrics import summarize
 from friwalk_socnav.core.opinion import wrap
-from friwalk_socnav.core.oval import encounter_axis, OvalShape, to_frame
+from friwalk_socnav.core.oval import encounter_axis, level, OvalShape, to_frame
 from friwalk_socnav.core.params import Params, PRESETS
 from friwalk_socnav.core.scenarios import paper_scenarios, protocol_scenarios, random_scenarios
 from friwalk_socnav.core.simulation import simulate, with_method
@@ -144,6 +144,41 @@ def test_encounter_axis_choices():
     still = BodyState(3.0, 1.0, math.pi)
     assert encounter_axis('relative_velocity', BodyState(0.0, 0.0, 0.0), still, (5.0, 0.0)) \
         == pytest.approx(los)
+
+
+@pytest.mark.parametrize('margin, by', [(-0.01, 'rule'), (0.01, 'opinion')])
+def test_entry_side_offset_is_where_the_crossing_rule_takes_over(margin, by):
+    # entering the attended oval farther than entry_side_offset beside its axis: the rule's
+    # sense (behind the crossing human); closer: the opinion's, whatever the rule would say
+    robot = BodyState(-2.0, 0.0, 0.0, 0.5, 0.0)
+    human, (ex, ey), goal = BodyState(1.7, 2.3, -2.6, -0.84, -0.5), (-0.94, -0.35), (3.0, 0.0)
+    shape = OvalShape.from_params(Params().oval)
+    _, x2 = to_frame(robot.x, robot.y, human.x, human.y, ex, ey, shape.x_t)
+    rule = behind_sense(robot, human, goal, x2)
+    controller = make_controller(Params().with_values({'entry_side_offset': abs(x2) + margin}))
+    enc = Encounter(ex, ey, shape)
+    controller._hold_sense(robot, human, goal, enc, True, -rule)
+    assert enc.by == by and enc.gamma == (rule if by == 'rule' else -rule)
+
+
+@pytest.mark.parametrize('y, velocity, kept', [(2.5, (0.5, 0.5), False),
+                                               (2.5, (-0.5, -0.4), True),
+                                               (8.0, (-0.3, -0.8), False)])
+def test_an_encounter_outlives_the_oval_only_while_the_human_closes_in(y, velocity, kept):
+    # the robot outside the held oval: within its reach, the encounter ends once the human no
+    # longer closes in and is held while it still does; beyond the reach it ends (the velocity
+    # as measured: no low-pass, which would take a second to turn the human round)
+    c = ProposedController(Params().with_values({'velocity_filter_tau': 0.0}))
+    robot, goal = BodyState(0.0, 0.0, 0.0, 0.5, 0.0), (10.0, 0.0)
+    c.step(robot, [BodyState(3.0, 0.0, math.pi, -0.5, 0.0)], goal, 0.02)
+    enc = c.encounters[0]
+    human = BodyState(3.0, y, math.atan2(velocity[1], velocity[0]), *velocity)
+    x1, x2 = to_frame(robot.x, robot.y, human.x, human.y, enc.ex, enc.ey, enc.shape.x_t)
+    assert level(x1, x2, enc.shape.b1, enc.shape.b2, enc.shape.nu) <= 0.0     # outside
+    within = math.hypot(human.x, human.y) < enc.shape.reach + enc.shape.b2
+    assert within == (y < 5.0)
+    c.step(robot, [human], goal, 0.02)
+    assert (0 in c.encounters) is kept
 
 
 def test_human_passing_well_to_the_side_does_not_trigger_an_oval():
