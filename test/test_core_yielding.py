@@ -94,6 +94,16 @@ def test_a_human_too_close_to_creep_behind_is_waited_for_standing():
     assert yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, 0.3, stop=True) == 0.5
 
 
+@pytest.mark.parametrize('speed, stands', [(0.15, False), (0.25, True)])
+def test_a_human_slower_than_moving_speed_is_not_waited_for(speed, stands):
+    # a crossing 1.3 m ahead at a stroll: slower than MOVING_SPEED (0.2 m/s) the human counts
+    # as standing, who does not walk out of the way of a walker that waits for it
+    humans = np.array([[1.3, -1.0, 0.0, speed]])
+    assert (MOVING_SPEED > speed) is not stands
+    v = yield_speed(0.0, 0.0, 0.0, 0.5, 0.1, humans, 1.2, 4.0, stop=True)
+    assert (v == 0.0) is stands and v in (0.0, 0.5)
+
+
 def test_standing_is_no_yield_to_a_head_on_or_standing_human():
     # a head-on walker reaches a standing walker as surely as a moving one, whatever the
     # horizon says; a standing human does not move out of the way of one who waits
