@@ -61,6 +61,29 @@ def test_stream_that_stops_close_holds_the_walker_for_as_long_as_it_is_unseen():
     assert [(h.x, h.y) for h in back[-1].humans] == [(0.0, 3.0)]
 
 
+def test_a_person_unseen_longer_than_stale_timeout_reaches_the_controller_standing():
+    # walking at 0.5 m/s toward the walker, then unseen: within stale_timeout the controller
+    # predicts them walking on; after it, standing where they were last seen (their memory
+    # disc, not a guessed walk, covers where they may be)
+    loop = _loop()
+    stale = NodeParams().stale_timeout
+    k, now = 0, 0.0
+    while now <= 0.5 + 1e-9:
+        loop.robot_pose(now, now, 'world', (0.0, 0.0, 0.0), Q)
+        assert loop.human_pose('h', now, now, 'world', (4.0 - 0.5 * now, 0.0, 0.0), Q) is None
+        loop.tick(now)
+        k += 1
+        now = k * DT
+    last = 4.0 - 0.5 * (k - 1) * DT
+    for late, walking in ((0.5 * stale, True), (stale + 0.1, False)):
+        t = 0.5 + late
+        loop.robot_pose(t, t, 'world', (0.0, 0.0, 0.0), Q)
+        seen = loop.tick(t).humans[0]
+        assert (seen.x, seen.y) == pytest.approx((last, 0.0))
+        assert (seen.vx == pytest.approx(-0.5, abs=0.05)) is walking
+        assert ((seen.vx, seen.vy) == (0.0, 0.0)) is not walking
+
+
 def test_stream_that_stops_at_mid_range_stops_the_walker_once_the_disc_reaches_it():
     loop = _loop()
     assert _run(loop, 0.0, 0.2, (1.2, 0.0))[-1].reason == 'ok'
