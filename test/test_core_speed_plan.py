@@ -47,6 +47,33 @@ def test_a_crossing_human_is_let_through_by_a_slower_cap():
     assert rollout(ROBOT, GOAL, humans, [], C.v_max, C, C.plan_horizon) < C.plan_clearance
 
 
+def test_at_one_cap_the_plan_yields_by_speed_before_it_swerves():
+    # a human crossing from the right: at v_max neither the straight path nor the vortex keeps
+    # the clearance; at v_min both do, and the plan keeps the straight one (no waits: rates
+    # unknown)
+    human = [(1.12, -2.48, 0.06, 0.7)]
+    rel = math.hypot(0.06 - 0.5, 0.7)
+    vortex = [(0, (0.06 - 0.5) / rel, 0.7 / rel, -1, 8.0, SHAPE)]
+    goal = (8.0, 0.0)
+    for cap in (C.v_max, C.v_min):
+        for with_vortex in ([], vortex):
+            kept = rollout(ROBOT, goal, human, with_vortex, cap, C, C.plan_horizon)
+            assert (kept >= C.plan_clearance) is (cap == C.v_min)
+    assert planned_speed(ROBOT, goal, human, vortex, C) == (False, pytest.approx(C.v_min))
+
+
+def test_the_rollout_turns_as_the_front_steered_walker_can():
+    # heading +x, the goal straight to its left, a standing human 1 m to the left: a walker
+    # that could turn on the spot would head at the human; the front steering (turning
+    # radius L / tan(delta_max) = 0.39 m) carries it past on an arc
+    slow = BodyState(0.0, 0.0, 0.0, 0.1, 0.0)
+    human = [(0.0, 1.0, 0.0, 0.0)]
+    steered = rollout(slow, (0.0, 5.0), human, [], C.v_max, C, 4.0)
+    unicycle = rollout(slow, (0.0, 5.0), human, [], C.v_max,
+                       replace(C, steering_turn_limit=False), 4.0)
+    assert C.turn_per_speed < math.inf and steered > unicycle + 0.05
+
+
 def test_humans_out_of_reach_leave_the_walker_at_full_speed():
     far = [(20.0, 5.0, -0.5, 0.0), (-15.0, -8.0, 0.3, 0.3)]
     assert in_reach(ROBOT, far, C.plan_horizon, C.v_max, C.plan_clearance) == []
