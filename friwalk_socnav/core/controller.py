@@ -309,9 +309,9 @@ class ProposedController(ControllerBase):
         keys = list(range(len(humans))) if ids is None else list(ids)
         scene = scene_of(robot, humans, self._reach)
         measures = (scene.distance, scene.speed)
-        if len(scene.index) == len(humans):
+        if len(scene.indices) == len(humans):
             return self._step(robot, humans, goal, dt, keys, opinions, measures)
-        index = scene.index
+        index = scene.indices
         command, internals = self._step(
             robot, [humans[k] for k in index], goal, dt, [keys[k] for k in index],
             None if opinions is None else [opinions[k] for k in index], measures)

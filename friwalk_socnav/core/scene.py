@@ -69,12 +69,12 @@ class Scene(NamedTuple):
     """
     The humans of one step within reach, with what every stage's reach test needs.
 
-    index: their positions in the step's input; distance: |p_i - p_r| [m] of each from the
+    indices: their positions in the step's input; distance: |p_i - p_r| [m] of each from the
     walker; speed: |v_i| [m/s] of each, as measured. Computed once per step (math.hypot),
     so each later stage's test over its own (T, r) is arithmetic on these (`slacks`).
     """
 
-    index: list
+    indices: list
     distance: list
     speed: list
 
@@ -99,7 +99,7 @@ def scene_of(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> Sce
 
 def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> list:
     """Return the indices of the humans within `reach` of the walker at `robot` (scene_of)."""
-    return scene_of(robot, humans, reach).index
+    return scene_of(robot, humans, reach).indices
 
 
 def slacks(distance: Sequence[float], speed: Sequence[float], horizon: float,
