@@ -82,6 +82,15 @@ def test_the_rollout_keeps_the_front_steering_limit():
     assert state.yaw == pytest.approx(0.1 * min(C.omega_max, 0.1 * TURN_PER_SPEED))
 
 
+def test_the_arcs_span_the_turn_rates_the_walker_can_steer_at_their_speed():
+    """At each arc speed the candidates' turn rates reach, and keep within, the steerable limit."""
+    v, psi, omega = candidates(0.4, 0.0, 0.0, LIMITS)
+    arcs = np.isnan(psi)
+    for speed in np.unique(v[arcs]):
+        rates = np.abs(omega[arcs & (v == speed)])
+        assert rates.max() == pytest.approx(min(C.omega_max, speed * TURN_PER_SPEED))
+
+
 far_humans = st.lists(st.tuples(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0),
                                 st.floats(-1.0, 1.0), st.floats(-1.0, 1.0)),
                       min_size=0, max_size=5)
