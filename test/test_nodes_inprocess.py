@@ -87,12 +87,16 @@ def test_command_zero_within_two_periods_after_pose_stops():
         moving = [c for c in cmds if not is_zero(c.twist)]
         assert moving, 'the planner never drove with a fresh pose'
         ros.spin_for(0.3)
-        after = [c for c in cmds
-                 if c.header.stamp.sec + c.header.stamp.nanosec * 1e-9 > last]
-        first_zero = next(c for c in after if is_zero(c.twist))
-        t_zero = first_zero.header.stamp.sec + first_zero.header.stamp.nanosec * 1e-9
+        after = [(c.header.stamp.sec + c.header.stamp.nanosec * 1e-9, c) for c in cmds]
+        after = [(t, c) for t, c in after if t > last]
+        t_zero = next(t for t, c in after if is_zero(c.twist))
         assert t_zero - last <= stale + 2.0 / rate
-        assert all(is_zero(c.twist) for c in after[after.index(first_zero):])
+        # the planner drives only on a fresh pose: a command decided more than stale_timeout
+        # after the last pose's stamp is zero. (A zero may come earlier and a moving command
+        # after it: the last pose, delivered late, is fresh for the rest of stale_timeout, and
+        # the planner steps on its arrival.)
+        late = [t - last for t, c in after if not is_zero(c.twist) and t - last > stale + 1e-3]
+        assert not late, f'moving commands {late} s after the last pose'
 
 
 @pytest.mark.parametrize('bad, reason', [
