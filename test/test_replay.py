@@ -284,6 +284,29 @@ def test_bodies_in_different_frames_and_missing_goal(tmp_path, capsys):
     assert not (tmp_path / 'o' / 'metrics.json').exists()
 
 
+def test_a_bad_goal_message_is_skipped_and_an_explicit_goal_wins(tmp_path):
+    # goal_pose messages in the bag: a NaN one is counted and skipped (no traceback), the next
+    # finite one is the goal; --goal, when given, is the goal whatever the bag says
+    with BagRecorder(tmp_path / 'goals') as rec:
+        rec.write(m.GOAL_TOPIC, m.POSE_STAMPED,
+                  m.pose_stamped(0, 'world', (math.nan, 0, 0), (0, 0, 0, 1)), 0)
+        rec.write(m.GOAL_TOPIC, m.POSE_STAMPED,
+                  m.pose_stamped(1, 'world', (3.0, 0, 0), (0, 0, 0, 1)), 1)
+        for k in range(20):
+            ns = 10 + k * 20_000_000
+            rec.write(m.ROBOT_TOPIC, m.POSE_STAMPED,
+                      m.pose_stamped(ns, 'world', (0, 0, 0), (0, 0, 0, 1)), ns)
+            rec.write(m.human_topic(1), m.POSE_STAMPED,
+                      m.pose_stamped(ns, 'world', (0, 4, 0), (0, 0, 0, 1)), ns)
+    assert main([str(tmp_path / 'goals'), '--out', str(tmp_path / 'o'), '--no-plot']) == 0
+    doc = json.loads((tmp_path / 'o' / 'metrics.json').read_text())
+    assert doc['goal'] == [3.0, 0.0] and doc['goal_messages_skipped'] == 1
+    assert main([str(tmp_path / 'goals'), '--out', str(tmp_path / 'o2'), '--no-plot',
+                 '--goal', '0,-3']) == 0
+    doc = json.loads((tmp_path / 'o2' / 'metrics.json').read_text())
+    assert doc['goal'] == [0.0, -3.0]
+
+
 def test_params_yaml_and_bad_values(sim, tmp_path, capsys):
     _run, bag = sim
     good = tmp_path / 'p.yaml'
