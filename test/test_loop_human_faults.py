@@ -31,8 +31,9 @@ def _run(loop, t0, t1, human=None, stamp_of=None, quaternion=Q, ghost=None):
     """
     Tick the loop every DT from t0 to t1 [s] with a fresh robot pose at the origin (yaw 0).
 
-    human: (x, y) of h published each tick (None: not published); ghost: a second place
-    published on every other tick instead; stamp_of(now) gives the human's header stamp.
+    human: (x, y) of h published each tick, or a function of the time giving it (None: not
+    published); ghost: a second place published on every other tick instead; stamp_of(now)
+    gives the human's header stamp.
     Returns the ticks.
     """
     ticks, k = [], 0
@@ -40,6 +41,8 @@ def _run(loop, t0, t1, human=None, stamp_of=None, quaternion=Q, ghost=None):
     while now <= t1 + 1e-9:
         loop.robot_pose(now, now, 'world', (0.0, 0.0, 0.0), Q)
         where = ghost if ghost is not None and k % 2 else human
+        if callable(where):
+            where = where(now)
         if where is not None:
             stamp = now if stamp_of is None else stamp_of(now)
             assert loop.human_pose('h', now, stamp, 'world', (*where, 0.0), quaternion) is None
@@ -67,18 +70,10 @@ def test_a_person_unseen_longer_than_stale_timeout_reaches_the_controller_standi
     # disc, not a guessed walk, covers where they may be)
     loop = _loop()
     stale = NodeParams().stale_timeout
-    k, now = 0, 0.0
-    while now <= 0.5 + 1e-9:
-        loop.robot_pose(now, now, 'world', (0.0, 0.0, 0.0), Q)
-        assert loop.human_pose('h', now, now, 'world', (4.0 - 0.5 * now, 0.0, 0.0), Q) is None
-        loop.tick(now)
-        k += 1
-        now = k * DT
-    last = 4.0 - 0.5 * (k - 1) * DT
+    _run(loop, 0.0, 0.5, lambda t: (4.0 - 0.5 * t, 0.0))
+    last = 4.0 - 0.5 * 0.5
     for late, walking in ((0.5 * stale, True), (stale + 0.1, False)):
-        t = 0.5 + late
-        loop.robot_pose(t, t, 'world', (0.0, 0.0, 0.0), Q)
-        seen = loop.tick(t).humans[0]
+        seen = _run(loop, 0.5 + late, 0.5 + late)[-1].humans[0]
         assert (seen.x, seen.y) == pytest.approx((last, 0.0))
         assert (seen.vx == pytest.approx(-0.5, abs=0.05)) is walking
         assert ((seen.vx, seen.vy) == (0.0, 0.0)) is not walking

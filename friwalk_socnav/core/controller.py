@@ -175,20 +175,19 @@ class ProposedController(ControllerBase):
         self.prediction_error = PredictionError(c.prediction_error_lag,
                                                 c.prediction_error_window)
 
-    def _filtered(self, humans, keys, dt, speeds):
+    def _filtered(self, humans, keys, dt):
         """
         Humans with low-pass filtered velocities: v <- v + dt / (tau + dt) (v_meas - v) [m/s].
 
-        Returns (the humans, their filtered speeds |v| [m/s]); speeds: the measured ones. A
-        human seen for the first time starts at the measured velocity, and so does one whose
+        A human seen for the first time starts at the measured velocity, and so does one whose
         velocity was exactly zero so far (a tracker reports 0 until it has two positions: the
         filter must not crawl up from that); tau = 0 passes the velocity on.
         """
         tau = self.params.controller.velocity_filter_tau
         if tau <= 0.0:
-            return humans, speeds
+            return humans
         a = dt / (tau + dt)
-        out, seen, speeds = [], {}, []
+        out, seen = [], {}
         for key, h in zip(keys, humans):
             old = self._velocity.get(key)
             if old is None or old == (0.0, 0.0):
@@ -197,9 +196,8 @@ class ProposedController(ControllerBase):
                 v = (old[0] + a * (h.vx - old[0]), old[1] + a * (h.vy - old[1]))
             seen[key] = v
             out.append(BodyState(h.x, h.y, h.yaw, v[0], v[1], h.stamp))
-            speeds.append(math.hypot(v[0], v[1]))
         self._velocity = seen
-        return out, speeds
+        return out
 
     def shape(self):
         """Return the oval used this step: fixed, or sized by attention in the two-agent mode."""
@@ -340,8 +338,8 @@ class ProposedController(ControllerBase):
             rates = self.prediction_error.update(keys, measured)
         if guard_grows:
             growth = [c.guard_growth_gain * r for r in rates]
-        distance, measured_speed = measures
-        humans, filtered_speed = self._filtered(humans, keys, dt, measured_speed)
+        distance = measures[0]
+        humans = self._filtered(humans, keys, dt)
         closing = [closing_speed(robot, h) for h in humans]
         levels, axes, shapes = self._levels(robot, humans, goal, keys, shape, closing)
         inside = [i for i, level in enumerate(levels) if level > 0.0]
@@ -365,7 +363,7 @@ class ProposedController(ControllerBase):
             held = inside
             inside, speed_cap = self._in_conflict(robot, humans, goal, inside, attended,
                                                   (keys, axes, shapes, k_rep, sense, rates,
-                                                   (distance, filtered_speed)))
+                                                   distance))
             let_through = tuple(i for i in held if i not in inside)
         yield_cap = speed_cap
         rx, ry = 0.0, 0.0
@@ -432,8 +430,7 @@ class ProposedController(ControllerBase):
             # one velocity estimator: the filter predicts each human from the low-passed
             # velocity the field uses (a swaying gait is no course change)
             command, reason, kept = self._filter(robot, command, heading, humans, growth,
-                                                 previous_steering, line,
-                                                 (distance, filtered_speed))
+                                                 previous_steering, line, distance)
             if reason == 'line':
                 internals = internals._replace(reason='field', cause=())
             elif reason != 'field':
@@ -494,8 +491,8 @@ class ProposedController(ControllerBase):
         plan_min_humans humans tracked, the speed and whether the vortex acts come from the
         rollout plan instead (core/speed_plan.py).
         fields: (keys, axes, shapes, k_rep, sense, prediction error rates [m/s] or None,
-        (distances [m], speeds [m/s])) of this step, for the plan's vortex, whether it may wait
-        and who is within its reach.
+        distances [m]) of this step, for the plan's vortex, whether it may wait and who is
+        within its reach.
         """
         c = self.params.controller
         rows = np.array([(h.x, h.y, h.vx, h.vy) for h in humans], dtype=float)
@@ -526,7 +523,7 @@ class ProposedController(ControllerBase):
         human in reach has kept to its constant-velocity prediction (plan_wait_error_rate).
         """
         c = self.params.controller
-        keys, axes, shapes, k_rep, sense, rates, measures = fields
+        keys, axes, shapes, k_rep, sense, rates, distance = fields
         _, conflict, when = conflicts(robot.x, robot.y, goal, c.v_max, c.v_max, rows,
                                       c.conflict_clearance, c.plan_horizon,
                                       stop=c.yield_stop)
@@ -537,25 +534,25 @@ class ProposedController(ControllerBase):
             gamma = enc.gamma if enc is not None and enc.gamma is not None else sense
             vortices.append((i, axes[i][0], axes[i][1], gamma, k_rep, shapes[i]))
         use, cap = planned_speed(robot, goal, rows.tolist(), vortices, c, rates, self.limits,
-                                 measures)
+                                 (distance, _speeds(humans)))
         return (acting if use else []), (math.inf if cap >= c.v_max else cap)
 
     def _filter(self, robot, command, heading, humans, growth, previous_steering, line,
-                measures):
+                distance):
         """
         Apply the safety filter (core/safety_filter.py): (command, reason, clearance [m]).
 
         heading: the field's desired heading [rad]; growth: None or per human the widening
         rate [m/s] of its clearance, applied while at most guard_growth_max_humans humans are
         within reach (in a denser crowd widening every pedestrian leaves no plan but standing);
-        measures: the humans' (distances [m], speeds [m/s]).
+        distance: the humans' distances [m] from the walker (the scene's).
         """
         c = self.params.controller
         if growth is not None and not any(g > 0.0 for g in growth):
             growth = None
         cap = c.guard_growth_cap if growth is not None else 0.0
         # reach in plain floats: most steps nobody is within it, and no array is built
-        slack = slacks(*measures, c.safety_horizon, c.v_max)
+        slack = slacks(distance, _speeds(humans), c.safety_horizon, c.v_max)
         near = [k for k, s in enumerate(slack) if s <= c.safety_clearance + cap]
         if growth is not None and len(near) > c.guard_growth_max_humans:
             growth, cap = None, 0.0
@@ -604,6 +601,11 @@ class ProposedController(ControllerBase):
             return command, False, kept
         self.steering = steering_angle(v, omega, c.wheelbase, c.steering_max, previous_steering)
         return Command(v, omega, self.steering), True, kept
+
+
+def _speeds(humans):
+    """Speeds |v| [m/s] of the humans (the low-passed ones where the stage reads those)."""
+    return [math.hypot(h.vx, h.vy) for h in humans]
 
 
 def _cause_in(cause, scene):

@@ -38,7 +38,7 @@ import numpy as np
 
 from .jit import FLOAT, kernel, READ_1D, READ_2D
 from .kinematics import sinc, sinc_array
-from .scene import reach_slack
+from .scene import slacks
 
 # candidate speeds as shares of v_max, and turn rates as shares of the limit at that speed
 SPEED_SHARES = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
@@ -139,13 +139,13 @@ def row_slacks(robot, humans, horizon, v_max):
     """
     For each human (x, y, vx, vy), how far [m] beyond any radius it stays within horizon [s].
 
-    core/scene.reach_slack of each row: |p_h - p_r| - horizon (v_max + |v_h|). humans: rows in
-    the world frame (m, m/s), a list of plain floats (faster than numpy for the few humans near
-    a walker).
+    core/scene.slacks of each row's distance |p_h - p_r| and speed |v_h|. humans: rows in the
+    world frame (m, m/s), a list of plain floats (faster than numpy for the few humans near a
+    walker).
     """
     x, y = robot.x, robot.y
-    return [reach_slack(math.hypot(h[0] - x, h[1] - y), math.hypot(h[2], h[3]), horizon, v_max)
-            for h in humans]
+    return slacks([math.hypot(h[0] - x, h[1] - y) for h in humans],
+                  [math.hypot(h[2], h[3]) for h in humans], horizon, v_max)
 
 
 @kernel(FLOAT(FLOAT, FLOAT, FLOAT, FLOAT, FLOAT, READ_2D, READ_1D, READ_1D, FLOAT))

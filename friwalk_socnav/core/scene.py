@@ -105,4 +105,4 @@ def in_reach(robot: BodyState, humans: Sequence[BodyState], reach: Reach) -> lis
 def slacks(distance: Sequence[float], speed: Sequence[float], horizon: float,
            v_max: float) -> list:
     """reach_slack of each human from its distance [m] and speed [m/s] (a list, in order)."""
-    return [d - horizon * (v_max + s) for d, s in zip(distance, speed)]
+    return [reach_slack(d, s, horizon, v_max) for d, s in zip(distance, speed)]
